@@ -1,0 +1,64 @@
+cmake_minimum_required(VERSION 3.25)
+project(spinvar VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(SPINVAR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPINVAR_BUILD_TESTS "Build the tests" ON)
+option(SPINVAR_BUILD_BENCHMARKS "Build the benchmark program" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-deprecated-declarations)
+if(SPINVAR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(NLopt REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Boost 1.81 REQUIRED COMPONENTS json program_options filesystem)
+
+# Everything lands beside the spinvar binary; plugins in its plugins/ folder.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+set(SPINVAR_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/plugins)
+
+file(GLOB SPINVAR_CORE_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
+list(REMOVE_ITEM SPINVAR_CORE_SOURCES ${CMAKE_SOURCE_DIR}/framework/src/main.cpp)
+add_library(spinvar_core SHARED ${SPINVAR_CORE_SOURCES})
+target_include_directories(spinvar_core PUBLIC framework/include)
+target_link_libraries(spinvar_core PUBLIC Eigen3::Eigen Boost::json Boost::filesystem
+                      TBB::tbb NLopt::nlopt ${CMAKE_DL_LIBS})
+# Single-threaded kernels: no threaded BLAS or OpenMP inside TBB tasks.
+target_compile_definitions(spinvar_core PUBLIC EIGEN_DONT_PARALLELIZE BOOST_DLL_USE_STD_FS)
+
+add_executable(spinvar framework/src/main.cpp)
+target_link_libraries(spinvar PRIVATE spinvar_core Boost::program_options)
+
+# A model plugin: a MODULE library in the build's plugins/ folder, loaded at run time.
+function(spinvar_add_plugin name)
+  add_library(spinvar_plugin_${name} MODULE ${ARGN})
+  target_link_libraries(spinvar_plugin_${name} PRIVATE spinvar_core)
+  set_target_properties(spinvar_plugin_${name} PROPERTIES
+    OUTPUT_NAME ${name} PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${SPINVAR_PLUGIN_OUTPUT_DIR})
+  add_dependencies(spinvar spinvar_plugin_${name})
+endfunction()
+
+file(GLOB SPINVAR_PLUGIN_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS plugins/*)
+foreach(dir ${SPINVAR_PLUGIN_DIRS})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
+if(SPINVAR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

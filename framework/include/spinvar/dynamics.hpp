@@ -1,0 +1,39 @@
+#pragma once
+// The multibody kernel: the equations of motion in relative coordinates by the velocity
+// transformation (paper eqs. 1-9, 15). Instantiated for double, AD1 and AD2.
+#include <span>
+
+#include "spinvar/mechanism.hpp"
+#include "spinvar/workspace.hpp"
+
+namespace spinvar {
+
+// out = G(q, qd, qdd) = Q* - M* qdd - Phi_q^T lambda over the non-driven coordinates: the sum of
+// applied, inertial and spring-damper forces projected on each joint (B_R^T (Q - M xdd)), with the
+// driven joint at constant `speed`. G = 0 is the equation of motion; at qd = qdd = 0 it is the
+// dynamic equilibrium (eqs. 10, 16). `lambda` holds one multiplier per cut-joint equation, or is
+// empty for an open tree; a distance multiplier is the link's tension in N.
+template <class S>
+void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed,
+                       std::span<const S> q, std::span<const S> qd, std::span<const S> qdd,
+                       std::span<const S> lambda, std::span<S> out, KinematicScratch<S>& ks);
+
+// out = Phi(q), the cut-joint equations (distance: |x_b - x_a| - length).
+template <class S>
+void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<const S> q,
+                         std::span<S> out, KinematicScratch<S>& ks);
+
+#define SPINVAR_DYNAMICS_EXTERN(S)                                                            \
+  extern template void dynamics_residual<S>(const Mechanism<S>&, const Topology&, double,     \
+                                            std::span<const S>, std::span<const S>,           \
+                                            std::span<const S>, std::span<const S>,           \
+                                            std::span<S>, KinematicScratch<S>&);              \
+  extern template void constraint_residual<S>(const Mechanism<S>&, const Topology&,           \
+                                              std::span<const S>, std::span<S>,               \
+                                              KinematicScratch<S>&);
+SPINVAR_DYNAMICS_EXTERN(double)
+SPINVAR_DYNAMICS_EXTERN(AD1)
+SPINVAR_DYNAMICS_EXTERN(AD2)
+#undef SPINVAR_DYNAMICS_EXTERN
+
+}  // namespace spinvar

@@ -1,0 +1,60 @@
+#pragma once
+// Dynamic equilibrium at constant speed (eq. 10): Newton with a line search, a stability check
+// on the linearised motion, branch switching where the equilibrium has lost stability, and
+// continuation along the speed.
+#include <Eigen/Dense>
+#include <span>
+#include <vector>
+
+#include "spinvar/model.hpp"
+#include "spinvar/status.hpp"
+#include "spinvar/tangent.hpp"
+#include "spinvar/workspace.hpp"
+
+namespace spinvar {
+
+struct EquilibriumOptions {
+  int max_iterations = 60;
+  double step_tolerance = 1e-12;  // converged when |dq| <= tol (1 + |q|), infinity norms
+  double max_step = 0.5;          // largest Newton step per iteration, in coordinate units
+  // Trial distances along an unstable mode when stepping off a lost equilibrium.
+  std::vector<double> branch_steps{0.05, 0.15, 0.4, 1.0};
+  double stability_tolerance = 1e-10;  // relative; marginal (zero) eigenvalues count as stable
+  void validate() const;               // throws std::invalid_argument
+};
+
+struct Equilibrium {
+  Status status = Status::no_equilibrium;  // ok (stable), unstable, no_equilibrium
+  Eigen::VectorXd q;                       // relative coordinates, non-driven joints
+  bool stable = false;
+  bool switched_branch = false;  // found by stepping off an equilibrium that lost stability
+  int iterations = 0;
+  double residual = 0.0;       // |F| (infinity norm) at q
+  double min_stiffness = 0.0;  // smallest eigenvalue of (sym K, M): where it crosses 0, a branch
+  Tangent tangent;             // F, K, C, M at q
+};
+
+// The stable equilibrium at `speed` reached from `guess`; if Newton lands on an unstable
+// one, steps off along its unstable modes (positive first component first, so a symmetric
+// pitchfork takes the conventional side) and keeps the first stable equilibrium found.
+// `stiffness`, if given (say, K at the previous speed), is used for chord iterations first.
+Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> params,
+                              double speed, const Eigen::VectorXd& guess,
+                              const EquilibriumOptions& opt = {},
+                              const Eigen::MatrixXd* stiffness = nullptr);
+
+// Continuation along `speeds` (in the given order) from the plugin's initial coordinates,
+// with a secant predictor. One result per speed.
+std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
+                                            std::span<const double> params,
+                                            std::span<const double> speeds,
+                                            const EquilibriumOptions& opt = {});
+
+// The speed in [lo, hi] where the smallest stiffness eigenvalue of the equilibrium reached
+// from `guess` crosses zero (bisection along the branch from lo). Returns a negative value if
+// it does not change sign.
+double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> params,
+                           double lo, double hi, const Eigen::VectorXd& guess,
+                           double tolerance = 1e-10);
+
+}  // namespace spinvar

@@ -1,0 +1,54 @@
+#pragma once
+// Monte Carlo over the toleranced design variables: each sample follows the equilibrium along
+// all speeds and tracks its modes; samples run in parallel (TBB), one random stream per
+// sample index, reduced in index order, so results do not depend on the thread count.
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "spinvar/equilibrium.hpp"
+#include "spinvar/uncertainty.hpp"
+
+namespace spinvar {
+
+struct MonteCarloOptions {
+  std::size_t samples = 3000;
+  std::uint64_t seed = 1;
+  // Called with the number of finished samples, from any thread, serialised.
+  std::function<void(std::size_t done, std::size_t total)> progress;
+  void validate() const;  // throws std::invalid_argument
+};
+
+struct MonteCarloPoint {
+  Status status = Status::ok;  // ok, partial (some samples failed), or why none succeeded
+  double mean = 0.0, std = 0.0;
+  double mean_se = 0.0;  // s / sqrt(n)
+  double std_se = 0.0;   // from the sample fourth moment, without assuming normality
+  double damping_ratio = 0.0;
+  long evaluations = 0;  // samples that gave a frequency
+  long failures = 0;
+};
+
+struct MonteCarloResult {
+  std::vector<std::vector<MonteCarloPoint>> points;  // [speed][reported mode]
+  std::size_t samples = 0;
+};
+
+// Draws sample `index` of the toleranced variables into `values` (a copy of the nominal
+// parameters): normals with sigma = T/3, uniforms on +-T through a Gaussian copula.
+void draw_sample(std::span<const double> nominal, const ToleranceCase& c,
+                 const Eigen::MatrixXd& correlation_factor, std::uint64_t seed,
+                 std::uint64_t index, std::vector<double>& values);
+
+// `modes` are 0-based indices into the tracked modes (ascending natural frequency at the
+// first speed).
+MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal,
+                             std::span<const double> speeds, std::span<const int> modes,
+                             const ToleranceCase& c, const MonteCarloOptions& opt,
+                             const EquilibriumOptions& eq = {});
+
+// Sample statistics of x (NaN entries are failures), in index order.
+MonteCarloPoint summarise(std::span<const double> x, std::span<const double> damping);
+
+}  // namespace spinvar

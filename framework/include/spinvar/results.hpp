@@ -1,0 +1,59 @@
+#pragma once
+// What a study run produces, independent of how it is written out.
+#include <boost/json.hpp>
+#include <string>
+#include <vector>
+
+#include "spinvar/status.hpp"
+
+namespace spinvar {
+
+// One row of the long-form CSV: a moment of one mode at one speed by one method.
+struct MomentRow {
+  std::string case_name;
+  double speed = 0.0;
+  int mode = 1;             // 1-based
+  std::string method;       // "first_order", "analytic", "monte_carlo"
+  double mean = 0.0;        // rad/s (damped natural frequency)
+  double std = 0.0;         // rad/s
+  double mean_se = 0.0;     // Monte Carlo standard error of the mean; 0 otherwise
+  double std_se = 0.0;      // Monte Carlo standard error of the standard deviation; 0 otherwise
+  double damping_ratio = 0.0;
+  long evaluations = 0;     // model evaluations behind the row (samples for Monte Carlo)
+  double seconds = 0.0;     // CPU time attributed to the row
+  Status status = Status::ok;
+};
+
+// The nominal design at one speed: equilibrium and modal result.
+struct NominalRow {
+  double speed = 0.0;
+  Status status = Status::ok;
+  bool stable = true;
+  std::vector<double> outputs;         // the plugin's output coordinates (e.g. theta1, theta2)
+  std::vector<double> frequencies;     // per reported mode, rad/s
+  std::vector<double> damping_ratios;  // per reported mode
+  std::vector<Status> mode_status;     // per reported mode
+};
+
+struct MethodTiming {
+  std::string method;
+  double seconds = 0.0;  // wall time of the method over the whole study
+  long evaluations = 0;
+};
+
+struct StudyResult {
+  std::string study;
+  std::string plugin;
+  std::vector<std::string> output_names;
+  std::vector<int> modes;            // the reported mode numbers, 1-based
+  std::vector<std::string> cases;    // case names in study order
+  std::vector<std::string> methods;  // method names in study order
+  std::vector<NominalRow> nominal;   // one per speed
+  std::vector<MomentRow> rows;       // case-major, then method, speed, mode
+  std::vector<MethodTiming> timings;
+  int threads = 1;
+  double seconds = 0.0;
+  boost::json::object settings;  // the validated study as it ran
+};
+
+}  // namespace spinvar

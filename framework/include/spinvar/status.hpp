@@ -1,0 +1,32 @@
+#pragma once
+// Numerical outcomes are values carried in results, never exceptions (DESIGN.md).
+#include <string_view>
+
+namespace spinvar {
+
+enum class Status {
+  ok,
+  unstable,          // an equilibrium was found but it is not stable
+  no_equilibrium,    // Newton failed from every start
+  not_converged,     // an iterative step ran out of iterations
+  overdamped,        // the mode does not oscillate (real eigenvalues)
+  near_bifurcation,  // first order is not to be trusted here (3 sigma reaches zero frequency)
+  partial,           // Monte Carlo: some samples failed and were left out
+  failed             // anything else numerical (singular matrix, eigen solver failure)
+};
+
+constexpr std::string_view to_string(Status s) {
+  switch (s) {
+    case Status::ok: return "ok";
+    case Status::unstable: return "unstable";
+    case Status::no_equilibrium: return "no_equilibrium";
+    case Status::not_converged: return "not_converged";
+    case Status::overdamped: return "overdamped";
+    case Status::near_bifurcation: return "near_bifurcation";
+    case Status::partial: return "partial";
+    case Status::failed: return "failed";
+  }
+  return "failed";
+}
+
+}  // namespace spinvar

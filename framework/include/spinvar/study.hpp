@@ -1,0 +1,57 @@
+#pragma once
+// A study file, read and validated in full before anything runs (schema: studies/README.md).
+#include <boost/json.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "spinvar/parameters.hpp"
+#include "spinvar/uncertainty.hpp"
+
+namespace spinvar {
+
+enum class MethodKind { first_order, analytic, monte_carlo };
+
+struct MethodSpec {
+  MethodKind kind = MethodKind::first_order;
+  std::size_t samples = 3000;  // Monte Carlo only
+  std::uint64_t seed = 1;      // Monte Carlo only
+};
+
+std::string_view method_name(MethodKind k);  // "first_order", "analytic", "monte_carlo"
+
+struct Study {
+  std::filesystem::path file;    // the study file as given
+  std::string name;              // "study"
+  std::string description;       // optional "description"
+  std::string plugin;            // "plugin"
+  std::filesystem::path model;   // "model" resolved against the study's folder; empty if absent
+  std::vector<double> parameters;  // plugin nominal, then the model file, then "set"
+  std::vector<double> speeds;      // rad/s, non-negative, strictly increasing
+  std::vector<int> modes;          // 1-based mode numbers
+  std::vector<ToleranceCase> cases;
+  std::vector<MethodSpec> methods;
+  boost::json::object source;      // the study as read
+};
+
+// Returns the parameters of a plugin by name; throws InputError if there is no such plugin.
+using ParametersOf = std::function<ParameterSet(const std::string& plugin)>;
+
+// Reads and validates a study. Throws InputError naming the file, the JSON path and the
+// problem (unknown key, missing field, wrong type, bad value, unknown plugin or parameter).
+Study load_study(const std::filesystem::path& file, const ParametersOf& parameters_of);
+
+// Reads a model file {"plugin": "...", "description": "...", "parameters": {name: value}} and
+// returns the plugin's nominal values overridden by the file. Throws InputError.
+std::vector<double> load_model_file(const std::filesystem::path& file, const std::string& plugin,
+                                    const ParameterSet& params);
+
+// Sets one parameter by name after checking it is known, finite and inside its range.
+// `origin` names where the value came from (file and JSON path, or "--set") for the error.
+void set_parameter(std::vector<double>& values, const ParameterSet& params, std::string_view name,
+                   double value, const std::string& file, const std::string& json_path);
+
+}  // namespace spinvar

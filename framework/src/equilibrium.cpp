@@ -1,0 +1,278 @@
+#include "spinvar/equilibrium.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace spinvar {
+namespace {
+
+struct Newton {
+  bool converged = false;
+  int iterations = 0;
+  Eigen::VectorXd q;
+};
+
+double merit(const Eigen::VectorXd& F) { return 0.5 * F.squaredNorm(); }
+
+// Chord iterations on `chord` (a stiffness from a nearby point, so that an iteration costs one
+// residual instead of an autodiff pass) until they stop contracting, then full Newton.
+Newton newton(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+              Eigen::VectorXd q, const EquilibriumOptions& opt,
+              const Eigen::MatrixXd* chord = nullptr) {
+  Newton out;
+  Tangent t;
+  Eigen::VectorXd Ftry;
+  const auto n = q.size();
+  bool exact = chord == nullptr || chord->rows() != n;
+  Eigen::FullPivLU<Eigen::MatrixXd> lu;
+  if (!exact) {
+    lu.compute(*chord);
+    exact = !lu.isInvertible();
+  }
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    out.iterations = it + 1;
+    if (exact) {
+      evaluate_tangent(model, ws, p, speed, q, false, t);
+      if (!t.K.allFinite()) return out;
+      lu.compute(t.K);
+    } else {
+      evaluate_residual(model, ws, p, speed, q, t.F);
+    }
+    if (!t.F.allFinite()) return out;
+    const double phi = merit(t.F);
+    if (phi == 0.0) {
+      out.converged = true;
+      break;
+    }
+    Eigen::VectorXd step;
+    if (lu.isInvertible()) step = lu.solve(t.F);
+    bool accepted = false;
+    double taken = 0.0;
+    if (step.size() == n && step.allFinite()) {
+      const double big = step.lpNorm<Eigen::Infinity>();
+      if (big > opt.max_step) step *= opt.max_step / big;
+      // Backtracking on 1/2 |F|^2 along the (descent) Newton direction.
+      for (double alpha = 1.0; alpha >= 1.0 / 64.0; alpha *= 0.5) {
+        const Eigen::VectorXd qt = q + alpha * step;
+        evaluate_residual(model, ws, p, speed, qt, Ftry);
+        if (Ftry.allFinite() && merit(Ftry) <= (1.0 - 1e-4 * alpha) * phi) {
+          taken = alpha * step.lpNorm<Eigen::Infinity>();
+          if (!exact && (alpha < 1.0 || merit(Ftry) > 0.0625 * phi)) exact = true;
+          q = qt;
+          accepted = true;
+          break;
+        }
+      }
+    }
+    if (!accepted && !exact) {
+      exact = true;
+      continue;
+    }
+    if (!accepted) {
+      // Levenberg-Marquardt fallback where Newton is singular or does not descend.
+      const Eigen::MatrixXd KtK = t.K.transpose() * t.K;
+      const Eigen::VectorXd g = t.K.transpose() * t.F;
+      double mu = 1e-6 * (KtK.diagonal().maxCoeff() + 1e-300);
+      for (int k = 0; k < 12 && !accepted; ++k, mu *= 10.0) {
+        Eigen::VectorXd s = (KtK + mu * Eigen::MatrixXd::Identity(n, n)).ldlt().solve(g);
+        const double big = s.lpNorm<Eigen::Infinity>();
+        if (!(big < std::numeric_limits<double>::infinity())) continue;
+        if (big > opt.max_step) s *= opt.max_step / big;
+        const Eigen::VectorXd qt = q + s;
+        evaluate_residual(model, ws, p, speed, qt, Ftry);
+        if (Ftry.allFinite() && merit(Ftry) < phi) {
+          taken = s.lpNorm<Eigen::Infinity>();
+          q = qt;
+          accepted = true;
+        }
+      }
+    }
+    if (!accepted) {
+      // No decrease possible: converged if already at roundoff, else stuck.
+      out.converged = step.size() == n && step.lpNorm<Eigen::Infinity>() <=
+                                              opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>());
+      break;
+    }
+    if (taken <= opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>())) {
+      out.converged = true;
+      break;
+    }
+  }
+  out.q = std::move(q);
+  return out;
+}
+
+// Stability of the linearised motion, and the stiffness eigen-pairs for branch switching.
+struct StabilityCheck {
+  bool stable = false;
+  double min_stiffness = 0.0;
+  std::vector<Eigen::VectorXd> unstable_directions;
+};
+
+StabilityCheck check_stability(const Tangent& t, double tol) {
+  StabilityCheck s;
+  const Eigen::MatrixXd Ks = 0.5 * (t.K + t.K.transpose());
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(Ks, t.M);
+  if (es.info() != Eigen::Success) return s;
+  const Eigen::VectorXd& mu = es.eigenvalues();
+  const double scale = mu.cwiseAbs().maxCoeff() + std::numeric_limits<double>::min();
+  s.min_stiffness = mu.minCoeff();
+  for (Eigen::Index i = 0; i < mu.size(); ++i) {
+    if (mu(i) >= -tol * scale) continue;
+    Eigen::VectorXd v = es.eigenvectors().col(i);
+    v /= v.lpNorm<Eigen::Infinity>();
+    for (Eigen::Index k = 0; k < v.size(); ++k)
+      if (std::abs(v(k)) > 1e-2) {
+        if (v(k) < 0) v = -v;
+        break;
+      }
+    s.unstable_directions.push_back(v);
+  }
+  const double csq = t.C.squaredNorm();
+  const bool conservative = csq <= 1e-24 * t.K.norm() * t.M.norm() &&
+                            (t.K - t.K.transpose()).norm() <= 1e-10 * (t.K.norm() + 1e-300);
+  if (conservative) {
+    s.stable = s.unstable_directions.empty();
+    return s;
+  }
+  // Damping or gyroscopic terms: judge by the eigenvalues of the first-order form.
+  const auto n = t.K.rows();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(t.M);
+  A.topRightCorner(n, n).setIdentity();
+  A.bottomLeftCorner(n, n) = -lu.solve(t.K);
+  A.bottomRightCorner(n, n) = -lu.solve(t.C);
+  Eigen::EigenSolver<Eigen::MatrixXd> ev(A, false);
+  if (ev.info() != Eigen::Success) return s;
+  const double lscale = 1.0 + ev.eigenvalues().cwiseAbs().maxCoeff();
+  s.stable = ev.eigenvalues().real().maxCoeff() <= tol * 1e2 * lscale;
+  return s;
+}
+
+Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+                   const Newton& nw, const EquilibriumOptions& opt, StabilityCheck& sc) {
+  Equilibrium e;
+  e.q = nw.q;
+  e.iterations = nw.iterations;
+  evaluate_tangent(model, ws, p, speed, e.q, true, e.tangent);
+  e.residual = e.tangent.F.lpNorm<Eigen::Infinity>();
+  sc = check_stability(e.tangent, opt.stability_tolerance);
+  e.min_stiffness = sc.min_stiffness;
+  e.stable = sc.stable;
+  e.status = sc.stable ? Status::ok : Status::unstable;
+  return e;
+}
+
+}  // namespace
+
+void EquilibriumOptions::validate() const {
+  if (max_iterations < 1) throw std::invalid_argument("max_iterations must be at least 1");
+  if (!(step_tolerance > 0.0) || !(max_step > 0.0) || !(stability_tolerance >= 0.0))
+    throw std::invalid_argument("equilibrium tolerances must be positive");
+  for (double s : branch_steps)
+    if (!(s > 0.0)) throw std::invalid_argument("branch steps must be positive");
+}
+
+Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p,
+                              double speed, const Eigen::VectorXd& guess,
+                              const EquilibriumOptions& opt, const Eigen::MatrixXd* stiffness) {
+  const Newton first = newton(model, ws, p, speed, guess, opt, stiffness);
+  StabilityCheck sc;
+  Equilibrium best;
+  best.q = guess;
+  Eigen::VectorXd base = guess;
+  std::vector<Eigen::VectorXd> directions;
+  if (first.converged) {
+    best = finish(model, ws, p, speed, first, opt, sc);
+    if (best.stable) return best;
+    base = best.q;
+    directions = sc.unstable_directions;
+  } else {
+    Tangent t;
+    evaluate_tangent(model, ws, p, speed, guess, true, t);
+    if (t.K.allFinite() && t.M.allFinite())
+      directions = check_stability(t, opt.stability_tolerance).unstable_directions;
+  }
+  for (const Eigen::VectorXd& dir : directions)
+    for (double step : opt.branch_steps)
+      for (double sign : {1.0, -1.0}) {
+        const Newton nw = newton(model, ws, p, speed, base + sign * step * dir, opt);
+        if (!nw.converged) continue;
+        if (first.converged && (nw.q - base).lpNorm<Eigen::Infinity>() <= 1e-8) continue;
+        StabilityCheck sc2;
+        Equilibrium e = finish(model, ws, p, speed, nw, opt, sc2);
+        if (e.stable) {
+          e.switched_branch = true;
+          e.iterations += first.iterations;
+          return e;
+        }
+      }
+  if (!first.converged) {
+    best.status = Status::no_equilibrium;
+    best.iterations = first.iterations;
+  }
+  return best;
+}
+
+std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
+                                            std::span<const double> p,
+                                            std::span<const double> speeds,
+                                            const EquilibriumOptions& opt) {
+  std::vector<Equilibrium> path;
+  path.reserve(speeds.size());
+  Eigen::VectorXd start(static_cast<Eigen::Index>(model.coordinates()));
+  model.plugin().initial_coordinates(p, std::span<double>(start.data(), start.size()));
+  for (std::size_t i = 0; i < speeds.size(); ++i) {
+    Eigen::VectorXd guess = start;
+    const Equilibrium* prev = i >= 1 && path[i - 1].status == Status::ok ? &path[i - 1] : nullptr;
+    if (prev) guess = prev->q;
+    // Secant predictor, but not across a branch switch.
+    if (prev && i >= 2 && path[i - 2].status == Status::ok && !prev->switched_branch) {
+      const double h0 = speeds[i - 1] - speeds[i - 2];
+      if (h0 != 0.0) guess += (prev->q - path[i - 2].q) * ((speeds[i] - speeds[i - 1]) / h0);
+    }
+    Equilibrium e =
+        solve_equilibrium(model, ws, p, speeds[i], guess, opt, prev ? &prev->tangent.K : nullptr);
+    if (e.status != Status::ok && prev && guess != prev->q) {
+      Equilibrium again = solve_equilibrium(model, ws, p, speeds[i], prev->q, opt);
+      if (again.status == Status::ok || e.status == Status::no_equilibrium) e = std::move(again);
+    }
+    path.push_back(std::move(e));
+  }
+  return path;
+}
+
+double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> p,
+                           double lo, double hi, const Eigen::VectorXd& guess, double tolerance) {
+  // Along the branch that continues from `guess` without switching: Newton only.
+  EquilibriumOptions opt;
+  auto stiffness = [&](double speed, Eigen::VectorXd& q) {
+    const Newton nw = newton(model, ws, p, speed, q, opt);
+    if (!nw.converged) return std::numeric_limits<double>::quiet_NaN();
+    q = nw.q;
+    Tangent t;
+    evaluate_tangent(model, ws, p, speed, q, true, t);
+    return check_stability(t, opt.stability_tolerance).min_stiffness;
+  };
+  Eigen::VectorXd qlo = guess, qhi = guess;
+  const double flo = stiffness(lo, qlo);
+  const double fhi = stiffness(hi, qhi);
+  if (!(flo * fhi < 0.0)) return -1.0;
+  const double sign_lo = flo > 0 ? 1.0 : -1.0;
+  while (hi - lo > tolerance * (1.0 + hi)) {
+    const double mid = 0.5 * (lo + hi);
+    Eigen::VectorXd qm = qlo;
+    const double fm = stiffness(mid, qm);
+    if (std::isnan(fm)) return -1.0;
+    if (fm * sign_lo > 0) {
+      lo = mid;
+      qlo = qm;
+    } else {
+      hi = mid;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace spinvar

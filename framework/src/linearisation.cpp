@@ -1,0 +1,32 @@
+#include "spinvar/linearisation.hpp"
+
+namespace spinvar {
+
+Linearisation linearise(const Equilibrium& eq) {
+  Linearisation lin;
+  if (eq.status == Status::no_equilibrium) {
+    lin.status = Status::no_equilibrium;
+    return lin;
+  }
+  const Tangent& t = eq.tangent;
+  lin.M = t.M;
+  lin.C = t.C;
+  lin.K = t.K;
+  if (!lin.M.allFinite() || !lin.C.allFinite() || !lin.K.allFinite()) {
+    lin.status = Status::failed;
+    return lin;
+  }
+  const double kn = lin.K.norm(), mn = lin.M.norm();
+  lin.damped = lin.C.squaredNorm() > 1e-24 * kn * mn;
+  lin.symmetric = (lin.K - lin.K.transpose()).norm() <= 1e-10 * (kn + 1e-300) &&
+                  (lin.M - lin.M.transpose()).norm() <= 1e-12 * (mn + 1e-300);
+  if (!lin.damped) lin.C.setZero();
+  if (lin.symmetric) {
+    lin.K = 0.5 * (lin.K + lin.K.transpose()).eval();
+    lin.M = 0.5 * (lin.M + lin.M.transpose()).eval();
+  }
+  lin.status = eq.status;
+  return lin;
+}
+
+}  // namespace spinvar

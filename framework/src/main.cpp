@@ -1,0 +1,289 @@
+// The spinvar command: plugins, describe, modal, run.
+#include <boost/json.hpp>
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "spinvar/errors.hpp"
+#include "spinvar/linearisation.hpp"
+#include "spinvar/modal.hpp"
+#include "spinvar/plugin.hpp"
+#include "spinvar/report.hpp"
+#include "spinvar/sensitivity.hpp"
+#include "spinvar/study.hpp"
+#include "spinvar/sweep.hpp"
+
+namespace po = boost::program_options;
+namespace json = boost::json;
+using namespace spinvar;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: spinvar <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  plugins                 list the model plugins on the plugin path\n"
+    "  describe PLUGIN         parameters, units and design variables of a plugin\n"
+    "  modal PLUGIN --speed W  equilibrium, eigenvalues, frequencies and sensitivities\n"
+    "  run STUDY.json          run a study: CSV, JSON and PNG plots in --out\n"
+    "\n"
+    "'spinvar <command> --help' describes a command. Plugins are searched in\n"
+    "$SPINVAR_PLUGIN_PATH (':'-separated), then in the plugins/ folder beside this program.\n";
+
+struct Usage : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+po::variables_map parse(const std::vector<std::string>& args, const po::options_description& opts,
+                        const po::positional_options_description& pos) {
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(args).options(opts).positional(pos).run(), vm);
+    if (vm.count("help")) return vm;
+    po::notify(vm);
+  } catch (const po::error& e) {
+    throw Usage(e.what());
+  }
+  return vm;
+}
+
+json::value number(double x) { return std::isfinite(x) ? json::value(x) : json::value(nullptr); }
+
+std::shared_ptr<const ModelPlugin> load_plugin(const PluginRegistry& reg, const std::string& name) {
+  return reg.load(name);
+}
+
+int cmd_plugins(const std::vector<std::string>& args) {
+  po::options_description opts("spinvar plugins: list the model plugins on the plugin path");
+  opts.add_options()("help,h", "show this help");
+  const auto vm = parse(args, opts, {});
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  const PluginRegistry reg;
+  const auto entries = reg.list();
+  if (entries.empty()) std::cout << "no plugins found (searched the plugin path)\n";
+  for (const auto& e : entries) {
+    const auto p = reg.load_file(e.file);
+    std::cout << std::left << std::setw(20) << e.name << p->description() << "\n"
+              << std::setw(20) << "" << e.file.string() << "\n";
+  }
+  return 0;
+}
+
+int cmd_describe(const std::vector<std::string>& args) {
+  po::options_description opts("spinvar describe PLUGIN: parameters, units, design variables");
+  opts.add_options()("help,h", "show this help")(
+      "plugin", po::value<std::string>()->required(), "plugin name");
+  po::positional_options_description pos;
+  pos.add("plugin", 1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  const PluginRegistry reg;
+  const Model model(load_plugin(reg, vm["plugin"].as<std::string>()));
+  std::cout << model.name() << ": " << model.plugin().description() << "\n\n";
+  std::cout << std::left << std::setw(16) << "parameter" << std::setw(10) << "unit"
+            << std::setw(12) << "nominal" << std::setw(24) << "range" << std::setw(8) << "design"
+            << "description\n";
+  for (const Parameter& p : model.parameters().all()) {
+    std::ostringstream range;
+    range << "[" << p.lower << ", " << p.upper << "]";
+    std::cout << std::setw(16) << p.name << std::setw(10) << p.unit << std::setw(12) << p.nominal
+              << std::setw(24) << range.str() << std::setw(8) << (p.design ? "yes" : "no")
+              << p.description << "\n";
+  }
+  std::cout << "\ncoordinates:";
+  for (const auto& c : model.topology().coordinate_names) std::cout << " " << c;
+  std::cout << "\noutputs:";
+  for (const auto& c : model.output_names()) std::cout << " " << c;
+  std::cout << "\nclosed-form reference: " << (model.plugin().has_reference() ? "yes" : "no")
+            << "\n";
+  return 0;
+}
+
+int cmd_modal(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "spinvar modal PLUGIN --speed W [--model FILE] [--set NAME=VALUE]... [--json]\n"
+      "The stable equilibrium at W (followed from rest), its eigenvalues, frequencies, damping\n"
+      "ratios and the frequency sensitivities to every design variable");
+  opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
+                                                 "plugin name")(
+      "speed", po::value<double>()->required(), "driving speed, rad/s")(
+      "model", po::value<std::string>(), "model file (parameter values)")(
+      "set", po::value<std::vector<std::string>>()->composing(), "override a parameter NAME=VALUE")(
+      "json", "print JSON instead of text");
+  po::positional_options_description pos;
+  pos.add("plugin", 1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  const PluginRegistry reg;
+  const std::string plugin = vm["plugin"].as<std::string>();
+  const Model model(load_plugin(reg, plugin));
+  const double speed = vm["speed"].as<double>();
+  if (!std::isfinite(speed) || speed < 0)
+    throw InputError("", "--speed", "expected a finite non-negative speed, got " +
+                                        std::to_string(speed));
+  std::vector<double> p = model.parameters().nominal();
+  if (vm.count("model")) p = load_model_file(vm["model"].as<std::string>(), plugin, model.parameters());
+  if (vm.count("set"))
+    for (const std::string& kv : vm["set"].as<std::vector<std::string>>()) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0)
+        throw InputError("", "--set", "expected NAME=VALUE, got '" + kv + "'");
+      double value = 0;
+      std::size_t used = 0;
+      try {
+        value = std::stod(kv.substr(eq + 1), &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != kv.size() - eq - 1)
+        throw InputError("", "--set " + kv.substr(0, eq),
+                         "expected a number, got '" + kv.substr(eq + 1) + "'");
+      set_parameter(p, model.parameters(), kv.substr(0, eq), value, "", "--set");
+    }
+
+  // Follow the branch from rest in steps of at most 0.05 rad/s, so that the result is the
+  // stable branch a spinning-up machine reaches.
+  const int steps = std::max(2, static_cast<int>(std::ceil(speed / 0.05)) + 1);
+  std::vector<double> speeds(static_cast<std::size_t>(steps));
+  for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
+  Workspace ws;
+  const Equilibrium eq = follow_equilibrium(model, ws, p, speeds).back();
+  const Linearisation lin = linearise(eq);
+  const ModalResult modal = modal_analysis(lin);
+  const std::vector<std::size_t> vars = model.parameters().design_variables();
+  const Sensitivity sens = sensitivities(model, ws, p, speed, eq, lin, modal, vars);
+  std::vector<double> out(model.output_names().size());
+  if (eq.status != Status::no_equilibrium)
+    model.plugin().outputs(p, std::span<const double>(eq.q.data(), eq.q.size()), out);
+
+  if (vm.count("json")) {
+    json::object o;
+    o["speed"] = speed;
+    o["status"] = std::string(to_string(eq.status));
+    json::object e;
+    for (std::size_t i = 0; i < out.size(); ++i)
+      e[model.output_names()[i]] = eq.status == Status::no_equilibrium ? json::value(nullptr) : number(out[i]);
+    o["equilibrium"] = e;
+    json::array ms;
+    for (std::size_t j = 0; j < modal.modes.size(); ++j) {
+      const Mode& m = modal.modes[j];
+      json::object mo;
+      mo["status"] = std::string(to_string(m.status));
+      mo["eigenvalue"] = json::array{number(m.eigenvalue.real()), number(m.eigenvalue.imag())};
+      if (m.status == Status::overdamped)
+        mo["eigenvalues"] = json::array{number(m.eigenvalue.real()), number(m.partner.real())};
+      const bool oscillates = m.status == Status::ok || m.status == Status::near_bifurcation;
+      mo["frequency"] = oscillates ? number(m.frequency) : json::value(nullptr);
+      mo["natural_frequency"] = number(m.natural_frequency);
+      mo["damping_ratio"] = number(m.damping_ratio);
+      json::object s;
+      for (std::size_t k = 0; k < vars.size(); ++k)
+        s[model.parameters()[vars[k]].name] =
+            oscillates && sens.dfrequency.rows() > static_cast<Eigen::Index>(j)
+                ? number(sens.dfrequency(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)))
+                : json::value(nullptr);
+      mo["sensitivity"] = s;
+      ms.push_back(mo);
+    }
+    o["modes"] = ms;
+    std::cout << json::serialize(o) << "\n";
+  } else {
+    std::cout << std::setprecision(10) << model.name() << " at " << speed << " rad/s: "
+              << to_string(eq.status) << (eq.switched_branch ? " (after a branch switch)" : "")
+              << "\nequilibrium:";
+    for (std::size_t i = 0; i < out.size(); ++i)
+      std::cout << " " << model.output_names()[i] << " = " << out[i];
+    std::cout << "\n";
+    for (std::size_t j = 0; j < modal.modes.size(); ++j) {
+      const Mode& m = modal.modes[j];
+      std::cout << "mode " << j + 1 << " [" << to_string(m.status) << "]: lambda = "
+                << m.eigenvalue.real() << (m.eigenvalue.imag() < 0 ? " - " : " + ")
+                << std::abs(m.eigenvalue.imag()) << "i, frequency " << m.frequency
+                << " rad/s, damping ratio " << m.damping_ratio << "\n  d frequency / d:";
+      for (std::size_t k = 0; k < vars.size(); ++k)
+        std::cout << " " << model.parameters()[vars[k]].name << " = "
+                  << sens.dfrequency(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k));
+      std::cout << "\n";
+    }
+  }
+  return eq.status == Status::no_equilibrium ? 3 : 0;
+}
+
+int cmd_run(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "spinvar run STUDY.json [--out DIR] [--threads N]: run a study (schema in studies/README.md)");
+  opts.add_options()("help,h", "show this help")("study", po::value<std::string>()->required(),
+                                                 "study file")(
+      "out", po::value<std::string>()->default_value("out"), "output folder")(
+      "threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")(
+      "no-plots", "skip the PNG plots")("quiet,q", "no progress lines on stderr");
+  po::positional_options_description pos;
+  pos.add("study", 1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  const int threads = vm["threads"].as<int>();
+  if (threads < 0) throw InputError("", "--threads", "expected a non-negative integer");
+  const PluginRegistry reg;
+  std::shared_ptr<const Model> model;
+  const ParametersOf parameters_of = [&](const std::string& name) {
+    model = std::make_shared<const Model>(load_plugin(reg, name));
+    return model->parameters();
+  };
+  const Study study = load_study(vm["study"].as<std::string>(), parameters_of);
+  RunOptions ro;
+  ro.threads = threads;
+  if (!vm.count("quiet")) ro.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
+  const StudyResult result = run_study(*model, study, ro);
+  ReportOptions rep;
+  rep.plots = !vm.count("no-plots");
+  const auto files = write_report(result, vm["out"].as<std::string>(), rep);
+  print_summary(result, std::cout);
+  std::cout << "\nwrote:";
+  for (const auto& f : files) std::cout << " " << f.string();
+  std::cout << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::cout << kUsage;
+    return args.empty() ? 2 : 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  try {
+    if (cmd == "plugins") return cmd_plugins(args);
+    if (cmd == "describe") return cmd_describe(args);
+    if (cmd == "modal") return cmd_modal(args);
+    if (cmd == "run") return cmd_run(args);
+    std::cerr << "spinvar: unknown command '" << cmd << "'\n\n" << kUsage;
+    return 2;
+  } catch (const Usage& e) {
+    std::cerr << "spinvar " << cmd << ": " << e.what() << " (see 'spinvar " << cmd << " --help')\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "spinvar: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "spinvar: error: " << e.what() << "\n";
+    return 1;
+  }
+}

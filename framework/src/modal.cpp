@@ -1,0 +1,153 @@
+#include "spinvar/modal.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace spinvar {
+namespace {
+
+using cd = std::complex<double>;
+
+// Right and left null vectors of P(lambda) from its smallest singular triple.
+void null_vectors(const Linearisation& lin, cd lambda, Mode& m) {
+  const Eigen::MatrixXcd P = (lambda * lambda) * lin.M.cast<cd>() + lambda * lin.C.cast<cd>() +
+                             lin.K.cast<cd>();
+  Eigen::JacobiSVD<Eigen::MatrixXcd> svd(P, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const auto last = P.cols() - 1;
+  m.right = svd.matrixV().col(last);
+  m.left = svd.matrixU().col(last).conjugate();
+}
+
+void fill(const Linearisation& lin, Mode& m) {
+  const cd l = m.eigenvalue;
+  m.natural_frequency = std::abs(l);
+  m.frequency = l.imag();
+  // + 0.0 turns -0 into 0 for undamped modes.
+  m.damping_ratio = m.natural_frequency > 0 ? -l.real() / m.natural_frequency + 0.0 : 0.0;
+  const cd d = m.left.transpose() * ((2.0 * l) * lin.M.cast<cd>() + lin.C.cast<cd>()) * m.right;
+  m.condition = std::abs(d) > 0 ? m.left.norm() * m.right.norm() / std::abs(d)
+                                : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+double mac(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
+  const double na = a.squaredNorm(), nb = b.squaredNorm();
+  if (na == 0 || nb == 0) return 0.0;
+  return std::norm(a.dot(b)) / (na * nb);
+}
+
+ModalResult modal_analysis(const Linearisation& lin) {
+  ModalResult r;
+  if (lin.status == Status::no_equilibrium || lin.status == Status::failed) {
+    r.status = lin.status;
+    return r;
+  }
+  const auto n = lin.K.rows();
+  if (!lin.damped && lin.symmetric) {
+    r.symmetric_path = true;
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(lin.K, lin.M);
+    if (es.info() != Eigen::Success) {
+      r.status = Status::failed;
+      return r;
+    }
+    const double scale = es.eigenvalues().cwiseAbs().maxCoeff() + 1e-300;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double mu = es.eigenvalues()(i);
+      Mode m;
+      m.right = es.eigenvectors().col(i).cast<cd>();  // M-normalised
+      m.left = m.right;
+      if (mu > 0) {
+        m.eigenvalue = cd(0.0, std::sqrt(mu));
+      } else {
+        m.eigenvalue = cd(std::sqrt(-mu), 0.0);
+        m.status = Status::unstable;
+      }
+      if (std::abs(mu) <= 1e-12 * scale) m.status = Status::near_bifurcation;
+      m.partner = std::conj(m.eigenvalue);
+      if (m.status == Status::unstable) m.partner = -m.eigenvalue;
+      fill(lin, m);
+      r.modes.push_back(std::move(m));
+    }
+    return r;
+  }
+
+  // General C: the first-order form x' = A x with x = (q, qd).
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(lin.M);
+  A.topRightCorner(n, n).setIdentity();
+  A.bottomLeftCorner(n, n) = -lu.solve(lin.K);
+  A.bottomRightCorner(n, n) = -lu.solve(lin.C);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+  if (es.info() != Eigen::Success) {
+    r.status = Status::failed;
+    return r;
+  }
+  const Eigen::VectorXcd ev = es.eigenvalues();
+  const double scale = ev.cwiseAbs().maxCoeff() + 1e-300;
+  std::vector<cd> complex_roots, real_roots;
+  for (Eigen::Index i = 0; i < ev.size(); ++i) {
+    if (std::abs(ev(i).imag()) > 1e-12 * scale) {
+      if (ev(i).imag() > 0) complex_roots.push_back(ev(i));
+    } else {
+      real_roots.emplace_back(ev(i).real(), 0.0);
+    }
+  }
+  for (cd l : complex_roots) {
+    Mode m;
+    m.eigenvalue = l;
+    m.partner = std::conj(l);
+    if (l.real() > 1e-12 * scale) m.status = Status::unstable;
+    null_vectors(lin, l, m);
+    fill(lin, m);
+    r.modes.push_back(std::move(m));
+  }
+  // Real roots pair up as overdamped modes, slow root first (nearest zero).
+  std::sort(real_roots.begin(), real_roots.end(),
+            [](cd a, cd b) { return a.real() > b.real(); });
+  for (std::size_t i = 0; i < real_roots.size(); i += 2) {
+    Mode m;
+    m.eigenvalue = real_roots[i];
+    m.partner = i + 1 < real_roots.size() ? real_roots[i + 1] : real_roots[i];
+    m.status = m.eigenvalue.real() > 1e-12 * scale ? Status::unstable : Status::overdamped;
+    null_vectors(lin, m.eigenvalue, m);
+    fill(lin, m);
+    m.frequency = 0.0;
+    // The undamped natural frequency of an overdamped pair is sqrt(l1 l2).
+    m.natural_frequency = std::sqrt(std::abs(m.eigenvalue.real() * m.partner.real()));
+    m.damping_ratio = m.natural_frequency > 0
+                          ? -(m.eigenvalue.real() + m.partner.real()) / (2 * m.natural_frequency)
+                          : 0.0;
+    r.modes.push_back(std::move(m));
+  }
+  std::sort(r.modes.begin(), r.modes.end(), [](const Mode& a, const Mode& b) {
+    return a.natural_frequency < b.natural_frequency;
+  });
+  return r;
+}
+
+void track_modes(const ModalResult& previous, ModalResult& current) {
+  const std::size_t n = std::min(previous.modes.size(), current.modes.size());
+  if (n < 2 || previous.modes.size() != current.modes.size()) return;
+  Eigen::MatrixXd m(n, n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j)
+      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+          mac(previous.modes[i].right, current.modes[j].right);
+  std::vector<int> assign(n, -1);
+  for (std::size_t k = 0; k < n; ++k) {
+    Eigen::Index i = 0, j = 0;
+    m.maxCoeff(&i, &j);
+    assign[static_cast<std::size_t>(i)] = static_cast<int>(j);
+    m.row(i).setConstant(-1.0);
+    m.col(j).setConstant(-1.0);
+  }
+  std::vector<Mode> ordered;
+  ordered.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    ordered.push_back(std::move(current.modes[static_cast<std::size_t>(assign[i])]));
+  current.modes = std::move(ordered);
+}
+
+}  // namespace spinvar

@@ -1,0 +1,173 @@
+#include "spinvar/monte_carlo.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <numbers>
+#include <stdexcept>
+
+#include "spinvar/linearisation.hpp"
+#include "spinvar/modal.hpp"
+
+namespace spinvar {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// SplitMix64: tiny, portable, and good enough to seed one stream per sample.
+struct SplitMix {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() {  // in (0, 1)
+    return (static_cast<double>(next() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  }
+};
+
+}  // namespace
+
+void MonteCarloOptions::validate() const {
+  if (samples < 2) throw std::invalid_argument("Monte Carlo needs at least 2 samples");
+}
+
+void draw_sample(std::span<const double> nominal, const ToleranceCase& c,
+                 const Eigen::MatrixXd& L, std::uint64_t seed, std::uint64_t index,
+                 std::vector<double>& values) {
+  values.assign(nominal.begin(), nominal.end());
+  SplitMix mix{seed};
+  SplitMix rng{mix.next() ^ (index * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull)};
+  const auto k = static_cast<Eigen::Index>(c.tolerances.size());
+  Eigen::VectorXd xi(k);
+  for (Eigen::Index i = 0; i < k; i += 2) {
+    // Box-Muller: two independent normals per pair of uniforms.
+    const double r = std::sqrt(-2.0 * std::log(rng.uniform()));
+    const double a = 2.0 * std::numbers::pi * rng.uniform();
+    xi(i) = r * std::cos(a);
+    if (i + 1 < k) xi(i + 1) = r * std::sin(a);
+  }
+  const Eigen::VectorXd z = L * xi;
+  for (Eigen::Index i = 0; i < k; ++i) {
+    const Tolerance& t = c.tolerances[static_cast<std::size_t>(i)];
+    double delta;
+    if (t.distribution == Distribution::normal) {
+      delta = standard_deviation(t) * z(i);
+    } else {
+      const double u = 0.5 * std::erfc(-z(i) / std::numbers::sqrt2);
+      delta = t.half_width * (2.0 * u - 1.0);
+    }
+    values[t.parameter] += delta;
+  }
+}
+
+MonteCarloPoint summarise(std::span<const double> x, std::span<const double> zeta) {
+  MonteCarloPoint p;
+  double sum = 0.0, zsum = 0.0;
+  long n = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (std::isnan(x[i])) {
+      ++p.failures;
+      continue;
+    }
+    sum += x[i];
+    zsum += zeta[i];
+    ++n;
+  }
+  p.evaluations = n;
+  if (n < 2) {
+    p.status = Status::failed;
+    p.mean = p.std = p.mean_se = p.std_se = p.damping_ratio = kNaN;
+    return p;
+  }
+  const double mean = sum / static_cast<double>(n);
+  double m2 = 0.0, m4 = 0.0;
+  for (double v : x) {
+    if (std::isnan(v)) continue;
+    const double d = (v - mean) * (v - mean);
+    m2 += d;
+    m4 += d * d;
+  }
+  const double nd = static_cast<double>(n);
+  const double var = m2 / (nd - 1.0);
+  m4 /= nd;
+  p.mean = mean;
+  p.std = std::sqrt(var);
+  p.mean_se = std::sqrt(var / nd);
+  // Var(s^2) ~ (mu4 - sigma^4 (n-3)/(n-1)) / n, and se(s) = se(s^2) / (2 s).
+  const double var_s2 = std::max(0.0, (m4 - var * var * (nd - 3.0) / (nd - 1.0)) / nd);
+  p.std_se = p.std > 0 ? std::sqrt(var_s2) / (2.0 * p.std) : 0.0;
+  p.damping_ratio = zsum / nd;
+  p.status = p.failures > 0 ? Status::partial : Status::ok;
+  return p;
+}
+
+MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal,
+                             std::span<const double> speeds, std::span<const int> modes,
+                             const ToleranceCase& c, const MonteCarloOptions& opt,
+                             const EquilibriumOptions& eq) {
+  opt.validate();
+  const std::size_t ns = speeds.size(), nm = modes.size(), N = opt.samples;
+  const Eigen::MatrixXd L = correlation_factor(c);
+  // freq[(s * ns + i) * nm + m]: stored by index so that the reduction order is fixed.
+  std::vector<double> freq(N * ns * nm, kNaN), zeta(N * ns * nm, kNaN);
+  tbb::enumerable_thread_specific<Workspace> workspaces;
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, 4), [&](const auto& range) {
+    Workspace& ws = workspaces.local();
+    std::vector<double> p;
+    for (std::size_t s = range.begin(); s != range.end(); ++s) {
+      draw_sample(nominal, c, L, opt.seed, s, p);
+      bool valid = true;
+      try {
+        model.check_parameters(p);
+      } catch (const std::invalid_argument&) {
+        valid = false;  // a draw outside the parameter's range (say, a negative length)
+      }
+      if (valid) {
+        const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds, eq);
+        ModalResult previous;
+        for (std::size_t i = 0; i < ns; ++i) {
+          ModalResult mr = modal_analysis(linearise(path[i]));
+          if (path[i].status != Status::ok || mr.status != Status::ok) continue;
+          if (!previous.modes.empty()) track_modes(previous, mr);
+          for (std::size_t m = 0; m < nm; ++m) {
+            const auto mi = static_cast<std::size_t>(modes[m]);
+            if (mi >= mr.modes.size() || mr.modes[mi].status != Status::ok) continue;
+            freq[(s * ns + i) * nm + m] = mr.modes[mi].frequency;
+            zeta[(s * ns + i) * nm + m] = mr.modes[mi].damping_ratio;
+          }
+          previous = std::move(mr);
+        }
+      }
+      const std::size_t k = ++done;
+      if (opt.progress && (k % 100 == 0 || k == N)) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        opt.progress(k, N);
+      }
+    }
+  });
+  MonteCarloResult r;
+  r.samples = N;
+  r.points.assign(ns, std::vector<MonteCarloPoint>(nm));
+  std::vector<double> x(N), z(N);
+  for (std::size_t i = 0; i < ns; ++i)
+    for (std::size_t m = 0; m < nm; ++m) {
+      for (std::size_t s = 0; s < N; ++s) {
+        x[s] = freq[(s * ns + i) * nm + m];
+        z[s] = zeta[(s * ns + i) * nm + m];
+      }
+      r.points[i][m] = summarise(x, z);
+    }
+  return r;
+}
+
+}  // namespace spinvar

@@ -1,0 +1,818 @@
+#include "spinvar/study.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <boost/json/basic_parser_impl.hpp>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <system_error>
+#include <utility>
+
+#include "spinvar/errors.hpp"
+
+namespace spinvar {
+
+std::string_view method_name(MethodKind k) {
+  switch (k) {
+    case MethodKind::first_order:
+      return "first_order";
+    case MethodKind::analytic:
+      return "analytic";
+    case MethodKind::monte_carlo:
+      return "monte_carlo";
+  }
+  return "unknown";
+}
+
+namespace {
+
+namespace json = boost::json;
+namespace fs = std::filesystem;
+
+// Largest count of a speed range: guards against a typo allocating gigabytes.
+constexpr std::int64_t max_speed_count = 1'000'000;
+// Doubles are exact integers up to here, so an integral double above it is not trusted.
+constexpr double max_exact_integer = 9007199254740992.0;  // 2^53
+
+// ---------------------------------------------------------------------------------------------
+// Text helpers for messages
+
+std::string format_number(double d) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, d);  // shortest round trip: -0.03, not -3E-2
+  return std::string(buf, r.ptr);
+}
+
+// Long user values are cut so that a message stays one readable line; paths are not.
+std::string in_quotes(std::string_view s, std::size_t limit = 60) {
+  std::string out = "'";
+  out.append(s.substr(0, limit));
+  if (s.size() > limit) out += "...";
+  return out + "'";
+}
+
+std::string value_text(const json::value& v) {
+  switch (v.kind()) {
+    case json::kind::int64:
+      return std::to_string(v.get_int64());
+    case json::kind::uint64:
+      return std::to_string(v.get_uint64());
+    case json::kind::double_:
+      return format_number(v.get_double());
+    case json::kind::string:
+      return in_quotes(v.get_string());
+    case json::kind::bool_:
+      return v.get_bool() ? "true" : "false";
+    case json::kind::null:
+      return "null";
+    case json::kind::array:
+      return "an array";
+    case json::kind::object:
+      return "an object";
+  }
+  return "?";
+}
+
+// "number -3", "string 'abc'", "object": the type first, since a type error is the point.
+std::string typed_text(const json::value& v) {
+  switch (v.kind()) {
+    case json::kind::int64:
+    case json::kind::uint64:
+    case json::kind::double_:
+      return "number " + value_text(v);
+    case json::kind::string:
+      return "string " + value_text(v);
+    case json::kind::bool_:
+      return "boolean " + value_text(v);
+    case json::kind::null:
+      return "null";
+    case json::kind::array:
+      return "array";
+    case json::kind::object:
+      return "object";
+  }
+  return "?";
+}
+
+std::string join_list(const std::vector<std::string>& items) {
+  std::string s;
+  for (const auto& i : items) s += (s.empty() ? "" : ", ") + i;
+  return s;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
+                        std::tolower(static_cast<unsigned char>(b[j - 1]));
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (same ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// " (did you mean 'x'?)" when candidates are close, so typos are quick to fix.
+std::string suggestion(std::string_view got, const std::vector<std::string>& candidates) {
+  std::vector<std::string> best;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const auto& c : candidates) {
+    const std::size_t d = edit_distance(got, c);
+    const std::size_t allowed = std::max<std::size_t>(1, std::min(got.size(), c.size()) / 3);
+    if (d > allowed || d > best_d) continue;
+    if (d < best_d) best.clear(), best_d = d;
+    best.push_back("'" + c + "'");
+  }
+  if (best.empty()) return "";
+  std::string s = " (did you mean " + best[0];
+  for (std::size_t i = 1; i < best.size(); ++i)
+    s += (i + 1 == best.size() ? " or " : ", ") + best[i];
+  return s + "?)";
+}
+
+std::string join_path(const std::string& path, std::string_view key) {
+  return path.empty() ? std::string(key) : path + "." + std::string(key);
+}
+
+std::string index_path(const std::string& path, std::size_t i) {
+  return path + "[" + std::to_string(i) + "]";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parsing
+
+// A first pass with Boost.JSON's event parser, because the DOM parser keeps only the last of
+// duplicate keys (a silent override), turns 1e400 into infinity, and reports no error position.
+class ScanHandler {
+ public:
+  static constexpr std::size_t max_array_size = std::size_t(-1);
+  static constexpr std::size_t max_object_size = std::size_t(-1);
+  static constexpr std::size_t max_string_size = std::size_t(-1);
+  static constexpr std::size_t max_key_size = std::size_t(-1);
+
+  // Set when the handler stopped the parse; the parser's error code is then meaningless.
+  std::string problem_path, problem;
+
+  bool on_document_begin(json::error_code&) { return true; }
+  bool on_document_end(json::error_code&) { return true; }
+  bool on_array_begin(json::error_code&) {
+    frames_.push_back({false, {}, {}, 0});
+    return true;
+  }
+  bool on_array_end(std::size_t, json::error_code&) {
+    frames_.pop_back();
+    return value_done();
+  }
+  bool on_object_begin(json::error_code&) {
+    frames_.push_back({true, {}, {}, 0});
+    return true;
+  }
+  bool on_object_end(std::size_t, json::error_code&) {
+    frames_.pop_back();
+    return value_done();
+  }
+  bool on_string_part(json::string_view, std::size_t, json::error_code&) { return true; }
+  bool on_string(json::string_view, std::size_t, json::error_code&) { return value_done(); }
+  bool on_key_part(json::string_view s, std::size_t, json::error_code&) {
+    key_.append(s.data(), s.size());
+    return true;
+  }
+  bool on_key(json::string_view s, std::size_t, json::error_code& ec) {
+    key_.append(s.data(), s.size());
+    Frame& f = frames_.back();
+    if (!f.keys.insert(key_).second) {
+      problem_path = join_path(path(frames_.size() - 1), key_);
+      problem = "duplicate key " + in_quotes(key_) + " (each key may appear once)";
+      ec = json::error::exception;
+      return false;
+    }
+    f.key = std::move(key_);
+    key_.clear();
+    return true;
+  }
+  bool on_number_part(json::string_view s, json::error_code&) {
+    number_.append(s.data(), s.size());
+    return true;
+  }
+  bool on_int64(std::int64_t, json::string_view, json::error_code&) { return number_done(); }
+  bool on_uint64(std::uint64_t, json::string_view, json::error_code&) { return number_done(); }
+  bool on_double(double d, json::string_view s, json::error_code& ec) {
+    if (!std::isfinite(d)) {
+      number_.append(s.data(), s.size());
+      problem_path = path(frames_.size());
+      problem = "number " + number_ + " is out of range (expected a finite number)";
+      ec = json::error::exception;
+      return false;
+    }
+    return number_done();
+  }
+  bool on_bool(bool, json::error_code&) { return value_done(); }
+  bool on_null(json::error_code&) { return value_done(); }
+  bool on_comment_part(json::string_view, json::error_code&) { return true; }
+  bool on_comment(json::string_view, json::error_code&) { return true; }
+
+ private:
+  struct Frame {
+    bool object;
+    std::set<std::string> keys;
+    std::string key;    // current member of an object
+    std::size_t count;  // completed elements of an array
+  };
+
+  // Path of the value currently being parsed inside the first `depth` frames.
+  std::string path(std::size_t depth) const {
+    std::string p;
+    for (std::size_t i = 0; i < depth; ++i)
+      p = frames_[i].object ? join_path(p, frames_[i].key) : index_path(p, frames_[i].count);
+    return p;
+  }
+  bool value_done() {
+    if (!frames_.empty() && !frames_.back().object) ++frames_.back().count;
+    return true;
+  }
+  bool number_done() {
+    number_.clear();
+    return value_done();
+  }
+
+  std::vector<Frame> frames_;
+  std::string key_, number_;
+};
+
+std::string line_and_column(const std::string& text, std::size_t offset) {
+  offset = std::min(offset, text.size());
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < offset; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
+std::string read_text(const fs::path& file) {
+  const std::string name = file.string();
+  std::error_code ec;
+  const fs::file_status st = fs::status(file, ec);
+  if (!fs::exists(st)) throw InputError(name, "", "file not found");
+  if (fs::is_directory(st)) throw InputError(name, "", "is a directory, expected a JSON file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(name, "", std::string("cannot open file: ") + std::strerror(errno));
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  if (in.bad()) throw InputError(name, "", "cannot read file");
+  return buf.str();
+}
+
+json::object parse_object_file(const fs::path& file) {
+  const std::string name = file.string();
+  std::string text = read_text(file);
+  // Editors on Windows like to start UTF-8 files with a byte order mark; JSON forbids it.
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+    throw InputError(name, "", "not valid JSON: the file is empty");
+
+  json::basic_parser<ScanHandler> scan{json::parse_options{}};
+  json::error_code ec;
+  const std::size_t used = scan.write_some(false, text.data(), text.size(), ec);
+  if (!scan.handler().problem.empty())
+    throw InputError(name, scan.handler().problem_path,
+                     scan.handler().problem + " at " + line_and_column(text, used));
+  if (ec)
+    throw InputError(name, "",
+                     "not valid JSON: " + ec.message() + " at " + line_and_column(text, used));
+  if (used != text.size())
+    throw InputError(
+        name, "",
+        "not valid JSON: extra text after the document at " + line_and_column(text, used));
+
+  json::value doc = json::parse(text, ec);
+  if (ec) throw InputError(name, "", "not valid JSON: " + ec.message());
+  if (!doc.is_object())
+    throw InputError(name, "", "expected a JSON object at the top level, got " + typed_text(doc));
+  return std::move(doc.get_object());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Typed access to a JSON document, each failure naming file, path, expectation and value.
+
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  const std::string& file() const { return file_; }
+
+  [[noreturn]] void fail(const std::string& path, const std::string& message) const {
+    throw InputError(file_, path, message);
+  }
+  [[noreturn]] void expected(const std::string& path, std::string_view what, const json::value& got,
+                             bool show_type = false) const {
+    fail(path, "expected " + std::string(what) + ", got " +
+                   (show_type ? typed_text(got) : value_text(got)));
+  }
+
+  void check_keys(const json::object& o, const std::string& path,
+                  std::initializer_list<std::string_view> allowed) const {
+    for (const auto& kv : o) {
+      const std::string_view key(kv.key().data(), kv.key().size());
+      if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+      std::vector<std::string> names(allowed.begin(), allowed.end());
+      fail(join_path(path, key), "unknown key " + in_quotes(key) + " (expected one of: " +
+                                     join_list(names) + ")" + suggestion(key, names));
+    }
+  }
+
+  const json::value& required(const json::object& o, const std::string& path,
+                              std::string_view key) const {
+    const json::value* v = o.if_contains(key);
+    if (!v) fail(path, "missing field '" + std::string(key) + "'");
+    return *v;
+  }
+
+  const json::object& object(const json::value& v, const std::string& path) const {
+    if (!v.is_object()) expected(path, "an object", v, true);
+    return v.get_object();
+  }
+
+  const json::array& array(const json::value& v, const std::string& path) const {
+    if (!v.is_array()) expected(path, "an array", v, true);
+    return v.get_array();
+  }
+
+  const json::array& nonempty_array(const json::value& v, const std::string& path) const {
+    const json::array& a = array(v, path);
+    if (a.empty()) fail(path, "expected a non-empty array, got []");
+    return a;
+  }
+
+  std::string string(const json::value& v, const std::string& path) const {
+    if (!v.is_string()) expected(path, "a string", v, true);
+    return std::string(v.get_string());
+  }
+
+  std::string nonempty_string(const json::value& v, const std::string& path) const {
+    std::string s = string(v, path);
+    if (s.empty()) fail(path, "expected a non-empty string, got ''");
+    return s;
+  }
+
+  double number(const json::value& v, const std::string& path) const {
+    if (!v.is_number()) expected(path, "a number", v, true);
+    const double d = v.to_number<double>();
+    if (!std::isfinite(d)) expected(path, "a finite number", v);
+    return d;
+  }
+
+  double nonnegative(const json::value& v, const std::string& path) const {
+    const double d = number(v, path);
+    if (d < 0) expected(path, "a non-negative number", v);
+    return d;
+  }
+
+  // Integral doubles (2.0, 3e3) are accepted since JSON does not tell them apart from integers.
+  std::int64_t integer(const json::value& v, const std::string& path, std::int64_t lo,
+                       std::int64_t hi, std::string_view what) const {
+    if (!v.is_number()) expected(path, what, v, true);
+    std::int64_t i = 0;
+    if (v.is_int64()) {
+      i = v.get_int64();
+    } else if (v.is_uint64()) {
+      if (v.get_uint64() > static_cast<std::uint64_t>(hi)) expected(path, what, v);
+      i = static_cast<std::int64_t>(v.get_uint64());
+    } else {
+      const double d = v.get_double();
+      if (!std::isfinite(d) || std::floor(d) != d || std::fabs(d) > max_exact_integer)
+        expected(path, what, v);
+      i = static_cast<std::int64_t>(d);
+    }
+    if (i < lo || i > hi) expected(path, what, v);
+    return i;
+  }
+
+  std::uint64_t seed(const json::value& v, const std::string& path) const {
+    constexpr std::string_view what = "a non-negative integer (64-bit)";
+    if (v.is_uint64()) return v.get_uint64();
+    if (v.is_int64() && v.get_int64() >= 0) return static_cast<std::uint64_t>(v.get_int64());
+    if (v.is_double()) {
+      const double d = v.get_double();
+      if (d >= 0 && std::floor(d) == d && d <= max_exact_integer)
+        return static_cast<std::uint64_t>(d);
+    }
+    expected(path, what, v, !v.is_number());
+  }
+
+ private:
+  std::string file_;
+};
+
+std::vector<std::string> names_of(const ParameterSet& params, bool design_only) {
+  std::vector<std::string> names;
+  for (const auto& p : params.all())
+    if (!design_only || p.design) names.push_back(p.name);
+  return names;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Study sections
+
+std::vector<double> read_speeds(const Reader& r, const json::value& v) {
+  const std::string path = "speeds";
+  const json::object& o = r.object(v, path);
+  r.check_keys(o, path, {"from", "to", "count", "values"});
+  const bool has_values = o.contains("values");
+  const bool has_range = o.contains("from") || o.contains("to") || o.contains("count");
+  if (has_values && has_range)
+    r.fail(path, "give either 'values' or 'from', 'to' and 'count', not both");
+  if (!has_values && !has_range)
+    r.fail(path, "missing field 'values' (or 'from', 'to' and 'count')");
+
+  std::vector<double> speeds;
+  if (has_values) {
+    const json::array& a = r.nonempty_array(o.at("values"), path + ".values");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string p = index_path(path + ".values", i);
+      const double w = r.nonnegative(a[i], p);
+      if (!speeds.empty() && w <= speeds.back())
+        r.fail(p, "expected a speed greater than the previous one (" +
+                      format_number(speeds.back()) + "), got " + value_text(a[i]) +
+                      "; values must be strictly increasing");
+      speeds.push_back(w);
+    }
+    return speeds;
+  }
+
+  const double from = r.nonnegative(r.required(o, path, "from"), path + ".from");
+  const json::value& to_v = r.required(o, path, "to");
+  const double to = r.number(to_v, path + ".to");
+  if (!(to > from))
+    r.fail(path + ".to", "expected a speed greater than 'from' (" + format_number(from) +
+                             "), got " + value_text(to_v) +
+                             "; for a single speed use {\"values\": [w]}");
+  const auto count = r.integer(r.required(o, path, "count"), path + ".count", 2, max_speed_count,
+                               "an integer from 2 to " + std::to_string(max_speed_count));
+  speeds.reserve(static_cast<std::size_t>(count));
+  for (std::int64_t i = 0; i < count; ++i)
+    speeds.push_back(from + (to - from) * static_cast<double>(i) / static_cast<double>(count - 1));
+  speeds.back() = to;  // exactly the end point, whatever the rounding
+  for (std::size_t i = 1; i < speeds.size(); ++i)
+    if (!(speeds[i] > speeds[i - 1]))
+      r.fail(path + ".count", "too many speeds for the range: neighbours round to the same value");
+  return speeds;
+}
+
+std::vector<int> read_modes(const Reader& r, const json::value& v) {
+  const std::string path = "modes";
+  const json::array& a = r.nonempty_array(v, path);
+  std::vector<int> modes;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string p = index_path(path, i);
+    const int m = static_cast<int>(
+        r.integer(a[i], p, 1, std::numeric_limits<int>::max(), "a positive integer (1-based)"));
+    const auto it = std::find(modes.begin(), modes.end(), m);
+    if (it != modes.end())
+      r.fail(p, "mode " + std::to_string(m) + " is listed twice (first at " +
+                    index_path(path, static_cast<std::size_t>(it - modes.begin())) + ")");
+    modes.push_back(m);
+  }
+  return modes;
+}
+
+Tolerance read_tolerance(const Reader& r, const json::value& v, const std::string& path,
+                         std::size_t index, const Parameter& param, double value) {
+  const json::object& o = r.object(v, path);
+  r.check_keys(o, path, {"relative", "absolute", "distribution"});
+  const json::value* rel = o.if_contains("relative");
+  const json::value* abs = o.if_contains("absolute");
+  if (rel && abs) r.fail(path, "give either 'relative' or 'absolute', not both");
+  if (!rel && !abs) r.fail(path, "missing field 'relative' or 'absolute'");
+
+  Tolerance t;
+  t.parameter = index;
+  if (rel) {
+    const std::string p = path + ".relative";
+    const double f = r.nonnegative(*rel, p);
+    // A percentage given as a fraction's place (5 for 5 %) is the likely mistake above 1.
+    if (f > 1) r.expected(p, "a fraction of the nominal in [0, 1] (0.05 means 5 %)", *rel);
+    if (value == 0 && f > 0)
+      r.fail(p, "a relative tolerance of " + param.name +
+                    ", whose value is 0, would be 0; give 'absolute' instead");
+    t.half_width = f * std::fabs(value);
+  } else {
+    t.half_width = r.nonnegative(*abs, path + ".absolute");
+  }
+  if (const json::value* d = o.if_contains("distribution")) {
+    const std::string p = path + ".distribution";
+    const std::string s = r.string(*d, p);
+    if (s == "normal")
+      t.distribution = Distribution::normal;
+    else if (s == "uniform")
+      t.distribution = Distribution::uniform;
+    else
+      r.fail(p, "expected 'normal' or 'uniform', got " + in_quotes(s) +
+                    suggestion(s, {"normal", "uniform"}));
+  }
+  return t;
+}
+
+std::vector<Correlation> read_correlations(const Reader& r, const json::value& v,
+                                           const std::string& path, const ToleranceCase& c,
+                                           const ParameterSet& params) {
+  std::vector<std::string> toleranced;
+  for (const auto& t : c.tolerances) toleranced.push_back(params[t.parameter].name);
+
+  const json::array& a = r.array(v, path);
+  std::vector<Correlation> out;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string p = index_path(path, i);
+    const json::array& e = r.array(a[i], p);
+    if (e.size() != 3)
+      r.fail(p, "expected [name, name, rho], got an array of " + std::to_string(e.size()));
+    std::size_t pos[2] = {0, 0};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::string pk = index_path(p, k);
+      const std::string name = r.string(e[k], pk);
+      const auto it = std::find(toleranced.begin(), toleranced.end(), name);
+      if (it == toleranced.end()) {
+        // Suggesting a near name only helps for a typo, not for a real but untoleranced one.
+        if (params.find(name))
+          r.fail(pk, "parameter " + in_quotes(name) +
+                         " has no tolerance in this case (toleranced: " + join_list(toleranced) +
+                         ")");
+        r.fail(pk, "unknown parameter " + in_quotes(name) + " (toleranced in this case: " +
+                       join_list(toleranced) + ")" + suggestion(name, toleranced));
+      }
+      pos[k] = static_cast<std::size_t>(it - toleranced.begin());
+    }
+    if (pos[0] == pos[1])
+      r.fail(index_path(p, 1), "a parameter cannot be correlated with itself, got " +
+                                   in_quotes(toleranced[pos[0]]) + " twice");
+    const std::string pr = index_path(p, 2);
+    const double rho = r.number(e[2], pr);
+    if (rho < -1 || rho > 1) r.expected(pr, "a correlation in [-1, 1]", e[2]);
+    for (std::size_t j = 0; j < out.size(); ++j)
+      if ((out[j].a == pos[0] && out[j].b == pos[1]) || (out[j].a == pos[1] && out[j].b == pos[0]))
+        r.fail(p, "the pair (" + toleranced[pos[0]] + ", " + toleranced[pos[1]] +
+                      ") is already correlated at " + index_path(path, j));
+    out.push_back({pos[0], pos[1], rho});
+  }
+
+  // Pairwise valid coefficients can still be jointly impossible (a, b, c with rho -0.9 each).
+  const auto n = static_cast<Eigen::Index>(c.tolerances.size());
+  Eigen::MatrixXd rho = Eigen::MatrixXd::Identity(n, n);
+  for (const auto& k : out) {
+    rho(static_cast<Eigen::Index>(k.a), static_cast<Eigen::Index>(k.b)) = k.rho;
+    rho(static_cast<Eigen::Index>(k.b), static_cast<Eigen::Index>(k.a)) = k.rho;
+  }
+  const double smallest =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(rho, Eigen::EigenvaluesOnly)
+          .eigenvalues()
+          .minCoeff();
+  if (smallest < -1e-12)
+    r.fail(path,
+           "the correlations together are not a valid correlation matrix (not positive "
+           "semi-definite: smallest eigenvalue " +
+               format_number(smallest) + ")");
+  return out;
+}
+
+bool valid_case_name_char(char ch) {
+  // Case names land unquoted in CSV columns.
+  return static_cast<unsigned char>(ch) >= 0x20 && ch != 0x7f && ch != ',' && ch != '"';
+}
+
+std::vector<ToleranceCase> read_cases(const Reader& r, const json::value& v,
+                                      const ParameterSet& params,
+                                      const std::vector<double>& values) {
+  const std::string path = "cases";
+  const json::array& a = r.nonempty_array(v, path);
+  const std::vector<std::string> design = names_of(params, true);
+  std::vector<ToleranceCase> cases;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string p = index_path(path, i);
+    const json::object& o = r.object(a[i], p);
+    r.check_keys(o, p, {"name", "tolerances", "correlations"});
+
+    ToleranceCase c;
+    c.name = r.nonempty_string(r.required(o, p, "name"), p + ".name");
+    if (!std::all_of(c.name.begin(), c.name.end(), valid_case_name_char))
+      r.fail(p + ".name",
+             "expected a name without commas, double quotes or control characters, got " +
+                 in_quotes(c.name));
+    for (std::size_t j = 0; j < cases.size(); ++j)
+      if (cases[j].name == c.name)
+        r.fail(p + ".name", "case name " + in_quotes(c.name) + " is used twice (first at " +
+                                index_path(path, j) + ")");
+
+    const std::string pt = p + ".tolerances";
+    const json::object& tol = r.object(r.required(o, p, "tolerances"), pt);
+    if (tol.empty()) r.fail(pt, "expected at least one tolerance, got {} (nothing would vary)");
+    for (const auto& kv : tol) {
+      const std::string name(kv.key());
+      const std::string pp = join_path(pt, name);
+      const auto idx = params.find(name);
+      if (!idx)
+        r.fail(pp, "unknown parameter " + in_quotes(name) +
+                       " (design variables: " + join_list(design) + ")" + suggestion(name, design));
+      const Parameter& param = params[*idx];
+      if (!param.design)
+        r.fail(pp,
+               "parameter " + in_quotes(name) +
+                   " is not a design variable and cannot carry a tolerance (design variables: " +
+                   join_list(design) + ")");
+      c.tolerances.push_back(read_tolerance(r, kv.value(), pp, *idx, param, values[*idx]));
+    }
+    if (const json::value* corr = o.if_contains("correlations"))
+      c.correlations = read_correlations(r, *corr, p + ".correlations", c, params);
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+MethodSpec read_method_options(const Reader& r, MethodKind kind, const json::value& v,
+                               const std::string& path) {
+  MethodSpec m;
+  m.kind = kind;
+  const json::object& o = r.object(v, path);
+  if (kind != MethodKind::monte_carlo) {
+    if (!o.empty())
+      r.fail(join_path(path, o.begin()->key()), "unknown key " + in_quotes(o.begin()->key()) +
+                                                    " ('" + std::string(method_name(kind)) +
+                                                    "' takes no options; only monte_carlo has "
+                                                    "samples and seed)");
+    return m;
+  }
+  r.check_keys(o, path, {"samples", "seed"});
+  if (const json::value* s = o.if_contains("samples"))
+    m.samples = static_cast<std::size_t>(r.integer(
+        *s, path + ".samples", 2, std::numeric_limits<std::int64_t>::max(), "an integer >= 2"));
+  if (const json::value* s = o.if_contains("seed")) m.seed = r.seed(*s, path + ".seed");
+  return m;
+}
+
+std::vector<MethodSpec> read_methods(const Reader& r, const json::value& v) {
+  const std::string path = "methods";
+  const std::vector<std::string> known = {"first_order", "analytic", "monte_carlo"};
+  auto kind_of = [&](const std::string& name, const std::string& p) {
+    for (MethodKind k : {MethodKind::first_order, MethodKind::analytic, MethodKind::monte_carlo})
+      if (name == method_name(k)) return k;
+    r.fail(p, "unknown method " + in_quotes(name) + " (expected one of: " + join_list(known) + ")" +
+                  suggestion(name, known));
+  };
+
+  const json::array& a = r.nonempty_array(v, path);
+  std::vector<MethodSpec> methods;
+  std::vector<std::size_t> first_at;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string p = index_path(path, i);
+    MethodSpec m;
+    if (a[i].is_string()) {
+      m.kind = kind_of(std::string(a[i].get_string()), p);
+    } else if (a[i].is_object()) {
+      const json::object& o = a[i].get_object();
+      if (o.size() != 1)
+        r.fail(p, "expected a method name or an object with one key, the method name, got " +
+                      std::to_string(o.size()) + " keys");
+      const std::string name(o.begin()->key());
+      const std::string pm = join_path(p, name);
+      m = read_method_options(r, kind_of(name, pm), o.begin()->value(), pm);
+    } else {
+      r.expected(p, "a method name or {\"monte_carlo\": {...}}", a[i], true);
+    }
+    for (std::size_t j = 0; j < methods.size(); ++j)
+      if (methods[j].kind == m.kind)
+        r.fail(p, "method '" + std::string(method_name(m.kind)) + "' is listed twice (first at " +
+                      index_path(path, first_at[j]) + ")");
+    methods.push_back(m);
+    first_at.push_back(i);
+  }
+  return methods;
+}
+
+bool valid_study_name(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) {
+    return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
+           ch == '_' || ch == '-';
+  });
+}
+
+}  // namespace
+
+void set_parameter(std::vector<double>& values, const ParameterSet& params, std::string_view name,
+                   double value, const std::string& file, const std::string& json_path) {
+  const auto idx = params.find(name);
+  if (!idx) {
+    const std::vector<std::string> known = names_of(params, false);
+    throw InputError(file, json_path,
+                     "unknown parameter " + in_quotes(name) + " (known: " + join_list(known) + ")" +
+                         suggestion(name, known));
+  }
+  const Parameter& p = params[*idx];
+  if (!std::isfinite(value))
+    throw InputError(file, json_path,
+                     "expected a finite number for " + p.name + ", got " + format_number(value));
+  if (value < p.lower || value > p.upper) {
+    const std::string unit = p.unit.empty() ? "" : " " + p.unit;
+    throw InputError(file, json_path,
+                     p.name + " = " + format_number(value) + unit + " must be within [" +
+                         format_number(p.lower) + ", " + format_number(p.upper) + "]" + unit);
+  }
+  if (values.size() != params.size())
+    throw std::invalid_argument("set_parameter: value vector does not match the parameter set");
+  values[*idx] = value;
+}
+
+std::vector<double> load_model_file(const std::filesystem::path& file, const std::string& plugin,
+                                    const ParameterSet& params) {
+  const Reader r(file.string());
+  const json::object doc = parse_object_file(file);
+  r.check_keys(doc, "", {"plugin", "description", "parameters"});
+  const std::string p = r.nonempty_string(r.required(doc, "", "plugin"), "plugin");
+  if (p != plugin)
+    r.fail("plugin",
+           "expected plugin " + in_quotes(plugin) + " (the study's plugin), got " + in_quotes(p));
+  if (const json::value* d = doc.if_contains("description")) r.string(*d, "description");
+
+  std::vector<double> values = params.nominal();
+  const json::object& ps = r.object(r.required(doc, "", "parameters"), "parameters");
+  for (const auto& kv : ps) {
+    const std::string path = join_path("parameters", kv.key());
+    set_parameter(values, params, kv.key(), r.number(kv.value(), path), r.file(), path);
+  }
+  return values;
+}
+
+Study load_study(const std::filesystem::path& file, const ParametersOf& parameters_of) {
+  const Reader r(file.string());
+  Study s;
+  s.file = file;
+  s.source = parse_object_file(file);
+  const json::object& doc = s.source;
+
+  r.check_keys(
+      doc, "",
+      {"study", "description", "plugin", "model", "set", "speeds", "modes", "cases", "methods"});
+  // All required fields up front, so one run reports the first missing one in schema order.
+  for (std::string_view key : {"study", "plugin", "speeds", "modes", "cases", "methods"})
+    r.required(doc, "", key);
+
+  s.name = r.string(doc.at("study"), "study");
+  if (!valid_study_name(s.name))
+    r.fail("study",
+           "expected a name of letters, digits, '_' or '-' (it names the output files), "
+           "got " +
+               in_quotes(s.name));
+  if (const json::value* d = doc.if_contains("description"))
+    s.description = r.string(*d, "description");
+
+  s.plugin = r.nonempty_string(doc.at("plugin"), "plugin");
+  ParameterSet params;
+  try {
+    params = parameters_of(s.plugin);
+  } catch (const InputError& e) {
+    if (e.file() == r.file() && !e.json_path().empty()) throw;
+    throw InputError(r.file(), "plugin", e.what());
+  }
+
+  s.parameters = params.nominal();
+  if (const json::value* m = doc.if_contains("model")) {
+    const std::string rel = r.nonempty_string(*m, "model");
+    s.model = file.parent_path() / rel;
+    std::error_code ec;
+    if (!fs::is_regular_file(s.model, ec))
+      r.fail("model", "model file " + in_quotes(s.model.string(), std::string::npos) +
+                          (fs::exists(s.model, ec) ? " is not a regular file" : " not found") +
+                          " (the path is relative to the study's folder)");
+    s.parameters = load_model_file(s.model, s.plugin, params);
+  }
+  if (const json::value* set = doc.if_contains("set")) {
+    const json::object& o = r.object(*set, "set");
+    for (const auto& kv : o) {
+      const std::string path = join_path("set", kv.key());
+      set_parameter(s.parameters, params, kv.key(), r.number(kv.value(), path), r.file(), path);
+    }
+  }
+
+  s.speeds = read_speeds(r, doc.at("speeds"));
+  s.modes = read_modes(r, doc.at("modes"));
+  s.cases = read_cases(r, doc.at("cases"), params, s.parameters);
+  s.methods = read_methods(r, doc.at("methods"));
+  return s;
+}
+
+}  // namespace spinvar

@@ -123,7 +123,7 @@ StabilityCheck check_stability(const Tangent& t, double tol) {
     Eigen::VectorXd v = es.eigenvectors().col(i);
     v /= v.lpNorm<Eigen::Infinity>();
     for (Eigen::Index k = 0; k < v.size(); ++k)
-      if (std::abs(v(k)) > 1e-2) {
+      if (std::abs(v(k)) > 1e-6) {
         if (v(k) < 0) v = -v;
         break;
       }
@@ -194,20 +194,32 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
     if (t.K.allFinite() && t.M.allFinite())
       directions = check_stability(t, opt.stability_tolerance).unstable_directions;
   }
+  // Of the stable equilibria found from +-step along a direction, the one on the positive side
+  // of the direction wins, whichever side Newton started from.
   for (const Eigen::VectorXd& dir : directions)
-    for (double step : opt.branch_steps)
+    for (double step : opt.branch_steps) {
+      Equilibrium found;
+      bool have = false;
       for (double sign : {1.0, -1.0}) {
         const Newton nw = newton(model, ws, p, speed, base + sign * step * dir, opt);
         if (!nw.converged) continue;
         if (first.converged && (nw.q - base).lpNorm<Eigen::Infinity>() <= 1e-8) continue;
         StabilityCheck sc2;
         Equilibrium e = finish(model, ws, p, speed, nw, opt, sc2);
-        if (e.stable) {
-          e.switched_branch = true;
-          e.iterations += first.iterations;
-          return e;
+        if (!e.stable) continue;
+        const bool positive = (e.q - base).dot(dir) > 0.0;
+        if (!have || positive) {
+          found = std::move(e);
+          have = true;
         }
+        if (positive) break;
       }
+      if (have) {
+        found.switched_branch = true;
+        found.iterations += first.iterations;
+        return found;
+      }
+    }
   if (!first.converged) {
     best.status = Status::no_equilibrium;
     best.iterations = first.iterations;

@@ -1,0 +1,100 @@
+// Dynamic equilibrium: critical speed, the stable branch past the bifurcation, statuses.
+#include <catch2/catch.hpp>
+
+#include "spinvar/equilibrium.hpp"
+#include "support.hpp"
+
+using namespace spinvar;
+using namespace spinvar::test;
+
+TEST_CASE("critical speed of the paper's double pendulum is 2.679 rad/s", "[equilibrium]") {
+  const Model& model = pendulum_model();
+  Workspace ws;
+  const auto p = model.parameters().nominal();
+  const double wc = find_critical_speed(model, ws, p, 0.0, 5.0, Eigen::VectorXd::Zero(2));
+  CHECK(wc == Approx(2.679).margin(1e-3));  // the paper gives 2.679
+  // Against the closed form sqrt of the smallest eigenvalue of (K_gravity, M) at rest.
+  CHECK(rel_err(wc, double_pendulum::critical_speed(dp_params(p))) < 1e-9);
+}
+
+TEST_CASE("past the critical speed the vertical pose is an unstable equilibrium",
+          "[equilibrium]") {
+  const Model& model = pendulum_model();
+  Workspace ws;
+  const auto p = model.parameters().nominal();
+  EquilibriumOptions stay;
+  stay.branch_steps.clear();  // no stepping off: Newton stays where it starts
+  const Equilibrium vertical = solve_equilibrium(model, ws, p, 3.0, Eigen::VectorXd::Zero(2), stay);
+  CHECK(vertical.status == Status::unstable);
+  CHECK(!vertical.stable);
+  CHECK(vertical.q.norm() == 0.0);
+  CHECK(vertical.min_stiffness < 0.0);
+
+  const Equilibrium e = solve_equilibrium(model, ws, p, 3.0, Eigen::VectorXd::Zero(2));
+  REQUIRE(e.status == Status::ok);
+  CHECK(e.switched_branch);
+  const Eigen::Vector2d theta = dp_transform() * e.q;
+  CHECK(theta(0) > 0.0);
+  CHECK(theta(1) > theta(0));
+  const auto ref = double_pendulum::solve(dp_params(p), 3.0);
+  CHECK(rel_err(theta(0), ref.theta1) < 1e-10);
+  CHECK(rel_err(theta(1), ref.theta2) < 1e-10);
+}
+
+TEST_CASE("continuation follows the stable branch: vertical, then deflected towards pi/2",
+          "[equilibrium]") {
+  const Model& model = pendulum_model();
+  Workspace ws;
+  const auto p = model.parameters().nominal();
+  std::vector<double> speeds;
+  for (int i = 0; i <= 200; ++i) speeds.push_back(0.05 * i);
+  const auto path = follow_equilibrium(model, ws, p, speeds);
+  int switches = 0;
+  double last = 0.0;
+  for (std::size_t i = 0; i < speeds.size(); ++i) {
+    INFO("speed " << speeds[i]);
+    REQUIRE(path[i].status == Status::ok);
+    REQUIRE(path[i].stable);
+    switches += path[i].switched_branch;
+    const Eigen::Vector2d theta = dp_transform() * path[i].q;
+    if (speeds[i] < 2.679) {
+      CHECK(theta.norm() == 0.0);
+    } else {
+      CHECK(theta(1) > theta(0));
+      CHECK(theta(0) > last);  // grows monotonically
+      last = theta(0);
+    }
+  }
+  CHECK(switches == 1);
+  CHECK(last > 1.45);
+  CHECK(last < 1.5707963267948966);
+}
+
+TEST_CASE("no stable equilibrium is a status, not a crash or a NaN", "[equilibrium]") {
+  // The slider runs away once m W^2 exceeds k: the only equilibrium (x < 0 side of the axis,
+  // or none) is not stable.
+  const Model& model = slider_model();
+  Workspace ws;
+  const std::vector<double> p{2.0, 800.0, 10.0, 0.3};
+  Eigen::VectorXd guess(1);
+  guess << 0.3;
+  const Equilibrium e = solve_equilibrium(model, ws, p, 25.0, guess);  // k - m W^2 = -450
+  CHECK(e.status != Status::ok);
+  CHECK(!e.stable);
+  CHECK(e.q.allFinite());
+  std::vector<double> speeds{0.0, 10.0, 19.0, 25.0, 30.0};
+  const auto path = follow_equilibrium(model, ws, p, speeds);
+  CHECK(path[0].status == Status::ok);
+  CHECK(path[2].status == Status::ok);
+  CHECK(path[3].status != Status::ok);
+  CHECK(path[4].status != Status::ok);
+}
+
+TEST_CASE("options are validated", "[equilibrium]") {
+  EquilibriumOptions o;
+  o.max_iterations = 0;
+  CHECK_THROWS_AS(o.validate(), std::invalid_argument);
+  o = {};
+  o.branch_steps = {-1.0};
+  CHECK_THROWS_AS(o.validate(), std::invalid_argument);
+}

@@ -1,6 +1,7 @@
 // The spinvar command: plugins, describe, modal, run.
 #include <boost/json.hpp>
 #include <boost/program_options.hpp>
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -67,12 +68,19 @@ int cmd_plugins(const std::vector<std::string>& args) {
   const PluginRegistry reg;
   const auto entries = reg.list();
   if (entries.empty()) std::cout << "no plugins found (searched the plugin path)\n";
+  int status = 0;
   for (const auto& e : entries) {
-    const auto p = reg.load_file(e.file);
-    std::cout << std::left << std::setw(20) << e.name << p->description() << "\n"
-              << std::setw(20) << "" << e.file.string() << "\n";
+    try {
+      const auto p = reg.load_file(e.file);
+      std::cout << std::left << std::setw(20) << e.name << p->description() << "\n"
+                << std::setw(20) << "" << e.file.string() << "\n";
+    } catch (const std::exception& ex) {
+      // One broken file must not hide the others.
+      std::cerr << "spinvar: error: " << ex.what() << "\n";
+      status = 1;
+    }
   }
-  return 0;
+  return status;
 }
 
 int cmd_describe(const std::vector<std::string>& args) {
@@ -130,9 +138,11 @@ int cmd_modal(const std::vector<std::string>& args) {
   const std::string plugin = vm["plugin"].as<std::string>();
   const Model model(load_plugin(reg, plugin));
   const double speed = vm["speed"].as<double>();
-  if (!std::isfinite(speed) || speed < 0)
-    throw InputError("", "--speed", "expected a finite non-negative speed, got " +
-                                        std::to_string(speed));
+  if (!std::isfinite(speed) || speed < 0) {
+    std::ostringstream got;
+    got << speed;
+    throw InputError("", "--speed", "expected a finite non-negative speed, got " + got.str());
+  }
   std::vector<double> p = model.parameters().nominal();
   if (vm.count("model")) p = load_model_file(vm["model"].as<std::string>(), plugin, model.parameters());
   if (vm.count("set"))
@@ -153,9 +163,9 @@ int cmd_modal(const std::vector<std::string>& args) {
       set_parameter(p, model.parameters(), kv.substr(0, eq), value, "", "--set");
     }
 
-  // Follow the branch from rest in steps of at most 0.05 rad/s, so that the result is the
+  // Follow the branch from rest in steps of at most 0.05 rad/s (2000 steps at most), so that the result is the
   // stable branch a spinning-up machine reaches.
-  const int steps = std::max(2, static_cast<int>(std::ceil(speed / 0.05)) + 1);
+  const int steps = static_cast<int>(std::clamp(std::ceil(speed / 0.05) + 1.0, 2.0, 2001.0));
   std::vector<double> speeds(static_cast<std::size_t>(steps));
   for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
   Workspace ws;
@@ -263,9 +273,13 @@ int cmd_run(const std::vector<std::string>& args) {
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+  if (args.empty()) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     std::cout << kUsage;
-    return args.empty() ? 2 : 0;
+    return 0;
   }
   const std::string cmd = args[0];
   args.erase(args.begin());

@@ -1,0 +1,793 @@
+// The spinvar program itself, run as a child process: help, plugins, describe, modal (checked
+// against the independent closed form) and run (rejected studies and a small valid study).
+#include <sys/wait.h>
+
+#include <boost/json.hpp>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "closed_form.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace json = boost::json;
+namespace dp = spinvar::double_pendulum;
+
+const fs::path kProgram = fs::path(SPINVAR_BINARY_DIR) / "spinvar";
+const fs::path kModelFile = fs::path(SPINVAR_SOURCE_DIR) / "models" / "double_pendulum.json";
+
+// A fresh directory per use, removed afterwards even when the test fails.
+class Scratch {
+ public:
+  Scratch() {
+    std::random_device rd;
+    for (int attempt = 0;; ++attempt) {
+      dir_ = fs::temp_directory_path() /
+             ("spinvar_test_cli_" + std::to_string(rd()) + "_" + std::to_string(attempt));
+      if (fs::create_directory(dir_)) break;
+    }
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+
+  const fs::path& dir() const { return dir_; }
+  fs::path write(const std::string& name, const std::string& text) const {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+
+ private:
+  fs::path dir_;
+};
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The string as one single-quoted shell word.
+std::string quote(const std::string& s) {
+  std::ostringstream q;
+  q << '\'';
+  for (const char c : s) {
+    if (c == '\'')
+      q << "'\\''";
+    else
+      q << c;
+  }
+  q << '\'';
+  return q.str();
+}
+
+struct Run {
+  int status = -1;  // exit status, -1 if the program did not exit normally
+  std::string out, err;
+};
+
+// Runs spinvar with the given arguments; stdout and stderr go to files in a scratch folder.
+Run run_spinvar(const std::vector<std::string>& args) {
+  const Scratch capture;
+  std::ostringstream cmd;
+  cmd << quote(kProgram.string());
+  for (const auto& a : args) cmd << ' ' << quote(a);
+  cmd << " >" << quote((capture.dir() / "stdout").string()) << " 2>"
+      << quote((capture.dir() / "stderr").string()) << " </dev/null";
+  const int raw = std::system(cmd.str().c_str());
+  Run r;
+  r.status = (raw != -1 && WIFEXITED(raw)) ? WEXITSTATUS(raw) : -1;
+  r.out = read_file(capture.dir() / "stdout");
+  r.err = read_file(capture.dir() / "stderr");
+  return r;
+}
+
+std::set<std::string> listing(const fs::path& dir) {
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+  return names;
+}
+
+double num(const json::value& v) { return v.to_number<double>(); }
+
+bool close(double a, double b, double rel, double abs = 0.0) {
+  return std::abs(a - b) <= std::max(rel * std::abs(b), abs);
+}
+
+// The documented schema of `spinvar modal --json` and its values against the closed form.
+void check_modal_json(const std::string& text, const dp::Params& p, double speed) {
+  INFO("modal output: " << text);
+  json::value v;
+  REQUIRE_NOTHROW(v = json::parse(text));
+  REQUIRE(v.is_object());
+  const json::object& o = v.as_object();
+  REQUIRE(o.contains("speed"));
+  REQUIRE(o.contains("status"));
+  REQUIRE(o.contains("equilibrium"));
+  REQUIRE(o.contains("modes"));
+  CHECK(num(o.at("speed")) == speed);
+  CHECK(o.at("status").as_string() == "ok");
+
+  const dp::Point cf = dp::solve(p, speed);
+  REQUIRE(cf.converged);
+  REQUIRE(cf.stable);
+
+  const json::object& eq = o.at("equilibrium").as_object();
+  REQUIRE(eq.size() == 2);
+  CHECK(close(num(eq.at("theta1")), cf.theta1, 1e-8, 1e-12));
+  CHECK(close(num(eq.at("theta2")), cf.theta2, 1e-8, 1e-12));
+
+  const json::array& modes = o.at("modes").as_array();
+  REQUIRE(modes.size() == 2);
+  const char* names[] = {"m1", "m2", "L1", "L2"};
+  for (std::size_t j = 0; j < 2; ++j) {
+    INFO("mode " << j + 1);
+    const json::object& m = modes[j].as_object();
+    const json::array& ev = m.at("eigenvalue").as_array();
+    REQUIRE(ev.size() == 2);
+    const int i = static_cast<int>(j);
+    CHECK(std::abs(num(ev[0])) <= 1e-8 * cf.omega(i));  // undamped: purely imaginary
+    CHECK(close(std::abs(num(ev[1])), cf.omega(i), 1e-8));
+    CHECK(close(num(m.at("frequency")), cf.omega(i), 1e-8));
+    CHECK(std::abs(num(m.at("damping_ratio"))) <= 1e-10);
+    const json::object& s = m.at("sensitivity").as_object();
+    CHECK(s.size() == 4);  // the design variables; g is not one
+    CHECK_FALSE(s.contains("g"));
+    for (int k = 0; k < 4; ++k) {
+      INFO("d frequency / d " << names[k] << ": closed form " << cf.domega(i, k));
+      REQUIRE(s.contains(names[k]));
+      CHECK(close(num(s.at(names[k])), cf.domega(i, k), 1e-8, 1e-12));
+    }
+  }
+  // Modes in ascending frequency.
+  CHECK(num(modes[0].as_object().at("frequency")) < num(modes[1].as_object().at("frequency")));
+}
+
+// A small valid study as JSON; the rejected-study cases edit a copy of it.
+json::object valid_study(int samples = 200) {
+  return json::parse(R"({
+    "study": "small",
+    "description": "cli test",
+    "plugin": "double_pendulum",
+    "model": "double_pendulum.json",
+    "speeds": {"from": 0, "to": 4, "count": 9},
+    "modes": [1, 2],
+    "cases": [{"name": "lengths",
+               "tolerances": {"L1": {"relative": 0.03}, "L2": {"absolute": 0.02}}}],
+    "methods": ["first_order", "analytic", {"monte_carlo": {"samples": )" +
+                     std::to_string(samples) + R"(, "seed": 7}}]
+  })")
+      .as_object();
+}
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(read_file(p));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> row;
+    std::string cell;
+    std::istringstream ls(line);
+    while (std::getline(ls, cell, ',')) row.push_back(cell);
+    if (!line.empty() && line.back() == ',') row.emplace_back();
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// Drops every "seconds" member, recursively: wall and CPU times differ from run to run.
+json::value without_seconds(json::value v) {
+  if (v.is_object()) {
+    json::object o;
+    for (const auto& kv : v.as_object())
+      if (kv.key() != "seconds") o[kv.key()] = without_seconds(kv.value());
+    return o;
+  }
+  if (v.is_array()) {
+    json::array a;
+    for (const auto& e : v.as_array()) a.push_back(without_seconds(e));
+    return a;
+  }
+  return v;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// help and usage errors
+
+TEST_CASE("cli: --help at the top level and for every command", "[cli]") {
+  REQUIRE(fs::exists(kProgram));
+  for (const std::string flag : {"--help", "-h", "help"}) {
+    INFO(flag);
+    const Run r = run_spinvar({flag});
+    CHECK(r.status == 0);
+    CHECK_THAT(r.out, Catch::Contains("usage: spinvar"));
+    for (const char* cmd : {"plugins", "describe", "modal", "run"})
+      CHECK_THAT(r.out, Catch::Contains(cmd));
+  }
+  for (const std::string cmd : {"plugins", "describe", "modal", "run"}) {
+    for (const std::string flag : {"--help", "-h"}) {
+      INFO(cmd << " " << flag);
+      const Run r = run_spinvar({cmd, flag});
+      CHECK(r.status == 0);
+      CHECK_THAT(r.out, Catch::Contains("spinvar " + cmd));
+      CHECK_THAT(r.out, Catch::Contains("--help"));
+      CHECK(r.err.empty());
+    }
+  }
+  // The per-command help lists the command's options.
+  const Run modal = run_spinvar({"modal", "--help"});
+  for (const char* opt : {"--speed", "--model", "--set", "--json"})
+    CHECK_THAT(modal.out, Catch::Contains(opt));
+  const Run run = run_spinvar({"run", "--help"});
+  for (const char* opt : {"--out", "--threads", "--no-plots", "--quiet"})
+    CHECK_THAT(run.out, Catch::Contains(opt));
+}
+
+TEST_CASE("cli: no command, an unknown command and bad options fail", "[cli]") {
+  {
+    const Run r = run_spinvar({});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.out + r.err, Catch::Contains("usage: spinvar"));
+  }
+  {
+    const Run r = run_spinvar({"frobnicate"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("frobnicate"));
+    CHECK_THAT(r.err, Catch::Contains("usage: spinvar"));
+  }
+  {
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "1", "--bogus"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("--bogus"));
+    CHECK(r.out.empty());
+  }
+  {
+    const Run r = run_spinvar({"plugins", "--verbose"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("--verbose"));
+  }
+  {
+    const Run r = run_spinvar({"run", "--outdir", "x"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("--outdir"));
+  }
+  {
+    const Run r = run_spinvar({"modal", "double_pendulum"});  // --speed is required
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("speed"));
+  }
+  {
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "fast"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("fast"));
+  }
+  {
+    const Run r = run_spinvar({"describe"});  // the plugin is required
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("plugin"));
+  }
+  {
+    const Run r = run_spinvar({"run"});  // the study is required
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("study"));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// plugins and describe
+
+TEST_CASE("cli: plugins lists double_pendulum", "[cli]") {
+  const Run r = run_spinvar({"plugins"});
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.out, Catch::Contains("double_pendulum"));
+  CHECK_THAT(r.out, Catch::Contains("double_pendulum.so"));
+  CHECK_THAT(r.out, Catch::Contains("Rotating double pendulum"));
+}
+
+TEST_CASE("cli: SPINVAR_PLUGIN_PATH is searched by the program", "[cli]") {
+  // An empty folder first on the path changes nothing; a missing plugin names the folder.
+  const Scratch s;
+  std::ostringstream cmd;
+  cmd << "SPINVAR_PLUGIN_PATH=" << quote(s.dir().string()) << ' ' << quote(kProgram.string())
+      << " describe nope >/dev/null 2>" << quote((s.dir() / "err.txt").string());
+  const int raw = std::system(cmd.str().c_str());
+  REQUIRE(WIFEXITED(raw));
+  CHECK(WEXITSTATUS(raw) != 0);
+  const std::string err = read_file(s.dir() / "err.txt");
+  CHECK_THAT(err, Catch::Contains("nope"));
+  CHECK_THAT(err, Catch::Contains(s.dir().string()));
+}
+
+TEST_CASE("cli: describe lists the parameters with units", "[cli]") {
+  const Run r = run_spinvar({"describe", "double_pendulum"});
+  REQUIRE(r.status == 0);
+  std::istringstream in(r.out);
+  std::string line;
+  std::set<std::string> seen;
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"m1", "kg"}, {"m2", "kg"}, {"L1", "m"}, {"L2", "m"}, {"g", "m/s^2"}};
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string name, unit, nominal;
+    ls >> name >> unit >> nominal;
+    for (const auto& [n, u] : expected)
+      if (name == n) {
+        INFO(line);
+        CHECK(unit == u);
+        seen.insert(n);
+        // Design variables are marked, g is not one.
+        CHECK_THAT(line, Catch::Contains(n == "g" ? " no " : " yes "));
+      }
+  }
+  CHECK(seen.size() == expected.size());
+  CHECK_THAT(r.out, Catch::Contains("theta1"));
+  CHECK_THAT(r.out, Catch::Contains("theta2"));
+
+  const Run bad = run_spinvar({"describe", "no_such_plugin"});
+  CHECK(bad.status != 0);
+  CHECK_THAT(bad.err, Catch::Contains("no_such_plugin"));
+  CHECK_THAT(bad.err, Catch::Contains("plugins"));  // the folder searched
+}
+
+// ---------------------------------------------------------------------------------------------
+// modal
+
+TEST_CASE("cli: modal --json agrees with the closed form", "[cli]") {
+  SECTION("deflected branch at 5 rad/s") {
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--json"});
+    REQUIRE(r.status == 0);
+    check_modal_json(r.out, dp::Params{}, 5.0);
+  }
+  SECTION("vertical pose below the critical speed") {
+    REQUIRE(dp::critical_speed(dp::Params{}) > 2.0);
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "2", "--json"});
+    REQUIRE(r.status == 0);
+    check_modal_json(r.out, dp::Params{}, 2.0);
+  }
+  SECTION("--set L1=1.2") {
+    const Run r =
+        run_spinvar({"modal", "double_pendulum", "--speed", "5", "--set", "L1=1.2", "--json"});
+    REQUIRE(r.status == 0);
+    dp::Params p;
+    p.L1 = 1.2;
+    check_modal_json(r.out, p, 5.0);
+    // And it is a different answer from the nominal one.
+    const dp::Point nominal = dp::solve(dp::Params{}, 5.0);
+    CHECK(std::abs(json::parse(r.out).at("equilibrium").at("theta1").to_number<double>() -
+                   nominal.theta1) > 1e-3);
+  }
+  SECTION("several --set, g included (not a design variable)") {
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--set", "m2=2", "--set",
+                               "L2=0.7", "--set", "g=9.5", "--json"});
+    REQUIRE(r.status == 0);
+    dp::Params p;
+    p.m2 = 2.0;
+    p.L2 = 0.7;
+    p.g = 9.5;
+    check_modal_json(r.out, p, 5.0);
+  }
+  SECTION("--model FILE, and --set on top of it") {
+    const Scratch s;
+    const fs::path model = s.write("design.json",
+                                   R"({"plugin": "double_pendulum", "description": "test design",
+            "parameters": {"m1": 2.0, "m2": 4.0, "L1": 0.8, "L2": 1.3, "g": 9.81}})");
+    const dp::Params p{2.0, 4.0, 0.8, 1.3, 9.81};
+    const Run r = run_spinvar(
+        {"modal", "double_pendulum", "--speed", "5", "--model", model.string(), "--json"});
+    REQUIRE(r.status == 0);
+    check_modal_json(r.out, p, 5.0);
+
+    const Run r2 = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model",
+                                model.string(), "--set", "L1=1.1", "--json"});
+    REQUIRE(r2.status == 0);
+    dp::Params p2 = p;
+    p2.L1 = 1.1;
+    check_modal_json(r2.out, p2, 5.0);
+
+    // The repository's model file is the nominal design.
+    const Run r3 = run_spinvar(
+        {"modal", "double_pendulum", "--speed", "5", "--model", kModelFile.string(), "--json"});
+    REQUIRE(r3.status == 0);
+    check_modal_json(r3.out, dp::Params{}, 5.0);
+  }
+}
+
+TEST_CASE("cli: modal text output", "[cli]") {
+  const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5"});
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.out, Catch::Contains("theta1 ="));
+  CHECK_THAT(r.out, Catch::Contains("theta2 ="));
+  CHECK_THAT(r.out, Catch::Contains("mode 1"));
+  CHECK_THAT(r.out, Catch::Contains("mode 2"));
+  CHECK_THAT(r.out, Catch::Contains("L1 ="));
+}
+
+TEST_CASE("cli: modal rejects bad parameters and speeds", "[cli]") {
+  struct Bad {
+    std::vector<std::string> extra;
+    std::vector<std::string> mentions;
+  };
+  const std::vector<Bad> cases = {
+      {{"--set", "L1=-1"}, {"L1", "-1"}},   {{"--set", "L1=0"}, {"L1"}},
+      {{"--set", "m1=0"}, {"m1"}},          {{"--set", "nope=1"}, {"nope"}},
+      {{"--set", "L1=abc"}, {"L1", "abc"}}, {{"--set", "L1=1.2x"}, {"L1", "1.2x"}},
+      {{"--set", "L1="}, {"L1"}},           {{"--set", "L1"}, {"L1", "NAME=VALUE"}},
+      {{"--set", "=1"}, {"NAME=VALUE"}},    {{"--set", "L1=nan"}, {"L1"}},
+      {{"--set", "L1=1e400"}, {"L1"}},
+  };
+  for (const Bad& b : cases) {
+    std::vector<std::string> args = {"modal", "double_pendulum", "--speed", "5", "--json"};
+    args.insert(args.end(), b.extra.begin(), b.extra.end());
+    INFO(b.extra.back());
+    const Run r = run_spinvar(args);
+    CHECK(r.status != 0);
+    CHECK(r.out.empty());
+    for (const auto& m : b.mentions) CHECK_THAT(r.err, Catch::Contains(m));
+  }
+  for (const std::string speed : {"-1", "nan", "inf", "-0.5"}) {
+    INFO("--speed " << speed);
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", speed, "--json"});
+    CHECK(r.status != 0);
+    CHECK(r.out.empty());
+    CHECK_THAT(r.err, Catch::Contains("--speed"));
+  }
+  {
+    const Run r = run_spinvar({"modal", "no_such_plugin", "--speed", "5"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("no_such_plugin"));
+  }
+  {
+    const Scratch s;
+    const fs::path bad =
+        s.write("bad.json", R"({"plugin": "double_pendulum", "parameters": {"m1": 0}})");
+    const Run r =
+        run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model", bad.string()});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains(bad.string()));
+    CHECK_THAT(r.err, Catch::Contains("parameters.m1"));
+
+    const fs::path other = s.write("other.json", R"({"plugin": "elsewhere", "parameters": {}})");
+    const Run r2 =
+        run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model", other.string()});
+    CHECK(r2.status != 0);
+    CHECK_THAT(r2.err, Catch::Contains(other.string()));
+    CHECK_THAT(r2.err, Catch::Contains("plugin"));
+
+    const Run r3 = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model",
+                                (s.dir() / "missing.json").string()});
+    CHECK(r3.status != 0);
+    CHECK_THAT(r3.err, Catch::Contains("missing.json"));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// run: rejected studies
+
+TEST_CASE("cli: run rejects bad study files without writing anything", "[cli]") {
+  struct Bad {
+    const char* what;
+    std::string study;              // the study file's text
+    std::string model;              // the model file's text (double_pendulum.json in the folder)
+    bool error_in_model = false;    // the error names the model file rather than the study
+    std::vector<std::string> path;  // what the message must contain besides the file name
+  };
+  const std::string nominal_model = read_file(kModelFile);
+  auto edit = [](auto&& f) {
+    json::object o = valid_study();
+    f(o);
+    return json::serialize(o);
+  };
+  const std::vector<Bad> cases = {
+      {"malformed JSON",
+       R"({"study": "small", "plugin": "double_pendulum",)"
+       "\n"
+       R"("speeds": {)",
+       nominal_model,
+       false,
+       {"line"}},
+      {"trailing garbage", json::serialize(valid_study()) + " }", nominal_model, false, {}},
+      {"misspelt key",
+       edit([](json::object& o) {
+         o["methds"] = o["methods"];
+         o.erase("methods");
+       }),
+       nominal_model,
+       false,
+       {"methds", "did you mean 'methods'"}},
+      {"misspelt nested key",
+       edit([](json::object& o) {
+         json::object& c = o["cases"].as_array()[0].as_object();
+         c["tolerence"] = c["tolerances"];
+         c.erase("tolerances");
+       }),
+       nominal_model,
+       false,
+       {"cases[0].tolerence"}},
+      {"missing field",
+       edit([](json::object& o) { o.erase("modes"); }),
+       nominal_model,
+       false,
+       {"modes"}},
+      {"missing nested field",
+       edit([](json::object& o) { o["cases"].as_array()[0].as_object().erase("name"); }),
+       nominal_model,
+       false,
+       {"cases[0]", "name"}},
+      {"wrong type",
+       edit([](json::object& o) { o["modes"] = "1"; }),
+       nominal_model,
+       false,
+       {"modes"}},
+      {"wrong nested type",
+       edit([](json::object& o) { o["speeds"].as_object()["count"] = "nine"; }),
+       nominal_model,
+       false,
+       {"speeds.count"}},
+      {"negative tolerance",
+       edit([](json::object& o) {
+         o["cases"].as_array()[0].as_object()["tolerances"].as_object()["L1"] =
+             json::object{{"relative", -0.03}};
+       }),
+       nominal_model,
+       false,
+       {"cases[0].tolerances.L1.relative"}},
+      {"negative absolute tolerance",
+       edit([](json::object& o) {
+         o["cases"].as_array()[0].as_object()["tolerances"].as_object()["L2"] =
+             json::object{{"absolute", -0.01}};
+       }),
+       nominal_model,
+       false,
+       {"cases[0].tolerances.L2.absolute"}},
+      {"zero mass in the model file",
+       json::serialize(valid_study()),
+       R"({"plugin": "double_pendulum", "parameters": {"m1": 0.0}})",
+       true,
+       {"parameters.m1"}},
+      {"negative length in the model file",
+       json::serialize(valid_study()),
+       R"({"plugin": "double_pendulum", "parameters": {"L2": -1.0}})",
+       true,
+       {"parameters.L2"}},
+      {"zero length set in the study",
+       edit([](json::object& o) {
+         o["set"] = json::object{{"L1", 0.0}};
+       }),
+       nominal_model,
+       false,
+       {"set.L1"}},
+      {"unknown plugin",
+       edit([](json::object& o) { o["plugin"] = "no_such_plugin"; }),
+       nominal_model,
+       false,
+       {"plugin", "no_such_plugin"}},
+      {"unknown parameter in a tolerance",
+       edit([](json::object& o) {
+         o["cases"].as_array()[0].as_object()["tolerances"].as_object()["L9"] =
+             json::object{{"relative", 0.01}};
+       }),
+       nominal_model,
+       false,
+       {"cases[0].tolerances.L9"}},
+      {"unknown parameter in set",
+       edit([](json::object& o) {
+         o["set"] = json::object{{"zz", 1.0}};
+       }),
+       nominal_model,
+       false,
+       {"set.zz"}},
+      {"tolerance on g (not a design variable)",
+       edit([](json::object& o) {
+         o["cases"].as_array()[0].as_object()["tolerances"].as_object()["g"] =
+             json::object{{"relative", 0.01}};
+       }),
+       nominal_model,
+       false,
+       {"cases[0].tolerances.g"}},
+      {"empty speed range",
+       edit([](json::object& o) {
+         o["speeds"] = json::object{{"from", 4}, {"to", 4}, {"count", 9}};
+       }),
+       nominal_model,
+       false,
+       {"speeds.to"}},
+      {"reversed speed range",
+       edit([](json::object& o) {
+         o["speeds"] = json::object{{"from", 4}, {"to", 1}, {"count", 9}};
+       }),
+       nominal_model,
+       false,
+       {"speeds.to"}},
+      {"empty speed list",
+       edit([](json::object& o) {
+         o["speeds"] = json::object{{"values", json::array{}}};
+       }),
+       nominal_model,
+       false,
+       {"speeds.values"}},
+      {"mode beyond the model's two",
+       edit([](json::object& o) {
+         o["modes"] = json::array{1, 3};
+       }),
+       nominal_model,
+       false,
+       {"modes[1]", "3"}},
+      {"model file missing",
+       edit([](json::object& o) { o["model"] = "nowhere.json"; }),
+       nominal_model,
+       false,
+       {"model", "nowhere.json"}},
+      {"model file for another plugin",
+       json::serialize(valid_study()),
+       R"({"plugin": "other", "parameters": {}})",
+       true,
+       {"plugin", "other"}},
+      {"bad Monte Carlo samples",
+       edit([](json::object& o) {
+         o["methods"] = json::array{json::object{{"monte_carlo", json::object{{"samples", 1}}}}};
+       }),
+       nominal_model,
+       false,
+       {"methods[0].monte_carlo.samples"}},
+  };
+  for (const Bad& b : cases) {
+    INFO(b.what);
+    const Scratch s;
+    const fs::path study = s.write("study.json", b.study);
+    const fs::path model = s.write("double_pendulum.json", b.model);
+    const std::set<std::string> before = listing(s.dir());
+    const fs::path out = s.dir() / "out";
+    const fs::path existing = s.dir() / "existing";
+    fs::create_directory(existing);
+
+    const Run r = run_spinvar({"run", study.string(), "--out", out.string(), "--threads", "1"});
+    INFO("stderr: " << r.err);
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains((b.error_in_model ? model : study).string()));
+    for (const auto& p : b.path) CHECK_THAT(r.err, Catch::Contains(p));
+    CHECK_FALSE(fs::exists(out));  // no output folder, no partial output, no temporaries
+
+    // Into an existing, empty folder: it stays empty.
+    const Run r2 =
+        run_spinvar({"run", study.string(), "--out", existing.string(), "--quiet", "--no-plots"});
+    CHECK(r2.status != 0);
+    CHECK_THAT(r2.err, Catch::Contains((b.error_in_model ? model : study).string()));
+    for (const auto& p : b.path) CHECK_THAT(r2.err, Catch::Contains(p));
+    CHECK(fs::is_empty(existing));
+
+    std::set<std::string> after = listing(s.dir());
+    after.erase("existing");
+    CHECK(after == before);  // nothing left beside the study either
+  }
+}
+
+TEST_CASE("cli: run rejects a missing study file and bad --threads", "[cli]") {
+  const Scratch s;
+  const fs::path out = s.dir() / "out";
+  {
+    const Run r = run_spinvar({"run", (s.dir() / "none.json").string(), "--out", out.string()});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("none.json"));
+  }
+  {
+    s.write("double_pendulum.json", read_file(kModelFile));
+    const fs::path study = s.write("study.json", json::serialize(valid_study()));
+    const Run r = run_spinvar({"run", study.string(), "--out", out.string(), "--threads", "-1"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("--threads"));
+    const Run r2 = run_spinvar({"run", study.string(), "--out", out.string(), "--threads", "two"});
+    CHECK(r2.status != 0);
+    CHECK_THAT(r2.err, Catch::Contains("two"));
+  }
+  CHECK_FALSE(fs::exists(out));
+}
+
+// ---------------------------------------------------------------------------------------------
+// run: a valid study
+
+TEST_CASE("cli: run writes the same results with one and with two threads", "[cli]") {
+  const Scratch s;
+  s.write("double_pendulum.json", read_file(kModelFile));
+  const fs::path study = s.write("study.json", json::serialize(valid_study(200)));
+  const fs::path out1 = s.dir() / "out1";
+  const fs::path out2 = s.dir() / "nested" / "out2";
+
+  const Run r1 =
+      run_spinvar({"run", study.string(), "--out", out1.string(), "--threads", "1", "--quiet"});
+  INFO("stderr 1: " << r1.err);
+  REQUIRE(r1.status == 0);
+  CHECK(r1.err.empty());  // --quiet
+  CHECK_THAT(r1.out, Catch::Contains("small"));
+  CHECK_THAT(r1.out, Catch::Contains("wrote:"));
+
+  const Run r2 = run_spinvar({"run", study.string(), "--out", out2.string(), "--threads", "2"});
+  INFO("stderr 2: " << r2.err);
+  REQUIRE(r2.status == 0);
+  CHECK_THAT(r2.err, Catch::Contains("spinvar: "));  // progress lines without --quiet
+
+  // The files: three text files and the plots, the same in both folders, nothing else.
+  const auto files1 = listing(out1);
+  const auto files2 = listing(out2);
+  CHECK(files1 == files2);
+  for (const char* f : {"small.csv", "small_nominal.csv", "small.json"})
+    CHECK(files1.count(f) == 1);
+  std::size_t pngs = 0;
+  for (const auto& f : files1) {
+    INFO(f);
+    const bool png = fs::path(f).extension() == ".png";
+    CHECK((png || f == "small.csv" || f == "small_nominal.csv" || f == "small.json"));
+    if (!png) continue;
+    ++pngs;
+    const std::string bytes = read_file(out1 / f);
+    REQUIRE(bytes.size() > 8);
+    CHECK(bytes.substr(0, 8) == std::string("\x89PNG\r\n\x1a\n", 8));
+    CHECK_THAT(r1.out, Catch::Contains((out1 / f).string()));
+  }
+  CHECK(pngs >= 4);  // equilibrium, frequencies, mean, std
+
+  // The long-form CSV.
+  const auto csv1 = read_csv(out1 / "small.csv");
+  const auto csv2 = read_csv(out2 / "small.csv");
+  REQUIRE(!csv1.empty());
+  const std::string header =
+      read_file(out1 / "small.csv").substr(0, read_file(out1 / "small.csv").find('\n'));
+  CHECK(header.rfind("case,speed,mode,method,mean,std", 0) == 0);
+  CHECK(csv1.size() == 1 + 9 * 2 * 3);  // speeds x modes x methods, one case
+  REQUIRE(csv1.size() == csv2.size());
+  std::size_t seconds_col = csv1[0].size();
+  for (std::size_t c = 0; c < csv1[0].size(); ++c)
+    if (csv1[0][c] == "seconds") seconds_col = c;
+  REQUIRE(seconds_col < csv1[0].size());
+  // Determinism across thread counts: every column except the measured CPU time is
+  // byte-identical.
+  for (std::size_t i = 0; i < csv1.size(); ++i) {
+    INFO("row " << i);
+    REQUIRE(csv1[i].size() == csv1[0].size());
+    REQUIRE(csv2[i].size() == csv1[0].size());
+    for (std::size_t c = 0; c < csv1[i].size(); ++c)
+      if (c != seconds_col) CHECK(csv1[i][c] == csv2[i][c]);
+  }
+  for (std::size_t i = 1; i < csv1.size(); ++i) {
+    CHECK(csv1[i][0] == "lengths");
+    CHECK(csv1[i].back() == "ok");
+  }
+  CHECK(read_file(out1 / "small_nominal.csv") == read_file(out2 / "small_nominal.csv"));
+
+  // The JSON summary: settings, threads and timings.
+  const json::object j1 = json::parse(read_file(out1 / "small.json")).as_object();
+  const json::object j2 = json::parse(read_file(out2 / "small.json")).as_object();
+  CHECK(j1.at("study").as_string() == "small");
+  CHECK(j1.at("threads").to_number<int>() == 1);
+  CHECK(j2.at("threads").to_number<int>() == 2);
+  CHECK(j1.at("settings") == j2.at("settings"));
+  REQUIRE(j1.contains("timings"));
+  const json::array& timings = j1.at("timings").as_array();
+  REQUIRE(timings.size() == 3);
+  const char* methods[] = {"first_order", "analytic", "monte_carlo"};
+  const std::int64_t evaluations[] = {9, 9, 9 * 200};
+  for (std::size_t m = 0; m < 3; ++m) {
+    INFO(methods[m]);
+    const json::object& t = timings[m].as_object();
+    CHECK(t.at("method").as_string() == methods[m]);
+    CHECK(t.at("seconds").to_number<double>() >= 0.0);
+    CHECK(t.at("evaluations").to_number<std::int64_t>() == evaluations[m]);
+  }
+  CHECK(without_seconds(j1.at("summary")) == without_seconds(j2.at("summary")));
+}

@@ -22,5 +22,6 @@ if(SPINVAR_BUILD_BENCHMARKS)
   if(benchmark_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/bench.cpp)
     add_executable(spinvar_bench benchmarks/bench.cpp)
     target_link_libraries(spinvar_bench PRIVATE spinvar_core benchmark::benchmark)
+    add_dependencies(spinvar_bench spinvar)  # the plugins it loads
   endif()
 endif()

@@ -60,7 +60,7 @@ TEST_CASE("double pendulum: residual is minus the gradient of the effective pote
     q << angle(rng), angle(rng);
     const double w = speed(rng);
     Tangent t;
-    evaluate_tangent(model, ws, p, w, q, true, t);
+    evaluate_tangent(model, ws, p, w, q, {}, true, t);
     const Eigen::Matrix2d T = dp_transform();
     const Eigen::Vector2d th = T * q;
     const Eigen::Vector2d g = double_pendulum::gradient(dp_params(p), w, th);

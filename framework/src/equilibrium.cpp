@@ -10,56 +10,89 @@ namespace {
 struct Newton {
   bool converged = false;
   int iterations = 0;
-  Eigen::VectorXd q;
+  Eigen::VectorXd q, lambda;
 };
 
-double merit(const Eigen::VectorXd& F) { return 0.5 * F.squaredNorm(); }
+// Scale-aware merit: constraint violations weighted by the stiffness so that both parts of the
+// bordered system count alike.
+double merit(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi, double w) {
+  return 0.5 * (F.squaredNorm() + w * w * Phi.squaredNorm());
+}
 
-// Chord iterations on `chord` (a stiffness from a nearby point, so that an iteration costs one
-// residual instead of an autodiff pass) until they stop contracting, then full Newton.
+Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
+  if (t.A.rows() == 0) return {};
+  return (t.A * t.A.transpose()).ldlt().solve(t.A * t.F);
+}
+
+// Newton on H(q, lambda) = 0, Phi(q) = 0 (eqs. 10 and 16) with a backtracking line search and
+// a Levenberg-Marquardt fallback. For an open tree, `chord` (a stiffness from a nearby point)
+// is used first, so that an iteration costs one residual instead of an autodiff pass, until the
+// iterations stop contracting.
 Newton newton(const Model& model, Workspace& ws, std::span<const double> p, double speed,
-              Eigen::VectorXd q, const EquilibriumOptions& opt,
+              Eigen::VectorXd q, Eigen::VectorXd lambda, const EquilibriumOptions& opt,
               const Eigen::MatrixXd* chord = nullptr) {
   Newton out;
   Tangent t;
-  Eigen::VectorXd Ftry;
+  Eigen::VectorXd Ftry, Phitry;
   const auto n = q.size();
-  bool exact = chord == nullptr || chord->rows() != n;
+  const auto m = static_cast<Eigen::Index>(model.topology().constraints);
+  if (lambda.size() != m) lambda = Eigen::VectorXd::Zero(m);
+  bool exact = m > 0 || chord == nullptr || chord->rows() != n;
   Eigen::FullPivLU<Eigen::MatrixXd> lu;
   if (!exact) {
     lu.compute(*chord);
     exact = !lu.isInvertible();
   }
+  double w = 1.0;
+  auto trial = [&](const Eigen::VectorXd& qt, const Eigen::VectorXd& lt) {
+    evaluate_residual(model, ws, p, speed, qt, lt, Ftry);
+    if (m > 0) evaluate_constraints(model, ws, p, qt, Phitry);
+    return Ftry.allFinite() && Phitry.allFinite() ? merit(Ftry, Phitry, w)
+                                                   : std::numeric_limits<double>::infinity();
+  };
+  Phitry.resize(m);
   for (int it = 0; it < opt.max_iterations; ++it) {
     out.iterations = it + 1;
+    Eigen::MatrixXd J;
+    Eigen::VectorXd rhs;
     if (exact) {
-      evaluate_tangent(model, ws, p, speed, q, false, t);
-      if (!t.K.allFinite()) return out;
-      lu.compute(t.K);
+      evaluate_tangent(model, ws, p, speed, q, lambda, false, t);
+      if (!t.K.allFinite() || !t.A.allFinite()) return out;
+      w = std::max(1.0, t.K.norm());
+      J.setZero(n + m, n + m);
+      J.topLeftCorner(n, n) = t.K;
+      J.topRightCorner(n, m) = t.A.transpose();
+      J.bottomLeftCorner(m, n) = t.A;
+      lu.compute(J);
     } else {
-      evaluate_residual(model, ws, p, speed, q, t.F);
+      evaluate_residual(model, ws, p, speed, q, lambda, t.F);
+      t.Phi.resize(0);
     }
-    if (!t.F.allFinite()) return out;
-    const double phi = merit(t.F);
+    if (!t.F.allFinite() || !t.Phi.allFinite()) return out;
+    const double phi = merit(t.F, t.Phi, w);
     if (phi == 0.0) {
       out.converged = true;
       break;
     }
+    rhs.resize(n + m);
+    rhs.head(n) = t.F;
+    if (m > 0) rhs.tail(m) = -t.Phi;
     Eigen::VectorXd step;
-    if (lu.isInvertible()) step = lu.solve(t.F);
+    if (lu.isInvertible()) step = lu.solve(rhs);
     bool accepted = false;
     double taken = 0.0;
-    if (step.size() == n && step.allFinite()) {
-      const double big = step.lpNorm<Eigen::Infinity>();
+    if (step.size() == n + m && step.allFinite()) {
+      const double big = step.head(n).lpNorm<Eigen::Infinity>();
       if (big > opt.max_step) step *= opt.max_step / big;
-      // Backtracking on 1/2 |F|^2 along the (descent) Newton direction.
       for (double alpha = 1.0; alpha >= 1.0 / 64.0; alpha *= 0.5) {
-        const Eigen::VectorXd qt = q + alpha * step;
-        evaluate_residual(model, ws, p, speed, qt, Ftry);
-        if (Ftry.allFinite() && merit(Ftry) <= (1.0 - 1e-4 * alpha) * phi) {
-          taken = alpha * step.lpNorm<Eigen::Infinity>();
-          if (!exact && (alpha < 1.0 || merit(Ftry) > 0.0625 * phi)) exact = true;
+        const Eigen::VectorXd qt = q + alpha * step.head(n);
+        const Eigen::VectorXd lt = lambda + alpha * step.tail(m);
+        const double mt = trial(qt, lt);
+        if (mt <= (1.0 - 1e-4 * alpha) * phi) {
+          taken = alpha * step.head(n).lpNorm<Eigen::Infinity>();
+          if (!exact && (alpha < 1.0 || mt > 0.0625 * phi)) exact = true;
           q = qt;
+          lambda = lt;
           accepted = true;
           break;
         }
@@ -69,7 +102,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       exact = true;
       continue;
     }
-    if (!accepted) {
+    if (!accepted && m == 0) {
       // Levenberg-Marquardt fallback where Newton is singular or does not descend.
       const Eigen::MatrixXd KtK = t.K.transpose() * t.K;
       const Eigen::VectorXd g = t.K.transpose() * t.F;
@@ -79,19 +112,18 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
         const double big = s.lpNorm<Eigen::Infinity>();
         if (!(big < std::numeric_limits<double>::infinity())) continue;
         if (big > opt.max_step) s *= opt.max_step / big;
-        const Eigen::VectorXd qt = q + s;
-        evaluate_residual(model, ws, p, speed, qt, Ftry);
-        if (Ftry.allFinite() && merit(Ftry) < phi) {
+        if (trial(q + s, lambda) < phi) {
           taken = s.lpNorm<Eigen::Infinity>();
-          q = qt;
+          q += s;
           accepted = true;
         }
       }
     }
     if (!accepted) {
       // No decrease possible: converged if already at roundoff, else stuck.
-      out.converged = step.size() == n && step.lpNorm<Eigen::Infinity>() <=
-                                              opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>());
+      out.converged = step.size() == n + m &&
+                      step.head(n).lpNorm<Eigen::Infinity>() <=
+                          opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>());
       break;
     }
     if (taken <= opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>())) {
@@ -100,27 +132,33 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     }
   }
   out.q = std::move(q);
+  out.lambda = std::move(lambda);
   return out;
 }
 
-// Stability of the linearised motion, and the stiffness eigen-pairs for branch switching.
+// Stability of the linearised motion on the independent coordinates, and the stiffness
+// eigen-pairs for branch switching (mapped back to all coordinates).
 struct StabilityCheck {
   bool stable = false;
   double min_stiffness = 0.0;
   std::vector<Eigen::VectorXd> unstable_directions;
 };
 
-StabilityCheck check_stability(const Tangent& t, double tol) {
+StabilityCheck check_stability(const Tangent& full, const Reduction& red, double tol) {
   StabilityCheck s;
-  const Eigen::MatrixXd Ks = 0.5 * (t.K + t.K.transpose());
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(Ks, t.M);
+  if (!red.valid) return s;
+  const Eigen::MatrixXd& R = red.R;
+  const Eigen::MatrixXd K = R.transpose() * full.K * R, M = R.transpose() * full.M * R,
+                        C = R.transpose() * full.C * R;
+  const Eigen::MatrixXd Ks = 0.5 * (K + K.transpose());
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(Ks, M);
   if (es.info() != Eigen::Success) return s;
   const Eigen::VectorXd& mu = es.eigenvalues();
   const double scale = mu.cwiseAbs().maxCoeff() + std::numeric_limits<double>::min();
   s.min_stiffness = mu.minCoeff();
   for (Eigen::Index i = 0; i < mu.size(); ++i) {
     if (mu(i) >= -tol * scale) continue;
-    Eigen::VectorXd v = es.eigenvectors().col(i);
+    Eigen::VectorXd v = R * es.eigenvectors().col(i);
     v /= v.lpNorm<Eigen::Infinity>();
     for (Eigen::Index k = 0; k < v.size(); ++k)
       if (std::abs(v(k)) > 1e-6) {
@@ -129,20 +167,19 @@ StabilityCheck check_stability(const Tangent& t, double tol) {
       }
     s.unstable_directions.push_back(v);
   }
-  const double csq = t.C.squaredNorm();
-  const bool conservative = csq <= 1e-24 * t.K.norm() * t.M.norm() &&
-                            (t.K - t.K.transpose()).norm() <= 1e-10 * (t.K.norm() + 1e-300);
+  const bool conservative = C.squaredNorm() <= 1e-24 * K.norm() * M.norm() &&
+                            (K - K.transpose()).norm() <= 1e-10 * (K.norm() + 1e-300);
   if (conservative) {
     s.stable = s.unstable_directions.empty();
     return s;
   }
   // Damping or gyroscopic terms: judge by the eigenvalues of the first-order form.
-  const auto n = t.K.rows();
+  const auto n = K.rows();
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(t.M);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(M);
   A.topRightCorner(n, n).setIdentity();
-  A.bottomLeftCorner(n, n) = -lu.solve(t.K);
-  A.bottomRightCorner(n, n) = -lu.solve(t.C);
+  A.bottomLeftCorner(n, n) = -lu.solve(K);
+  A.bottomRightCorner(n, n) = -lu.solve(C);
   Eigen::EigenSolver<Eigen::MatrixXd> ev(A, false);
   if (ev.info() != Eigen::Success) return s;
   const double lscale = 1.0 + ev.eigenvalues().cwiseAbs().maxCoeff();
@@ -154,14 +191,26 @@ Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p,
                    const Newton& nw, const EquilibriumOptions& opt, StabilityCheck& sc) {
   Equilibrium e;
   e.q = nw.q;
+  e.multipliers = nw.lambda;
   e.iterations = nw.iterations;
-  evaluate_tangent(model, ws, p, speed, e.q, true, e.tangent);
-  e.residual = e.tangent.F.lpNorm<Eigen::Infinity>();
-  sc = check_stability(e.tangent, opt.stability_tolerance);
+  evaluate_tangent(model, ws, p, speed, e.q, e.multipliers, true, e.tangent);
+  e.residual = std::max(e.tangent.F.lpNorm<Eigen::Infinity>(),
+                        e.tangent.Phi.size() ? e.tangent.Phi.lpNorm<Eigen::Infinity>() : 0.0);
+  e.reduction = reduce(e.tangent.A, model.coordinates(), model.preferred_independent());
+  sc = check_stability(e.tangent, e.reduction, opt.stability_tolerance);
   e.min_stiffness = sc.min_stiffness;
   e.stable = sc.stable;
-  e.status = sc.stable ? Status::ok : Status::unstable;
+  e.status = !e.reduction.valid ? Status::failed : sc.stable ? Status::ok : Status::unstable;
   return e;
+}
+
+Eigen::VectorXd start_multipliers(const Model& model, Workspace& ws, std::span<const double> p,
+                                  double speed, const Eigen::VectorXd& q) {
+  if (model.topology().constraints == 0) return {};
+  Tangent t;
+  evaluate_tangent(model, ws, p, speed, q, Eigen::VectorXd::Zero(model.topology().constraints),
+                   false, t);
+  return least_squares_multipliers(t);
 }
 
 }  // namespace
@@ -176,23 +225,32 @@ void EquilibriumOptions::validate() const {
 
 Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p,
                               double speed, const Eigen::VectorXd& guess,
-                              const EquilibriumOptions& opt, const Eigen::MatrixXd* stiffness) {
-  const Newton first = newton(model, ws, p, speed, guess, opt, stiffness);
+                              const EquilibriumOptions& opt, const Eigen::MatrixXd* stiffness,
+                              const Eigen::VectorXd* multipliers) {
+  const Eigen::VectorXd lambda0 =
+      multipliers && multipliers->size() == model.topology().constraints
+          ? *multipliers
+          : start_multipliers(model, ws, p, speed, guess);
+  const Newton first = newton(model, ws, p, speed, guess, lambda0, opt, stiffness);
   StabilityCheck sc;
   Equilibrium best;
   best.q = guess;
-  Eigen::VectorXd base = guess;
+  best.multipliers = lambda0;
+  Eigen::VectorXd base = guess, base_lambda = lambda0;
   std::vector<Eigen::VectorXd> directions;
   if (first.converged) {
     best = finish(model, ws, p, speed, first, opt, sc);
     if (best.stable) return best;
     base = best.q;
+    base_lambda = best.multipliers;
     directions = sc.unstable_directions;
   } else {
     Tangent t;
-    evaluate_tangent(model, ws, p, speed, guess, true, t);
-    if (t.K.allFinite() && t.M.allFinite())
-      directions = check_stability(t, opt.stability_tolerance).unstable_directions;
+    evaluate_tangent(model, ws, p, speed, guess, lambda0, true, t);
+    if (t.K.allFinite() && t.M.allFinite()) {
+      const Reduction red = reduce(t.A, model.coordinates(), model.preferred_independent());
+      directions = check_stability(t, red, opt.stability_tolerance).unstable_directions;
+    }
   }
   // Of the stable equilibria found from +-step along a direction, the one on the positive side
   // of the direction wins, whichever side Newton started from.
@@ -201,7 +259,7 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
       Equilibrium found;
       bool have = false;
       for (double sign : {1.0, -1.0}) {
-        const Newton nw = newton(model, ws, p, speed, base + sign * step * dir, opt);
+        const Newton nw = newton(model, ws, p, speed, base + sign * step * dir, base_lambda, opt);
         if (!nw.converged) continue;
         if (first.converged && (nw.q - base).lpNorm<Eigen::Infinity>() <= 1e-8) continue;
         StabilityCheck sc2;
@@ -244,10 +302,11 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
       const double h0 = speeds[i - 1] - speeds[i - 2];
       if (h0 != 0.0) guess += (prev->q - path[i - 2].q) * ((speeds[i] - speeds[i - 1]) / h0);
     }
-    Equilibrium e =
-        solve_equilibrium(model, ws, p, speeds[i], guess, opt, prev ? &prev->tangent.K : nullptr);
+    const Eigen::MatrixXd* chord = prev ? &prev->tangent.K : nullptr;
+    const Eigen::VectorXd* lambda = prev ? &prev->multipliers : nullptr;
+    Equilibrium e = solve_equilibrium(model, ws, p, speeds[i], guess, opt, chord, lambda);
     if (e.status != Status::ok && prev && guess != prev->q) {
-      Equilibrium again = solve_equilibrium(model, ws, p, speeds[i], prev->q, opt);
+      Equilibrium again = solve_equilibrium(model, ws, p, speeds[i], prev->q, opt, chord, lambda);
       if (again.status == Status::ok || e.status == Status::no_equilibrium) e = std::move(again);
     }
     path.push_back(std::move(e));
@@ -260,12 +319,13 @@ double find_critical_speed(const Model& model, Workspace& ws, std::span<const do
   // Along the branch that continues from `guess` without switching: Newton only.
   EquilibriumOptions opt;
   auto stiffness = [&](double speed, Eigen::VectorXd& q) {
-    const Newton nw = newton(model, ws, p, speed, q, opt);
+    const Newton nw =
+        newton(model, ws, p, speed, q, start_multipliers(model, ws, p, speed, q), opt);
     if (!nw.converged) return std::numeric_limits<double>::quiet_NaN();
     q = nw.q;
-    Tangent t;
-    evaluate_tangent(model, ws, p, speed, q, true, t);
-    return check_stability(t, opt.stability_tolerance).min_stiffness;
+    StabilityCheck sc;
+    finish(model, ws, p, speed, nw, opt, sc);
+    return sc.min_stiffness;
   };
   Eigen::VectorXd qlo = guess, qhi = guess;
   const double flo = stiffness(lo, qlo);

@@ -9,9 +9,16 @@ Linearisation linearise(const Equilibrium& eq) {
     return lin;
   }
   const Tangent& t = eq.tangent;
-  lin.M = t.M;
-  lin.C = t.C;
-  lin.K = t.K;
+  if (!eq.reduction.valid) {
+    lin.status = Status::failed;
+    return lin;
+  }
+  // On the constraint manifold (eqs. 22-24): t.K already holds the multipliers' curvature
+  // terms, so R^T K R is the Hessian of the effective potential along the manifold.
+  const Eigen::MatrixXd& R = eq.reduction.R;
+  lin.M = R.transpose() * t.M * R;
+  lin.C = R.transpose() * t.C * R;
+  lin.K = R.transpose() * t.K * R;
   if (!lin.M.allFinite() || !lin.C.allFinite() || !lin.K.allFinite()) {
     lin.status = Status::failed;
     return lin;

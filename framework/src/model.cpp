@@ -1,5 +1,6 @@
 #include "spinvar/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -26,6 +27,19 @@ Model::Model(std::shared_ptr<const ModelPlugin> plugin) : plugin_(std::move(plug
     throw std::invalid_argument("plugin '" + name_ + "': " + e.what());
   }
   output_names_ = plugin_->output_names();
+  for (const std::string& name : plugin_->independent_coordinates()) {
+    const auto& names = topology_.coordinate_names;
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end())
+      throw std::invalid_argument("plugin '" + name_ + "': independent coordinate '" + name +
+                                  "' is not a coordinate of its mechanism");
+    independent_.push_back(static_cast<int>(it - names.begin()));
+  }
+  if (!independent_.empty() && independent_.size() != topology_.dof())
+    throw std::invalid_argument("plugin '" + name_ + "' names " +
+                                std::to_string(independent_.size()) +
+                                " independent coordinates for " +
+                                std::to_string(topology_.dof()) + " degrees of freedom");
 }
 
 void Model::check_parameters(std::span<const double> p) const {

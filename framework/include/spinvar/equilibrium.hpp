@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "spinvar/model.hpp"
+#include "spinvar/reduction.hpp"
 #include "spinvar/status.hpp"
 #include "spinvar/tangent.hpp"
 #include "spinvar/workspace.hpp"
@@ -26,22 +27,26 @@ struct EquilibriumOptions {
 struct Equilibrium {
   Status status = Status::no_equilibrium;  // ok (stable), unstable, no_equilibrium
   Eigen::VectorXd q;                       // relative coordinates, non-driven joints
+  Eigen::VectorXd multipliers;  // one per cut-joint equation (a distance joint: tension, N)
+  Reduction reduction;          // independent coordinates and qd = R vd (R = I if open)
   bool stable = false;
   bool switched_branch = false;  // found by stepping off an equilibrium that lost stability
   int iterations = 0;
   double residual = 0.0;       // |F| (infinity norm) at q
   double min_stiffness = 0.0;  // smallest eigenvalue of (sym K, M): where it crosses 0, a branch
-  Tangent tangent;             // F, K, C, M at q
+  Tangent tangent;             // F, K, C, M (and Phi, A) at q, all coordinates
 };
 
 // The stable equilibrium at `speed` reached from `guess`; if Newton lands on an unstable
 // one, steps off along its unstable modes (positive first component first, so a symmetric
 // pitchfork takes the conventional side) and keeps the first stable equilibrium found.
-// `stiffness`, if given (say, K at the previous speed), is used for chord iterations first.
+// `stiffness`, if given (say, K at the previous speed), is used for chord iterations first;
+// `multipliers` start the closed-loop iteration (least squares at `guess` otherwise).
 Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> params,
                               double speed, const Eigen::VectorXd& guess,
                               const EquilibriumOptions& opt = {},
-                              const Eigen::MatrixXd* stiffness = nullptr);
+                              const Eigen::MatrixXd* stiffness = nullptr,
+                              const Eigen::VectorXd* multipliers = nullptr);
 
 // Continuation along `speeds` (in the given order) from the plugin's initial coordinates,
 // with a secant predictor. One result per speed.

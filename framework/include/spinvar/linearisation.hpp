@@ -1,5 +1,6 @@
 #pragma once
-// The linearised motion about an equilibrium (eqs. 11-14): M qdd + C qd + K q = 0.
+// The linearised motion about an equilibrium (eqs. 11-14, and 21-24 on the independent
+// coordinates of a closed loop): M vdd + C vd + K v = 0.
 #include <Eigen/Dense>
 
 #include "spinvar/equilibrium.hpp"

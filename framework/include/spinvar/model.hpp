@@ -48,6 +48,10 @@ class ModelPlugin {
   // Where the equilibrium search starts at the lowest speed.
   virtual void initial_coordinates(std::span<const double> p, std::span<double> q) const;
 
+  // For closed loops: coordinate names to take as independent, if the constraint Jacobian
+  // allows; empty lets the framework choose by pivoted QR.
+  virtual std::vector<std::string> independent_coordinates() const { return {}; }
+
   virtual bool has_reference() const { return false; }
   virtual ReferencePoint reference(std::span<const double> p, double speed) const;
 };
@@ -80,6 +84,8 @@ class Model {
   const Topology& topology() const { return topology_; }
   std::size_t coordinates() const { return topology_.coordinates(); }
   const std::vector<std::string>& output_names() const { return output_names_; }
+  const std::vector<int>& preferred_independent() const { return independent_; }
+  std::size_t dof() const { return topology_.dof(); }
 
   // Throws std::invalid_argument unless p has one finite value per parameter inside its range.
   void check_parameters(std::span<const double> p) const;
@@ -90,6 +96,7 @@ class Model {
   ParameterSet params_;
   Topology topology_;
   std::vector<std::string> output_names_;
+  std::vector<int> independent_;
 };
 
 }  // namespace spinvar

@@ -1,6 +1,7 @@
 #pragma once
 // Exact derivatives of the multibody kernel by forward automatic differentiation: the
-// equilibrium residual, its tangent matrices (eqs. 12-14), their parameter derivatives.
+// equilibrium residual, its tangent matrices (eqs. 12-14), the cut-joint Jacobian, and the
+// parameter derivatives of all of them.
 #include <Eigen/Dense>
 #include <span>
 
@@ -9,32 +10,44 @@
 
 namespace spinvar {
 
-// F = G(q, 0, 0) and the matrices of the linearised motion at q (qd = qdd = 0):
-// K = -dG/dq, C = -dG/dqd, M = -dG/dqdd.
+// At (q, lambda) with qd = qdd = 0, for H = G(q, qd, qdd) - A^T lambda (eqs. 15-16):
+// F = H, K = -dH/dq (with the multipliers' curvature terms), C = -dH/dqd, M = -dH/dqdd, and
+// for closed loops Phi(q) and A = dPhi/dq. Open trees have empty Phi, A and lambda.
 struct Tangent {
   Eigen::VectorXd F;
   Eigen::MatrixXd K, C, M;
+  Eigen::VectorXd Phi;
+  Eigen::MatrixXd A;
 };
 
 // F only, in double.
 void evaluate_residual(const Model& model, Workspace& ws, std::span<const double> params,
-                       double speed, const Eigen::VectorXd& q, Eigen::VectorXd& F);
+                       double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                       Eigen::VectorXd& F);
 
-// F and K; with `full`, also C and M.
+// Phi only, in double.
+void evaluate_constraints(const Model& model, Workspace& ws, std::span<const double> params,
+                          const Eigen::VectorXd& q, Eigen::VectorXd& Phi);
+
+// F, K, Phi, A; with `full`, also C and M.
 void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
-                      double speed, const Eigen::VectorXd& q, bool full, Tangent& out);
+                      double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                      bool full, Tangent& out);
 
-// dF/db for the listed parameters at fixed q (one column per parameter).
+// dF/db and dPhi/db for the listed parameters at fixed (q, lambda), one column each.
 void evaluate_parameter_jacobian(const Model& model, Workspace& ws,
                                  std::span<const double> params, double speed,
-                                 const Eigen::VectorXd& q, std::span<const std::size_t> vars,
-                                 Eigen::MatrixXd& Fb);
+                                 const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                                 std::span<const std::size_t> vars, Eigen::MatrixXd& Fb,
+                                 Eigen::MatrixXd& Phib);
 
-// The derivative of F, K, C, M along the path (q + e dq, b + e unit(var)) at e = 0: with
-// dq = dq*/db it is the total derivative including the move of the equilibrium.
+// The derivative of F, K, C, M, Phi and A along (q + e dq, lambda + e dlambda,
+// b + e unit(var)) at e = 0: with the equilibrium's own derivatives it is the total
+// derivative including the move of the equilibrium.
 void evaluate_tangent_derivative(const Model& model, Workspace& ws,
                                  std::span<const double> params, double speed,
-                                 const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                                 const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                                 const Eigen::VectorXd& dq, const Eigen::VectorXd& dlambda,
                                  std::size_t var, Tangent& out);
 
 }  // namespace spinvar

@@ -2,7 +2,7 @@ find_path(CATCH2_INCLUDE_DIR catch2/catch.hpp REQUIRED)
 file(GLOB SPINVAR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(spinvar_tests main.cpp ${SPINVAR_TEST_SOURCES})
 target_include_directories(spinvar_tests PRIVATE ${CATCH2_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(spinvar_tests PRIVATE spinvar_core double_pendulum_closed_form)
+target_link_libraries(spinvar_tests PRIVATE spinvar_core double_pendulum_closed_form governor_closed_form)
 target_compile_definitions(spinvar_tests PRIVATE
   SPINVAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   SPINVAR_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -6,7 +6,7 @@
 #include <complex>
 #include <memory>
 
-#include "closed_form.hpp"
+#include "../plugins/double_pendulum/closed_form.hpp"
 #include "spinvar/model.hpp"
 #include "spinvar/plugin.hpp"
 

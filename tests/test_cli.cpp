@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "closed_form.hpp"
+#include "../plugins/double_pendulum/closed_form.hpp"
 
 namespace {
 

@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "closed_form.hpp"
+#include "../plugins/double_pendulum/closed_form.hpp"
 
 namespace dp = spinvar::double_pendulum;
 using Eigen::Matrix2d;

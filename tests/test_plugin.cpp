@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "closed_form.hpp"
+#include "../plugins/double_pendulum/closed_form.hpp"
 #include "spinvar/errors.hpp"
 #include "spinvar/mechanism.hpp"
 #include "spinvar/model.hpp"

@@ -160,9 +160,9 @@ void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed,
 
 template <class S>
 void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<const S> q,
-                         std::span<S> out, KinematicScratch<S>& k) {
+                         std::span<S> out, KinematicScratch<S>& k, bool reuse) {
   using std::sqrt;
-  kinematics(m, t, 0.0, q, q, q, false, k);
+  if (!reuse) kinematics(m, t, 0.0, q, q, q, false, k);
   std::size_t row = 0;
   for (const CutJoint<S>& c : m.cut_joints) {
     const Vec3<S> d = point_world(k, c.body_b, c.point_b) - point_world(k, c.body_a, c.point_a);
@@ -177,7 +177,8 @@ void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<con
                                      std::span<const S>, std::span<const S>, std::span<S>, \
                                      KinematicScratch<S>&);                                \
   template void constraint_residual<S>(const Mechanism<S>&, const Topology&,               \
-                                       std::span<const S>, std::span<S>, KinematicScratch<S>&);
+                                       std::span<const S>, std::span<S>, KinematicScratch<S>&, \
+                                       bool);
 SPINVAR_DYNAMICS_INSTANTIATE(double)
 SPINVAR_DYNAMICS_INSTANTIATE(AD1)
 SPINVAR_DYNAMICS_INSTANTIATE(AD2)

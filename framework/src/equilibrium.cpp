@@ -24,26 +24,36 @@ Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
   return (t.A * t.A.transpose()).ldlt().solve(t.A * t.F);
 }
 
+Eigen::MatrixXd bordered(const Tangent& t) {
+  const auto n = t.K.rows(), m = t.A.rows();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n + m, n + m);
+  J.topLeftCorner(n, n) = t.K;
+  J.topRightCorner(n, m) = t.A.transpose();
+  J.bottomLeftCorner(m, n) = t.A;
+  return J;
+}
+
 // Newton on H(q, lambda) = 0, Phi(q) = 0 (eqs. 10 and 16) with a backtracking line search and
-// a Levenberg-Marquardt fallback. For an open tree, `chord` (a stiffness from a nearby point)
-// is used first, so that an iteration costs one residual instead of an autodiff pass, until the
-// iterations stop contracting.
+// a Levenberg-Marquardt fallback. `chord` (the tangent at a nearby point) is used first, so
+// that an iteration costs one residual instead of an autodiff pass, until the iterations stop
+// contracting; then exact Newton.
 Newton newton(const Model& model, Workspace& ws, std::span<const double> p, double speed,
               Eigen::VectorXd q, Eigen::VectorXd lambda, const EquilibriumOptions& opt,
-              const Eigen::MatrixXd* chord = nullptr) {
+              const Tangent* chord = nullptr) {
   Newton out;
   Tangent t;
   Eigen::VectorXd Ftry, Phitry;
   const auto n = q.size();
   const auto m = static_cast<Eigen::Index>(model.topology().constraints);
   if (lambda.size() != m) lambda = Eigen::VectorXd::Zero(m);
-  bool exact = m > 0 || chord == nullptr || chord->rows() != n;
+  bool exact = chord == nullptr || chord->K.rows() != n || chord->A.rows() != m;
   Eigen::FullPivLU<Eigen::MatrixXd> lu;
-  if (!exact) {
-    lu.compute(*chord);
-    exact = !lu.isInvertible();
-  }
   double w = 1.0;
+  if (!exact) {
+    lu.compute(bordered(*chord));
+    exact = !lu.isInvertible();
+    w = std::max(1.0, chord->K.norm());
+  }
   auto trial = [&](const Eigen::VectorXd& qt, const Eigen::VectorXd& lt) {
     evaluate_residual(model, ws, p, speed, qt, lt, Ftry);
     if (m > 0) evaluate_constraints(model, ws, p, qt, Phitry);
@@ -53,20 +63,16 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
   Phitry.resize(m);
   for (int it = 0; it < opt.max_iterations; ++it) {
     out.iterations = it + 1;
-    Eigen::MatrixXd J;
     Eigen::VectorXd rhs;
     if (exact) {
       evaluate_tangent(model, ws, p, speed, q, lambda, false, t);
       if (!t.K.allFinite() || !t.A.allFinite()) return out;
       w = std::max(1.0, t.K.norm());
-      J.setZero(n + m, n + m);
-      J.topLeftCorner(n, n) = t.K;
-      J.topRightCorner(n, m) = t.A.transpose();
-      J.bottomLeftCorner(m, n) = t.A;
-      lu.compute(J);
+      lu.compute(bordered(t));
     } else {
       evaluate_residual(model, ws, p, speed, q, lambda, t.F);
-      t.Phi.resize(0);
+      if (m > 0) evaluate_constraints(model, ws, p, q, t.Phi);
+      else t.Phi.resize(0);
     }
     if (!t.F.allFinite() || !t.Phi.allFinite()) return out;
     const double phi = merit(t.F, t.Phi, w);
@@ -225,13 +231,13 @@ void EquilibriumOptions::validate() const {
 
 Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p,
                               double speed, const Eigen::VectorXd& guess,
-                              const EquilibriumOptions& opt, const Eigen::MatrixXd* stiffness,
+                              const EquilibriumOptions& opt, const Tangent* chord,
                               const Eigen::VectorXd* multipliers) {
   const Eigen::VectorXd lambda0 =
       multipliers && multipliers->size() == model.topology().constraints
           ? *multipliers
           : start_multipliers(model, ws, p, speed, guess);
-  const Newton first = newton(model, ws, p, speed, guess, lambda0, opt, stiffness);
+  const Newton first = newton(model, ws, p, speed, guess, lambda0, opt, chord);
   StabilityCheck sc;
   Equilibrium best;
   best.q = guess;
@@ -302,7 +308,7 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
       const double h0 = speeds[i - 1] - speeds[i - 2];
       if (h0 != 0.0) guess += (prev->q - path[i - 2].q) * ((speeds[i] - speeds[i - 1]) / h0);
     }
-    const Eigen::MatrixXd* chord = prev ? &prev->tangent.K : nullptr;
+    const Tangent* chord = prev ? &prev->tangent : nullptr;
     const Eigen::VectorXd* lambda = prev ? &prev->multipliers : nullptr;
     Equilibrium e = solve_equilibrium(model, ws, p, speeds[i], guess, opt, chord, lambda);
     if (e.status != Status::ok && prev && guess != prev->q) {

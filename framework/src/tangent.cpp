@@ -105,7 +105,7 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
   out.Phi.resize(mi);
   out.A.resize(mi, ni);
   if (m == 0) return;
-  constraint_residual<AD1>(w.mechanism, model.topology(), w.q, w.constraint, w.kin);
+  constraint_residual<AD1>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
   for (Eigen::Index r = 0; r < mi; ++r) {
     const AD1& y = w.constraint[static_cast<std::size_t>(r)];
     out.Phi(r) = y.value();
@@ -143,7 +143,7 @@ void evaluate_parameter_jacobian(const Model& model, Workspace& ws,
         Fb(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + s)) =
             der_at(w.out[r].derivatives(), static_cast<Eigen::Index>(s));
     if (m == 0) continue;
-    constraint_residual<AD1>(w.mechanism, model.topology(), w.q, w.constraint, w.kin);
+    constraint_residual<AD1>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
     for (std::size_t r = 0; r < m; ++r)
       for (std::size_t s = 0; s < count; ++s)
         Phib(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + s)) =
@@ -197,7 +197,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws,
   out.Phi.resize(mi);
   out.A.resize(mi, ni);
   if (m == 0) return;
-  constraint_residual<AD2>(w.mechanism, model.topology(), w.q, w.constraint, w.kin);
+  constraint_residual<AD2>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
   for (Eigen::Index r = 0; r < mi; ++r) {
     const AD2& y = w.constraint[static_cast<std::size_t>(r)];
     out.Phi(r) = y.value().derivatives()(0);

@@ -2,5 +2,5 @@ spinvar_add_plugin(double_pendulum plugin.cpp closed_form.cpp)
 target_include_directories(spinvar_plugin_double_pendulum PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The closed form is also linked into the tests directly, as an independent reference.
 add_library(double_pendulum_closed_form STATIC closed_form.cpp)
-target_include_directories(double_pendulum_closed_form PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(double_pendulum_closed_form PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(double_pendulum_closed_form PUBLIC Eigen3::Eigen)

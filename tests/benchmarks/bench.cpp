@@ -161,7 +161,7 @@ void BM_FirstOrderPoint(benchmark::State& state, double speed) {
   ModalResult modal;
   FirstOrderMoment fm[2];
   for (auto _ : state) {
-    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, {}, &previous.tangent.K);
+    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, {}, &previous.tangent);
     const Linearisation lin = linearise(eq);
     modal = modal_analysis(lin);
     const Sensitivity sens = sensitivities(model, ws, e->nominal, speed, eq, lin, modal, e->lengths);

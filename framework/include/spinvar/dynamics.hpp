@@ -18,10 +18,11 @@ void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed,
                        std::span<const S> q, std::span<const S> qd, std::span<const S> qdd,
                        std::span<const S> lambda, std::span<S> out, KinematicScratch<S>& ks);
 
-// out = Phi(q), the cut-joint equations (distance: |x_b - x_a| - length).
+// out = Phi(q), the cut-joint equations (distance: |x_b - x_a| - length). With `reuse`, the
+// positions already in `ks` (from dynamics_residual at the same q) are used.
 template <class S>
 void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<const S> q,
-                         std::span<S> out, KinematicScratch<S>& ks);
+                         std::span<S> out, KinematicScratch<S>& ks, bool reuse = false);
 
 #define SPINVAR_DYNAMICS_EXTERN(S)                                                            \
   extern template void dynamics_residual<S>(const Mechanism<S>&, const Topology&, double,     \
@@ -30,7 +31,7 @@ void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<con
                                             std::span<S>, KinematicScratch<S>&);              \
   extern template void constraint_residual<S>(const Mechanism<S>&, const Topology&,           \
                                               std::span<const S>, std::span<S>,               \
-                                              KinematicScratch<S>&);
+                                              KinematicScratch<S>&, bool);
 SPINVAR_DYNAMICS_EXTERN(double)
 SPINVAR_DYNAMICS_EXTERN(AD1)
 SPINVAR_DYNAMICS_EXTERN(AD2)

@@ -40,12 +40,11 @@ struct Equilibrium {
 // The stable equilibrium at `speed` reached from `guess`; if Newton lands on an unstable
 // one, steps off along its unstable modes (positive first component first, so a symmetric
 // pitchfork takes the conventional side) and keeps the first stable equilibrium found.
-// `stiffness`, if given (say, K at the previous speed), is used for chord iterations first;
-// `multipliers` start the closed-loop iteration (least squares at `guess` otherwise).
+// `chord`, if given (say, the tangent at the previous speed), is used for chord iterations
+// first; `multipliers` start the closed-loop iteration (least squares at `guess` otherwise).
 Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> params,
                               double speed, const Eigen::VectorXd& guess,
-                              const EquilibriumOptions& opt = {},
-                              const Eigen::MatrixXd* stiffness = nullptr,
+                              const EquilibriumOptions& opt = {}, const Tangent* chord = nullptr,
                               const Eigen::VectorXd* multipliers = nullptr);
 
 // Continuation along `speeds` (in the given order) from the plugin's initial coordinates,

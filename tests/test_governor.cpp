@@ -269,3 +269,26 @@ TEST_CASE("governor: Monte Carlo agrees with first order away from critical damp
     CHECK(std::abs(pt.std - sd) < 4 * pt.std_se + 0.03 * sd);
   }
 }
+
+TEST_CASE("governor: a sensitivity asked alone equals its column among all variables",
+          "[governor]") {
+  // Regression: with a single parameter seeded, constant-only autodiff expressions used to drop
+  // derivatives (Eigen cannot make an expression coherent).
+  const Model& model = governor_model();
+  Workspace ws;
+  const auto p = model.parameters().nominal();
+  const std::vector<std::size_t> all = model.parameters().design_variables();
+  for (double w : {6.0, 12.0}) {
+    const Point r = at(p, w, ws);
+    const Sensitivity s = sensitivities(model, ws, p, w, r.eq, r.lin, r.modal, all);
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const std::vector<std::size_t> one{all[k]};
+      const Sensitivity s1 = sensitivities(model, ws, p, w, r.eq, r.lin, r.modal, one);
+      INFO("speed " << w << " variable " << model.parameters()[all[k]].name);
+      CHECK(std::abs(s1.dfrequency(0, 0) - s.dfrequency(0, static_cast<Eigen::Index>(k))) <=
+            1e-12 * (1.0 + std::abs(s.dfrequency(0, static_cast<Eigen::Index>(k)))));
+      CHECK((s1.dq.col(0) - s.dq.col(static_cast<Eigen::Index>(k))).norm() <=
+            1e-12 * (1.0 + s.dq.col(static_cast<Eigen::Index>(k)).norm()));
+    }
+  }
+}

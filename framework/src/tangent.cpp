@@ -23,9 +23,29 @@ double der_at(const Der& d, Eigen::Index i) {
   return i < d.size() ? d(i) : 0.0;
 }
 
+// Every input carries a full-length (zero) derivative vector. Eigen 3.4's AutoDiffScalar cannot
+// resize an expression whose operands all have empty derivatives (make_coherent on an
+// expression), so a sum like k (l - l0) + c * rate with c and rate constant silently drops the
+// derivatives of the first term.
 template <class S>
-void set_constants(std::vector<S>& out, std::span<const double> v) {
-  for (std::size_t j = 0; j < v.size(); ++j) out[j] = S(v[j]);
+S constant(double v, int seeds);
+template <>
+double constant<double>(double v, int) {
+  return v;
+}
+template <>
+AD1 constant<AD1>(double v, int seeds) {
+  return AD1(v, Derivatives::Zero(seeds));
+}
+
+template <class S>
+void set_constants(std::vector<S>& out, std::span<const double> v, int seeds = 0) {
+  for (std::size_t j = 0; j < v.size(); ++j) out[j] = constant<S>(v[j], seeds);
+}
+
+using Derivatives2 = Eigen::Matrix<Dual, Eigen::Dynamic, 1, 0, kMaxDerivatives, 1>;
+AD2 constant2(double v, double slope, int seeds) {
+  return AD2(Dual(v, D1(slope)), Derivatives2::Constant(seeds, Dual(0.0)));
 }
 
 std::size_t constraints_of(const Model& model) {
@@ -74,15 +94,15 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
   auto& w = ws.a1;
   prepare(w, n, m);
   w.params.resize(params.size());
-  set_constants(w.params, params);
+  set_constants(w.params, params, seeds);
   model.plugin().build(std::span<const AD1>(w.params), w.mechanism);
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);
     w.q[i] = AD1(q(k), seeds, k);
-    w.qd[i] = full ? AD1(0.0, seeds, static_cast<int>(n) + k) : AD1(0.0);
-    w.qdd[i] = full ? AD1(0.0, seeds, 2 * static_cast<int>(n) + k) : AD1(0.0);
+    w.qd[i] = full ? AD1(0.0, seeds, static_cast<int>(n) + k) : constant<AD1>(0.0, seeds);
+    w.qdd[i] = full ? AD1(0.0, seeds, 2 * static_cast<int>(n) + k) : constant<AD1>(0.0, seeds);
   }
-  set_constants(w.lambda, m > 0 ? span_of(lambda) : std::span<const double>());
+  set_constants(w.lambda, m > 0 ? span_of(lambda) : std::span<const double>(), seeds);
   dynamics_residual<AD1>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
                          w.kin);
   out.F.resize(ni);
@@ -127,15 +147,15 @@ void evaluate_parameter_jacobian(const Model& model, Workspace& ws,
   // Chunks of at most kMaxDerivatives seeds.
   for (std::size_t start = 0; start < vars.size(); start += kMaxDerivatives) {
     const std::size_t count = std::min<std::size_t>(kMaxDerivatives, vars.size() - start);
-    set_constants(w.params, params);
+    const int seeds = static_cast<int>(count);
+    set_constants(w.params, params, seeds);
     for (std::size_t s = 0; s < count; ++s)
-      w.params[vars[start + s]] =
-          AD1(params[vars[start + s]], static_cast<int>(count), static_cast<int>(s));
+      w.params[vars[start + s]] = AD1(params[vars[start + s]], seeds, static_cast<int>(s));
     model.plugin().build(std::span<const AD1>(w.params), w.mechanism);
-    set_constants(w.q, span_of(q));
-    std::fill(w.qd.begin(), w.qd.end(), AD1(0.0));
-    std::fill(w.qdd.begin(), w.qdd.end(), AD1(0.0));
-    set_constants(w.lambda, m > 0 ? span_of(lambda) : std::span<const double>());
+    set_constants(w.q, span_of(q), seeds);
+    std::fill(w.qd.begin(), w.qd.end(), constant<AD1>(0.0, seeds));
+    std::fill(w.qdd.begin(), w.qdd.end(), constant<AD1>(0.0, seeds));
+    set_constants(w.lambda, m > 0 ? span_of(lambda) : std::span<const double>(), seeds);
     dynamics_residual<AD1>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda,
                            w.out, w.kin);
     for (std::size_t r = 0; r < n; ++r)
@@ -163,7 +183,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws,
   prepare(w, n, m);
   w.params.resize(params.size());
   for (std::size_t j = 0; j < params.size(); ++j)
-    w.params[j] = AD2(Dual(params[j], D1(j == var ? 1.0 : 0.0)));
+    w.params[j] = constant2(params[j], j == var ? 1.0 : 0.0, seeds);
   model.plugin().build(std::span<const AD2>(w.params), w.mechanism);
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);
@@ -173,7 +193,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws,
   }
   for (std::size_t i = 0; i < m; ++i) {
     const auto k = static_cast<Eigen::Index>(i);
-    w.lambda[i] = AD2(Dual(lambda(k), D1(dlambda(k))));
+    w.lambda[i] = constant2(lambda(k), dlambda(k), seeds);
   }
   dynamics_residual<AD2>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
                          w.kin);

@@ -16,7 +16,8 @@ option(SPINVAR_BUILD_BENCHMARKS "Build the benchmark program" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-deprecated-declarations)
 if(SPINVAR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1 keeps the autodiff kernels fast enough; asserts (Eigen's size checks) stay on in Debug.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

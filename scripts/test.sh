@@ -10,5 +10,5 @@ ctest --test-dir build --output-on-failure -j"$jobs"
 if [ "${SPINVAR_SKIP_SANITIZE:-0}" != "1" ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSPINVAR_SANITIZE=ON >/dev/null
   cmake --build build-asan -j"$jobs"
-  ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE slow
+  ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j"$jobs"
 fi

@@ -9,13 +9,16 @@ target_compile_definitions(spinvar_tests PRIVATE
 add_dependencies(spinvar_tests spinvar)
 
 # One ctest entry per test file, so that ctest -j spreads them over the cores.
+# The sanitizer build leaves out the test cases tagged [slow] (long Monte Carlo runs).
+if(SPINVAR_SANITIZE)
+  set(SPINVAR_TEST_FILTER "~[slow]")
+endif()
 foreach(src ${SPINVAR_TEST_SOURCES})
   get_filename_component(stem ${src} NAME_WE)
   string(REGEX REPLACE "^test_" "" tag ${stem})
-  add_test(NAME ${tag} COMMAND spinvar_tests "[${tag}]")
+  add_test(NAME ${tag} COMMAND spinvar_tests "[${tag}]${SPINVAR_TEST_FILTER}")
   set_tests_properties(${tag} PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=")
 endforeach()
-set_tests_properties(${tag} PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=")
 
 if(SPINVAR_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)

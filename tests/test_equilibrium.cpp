@@ -17,8 +17,7 @@ TEST_CASE("critical speed of the paper's double pendulum is 2.679 rad/s", "[equi
   CHECK(rel_err(wc, double_pendulum::critical_speed(dp_params(p))) < 1e-9);
 }
 
-TEST_CASE("past the critical speed the vertical pose is an unstable equilibrium",
-          "[equilibrium]") {
+TEST_CASE("past the critical speed the vertical pose is an unstable equilibrium", "[equilibrium]") {
   const Model& model = pendulum_model();
   Workspace ws;
   const auto p = model.parameters().nominal();

@@ -72,9 +72,10 @@ std::vector<double> random_symmetric(std::mt19937_64& rng) {
 
 }  // namespace
 
-TEST_CASE("governor: equilibrium, reduced M C K, eigenvalue and damping ratio equal the closed "
-          "form to 1e-8",
-          "[governor]") {
+TEST_CASE(
+    "governor: equilibrium, reduced M C K, eigenvalue and damping ratio equal the closed "
+    "form to 1e-8",
+    "[governor]") {
   const Model& model = governor_model();
   REQUIRE(model.coordinates() == 3);
   REQUIRE(model.dof() == 1);
@@ -112,9 +113,10 @@ TEST_CASE("governor: equilibrium, reduced M C K, eigenvalue and damping ratio eq
   }
 }
 
-TEST_CASE("governor: the damping ratio peaks a little below 1 between 10 and 15 rad/s, where the "
-          "damped frequency is lowest",
-          "[governor]") {
+TEST_CASE(
+    "governor: the damping ratio peaks a little below 1 between 10 and 15 rad/s, where the "
+    "damped frequency is lowest",
+    "[governor]") {
   Workspace ws;
   const auto p = governor_model().parameters().nominal();
   std::vector<double> speeds;
@@ -149,9 +151,10 @@ TEST_CASE("governor: multipliers are the links' tensions", "[governor]") {
   }
 }
 
-TEST_CASE("governor: sensitivities to every design variable match central differences of the "
-          "pipeline, one ball or arm at a time",
-          "[governor]") {
+TEST_CASE(
+    "governor: sensitivities to every design variable match central differences of the "
+    "pipeline, one ball or arm at a time",
+    "[governor]") {
   const Model& model = governor_model();
   Workspace ws;
   const auto p = model.parameters().nominal();
@@ -178,8 +181,7 @@ TEST_CASE("governor: sensitivities to every design variable match central differ
       const Eigen::VectorXd dq = (b.eq.q - a.eq.q) / (2 * h);
       CHECK((s.dq.col(kk) - dq).norm() < 1e-6 * (1.0 + dq.norm()));
       // The closed form moves both balls (arms) by symmetry; one alone is half of it.
-      CHECK(std::abs(s.dfrequency(0, kk) - ref.dfrequency[vars[k]]) <
-            1e-7 * (1.0 + std::abs(fd)));
+      CHECK(std::abs(s.dfrequency(0, kk) - ref.dfrequency[vars[k]]) < 1e-7 * (1.0 + std::abs(fd)));
     }
   }
 }

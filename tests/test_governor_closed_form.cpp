@@ -2,14 +2,13 @@
 // the balls, link points and collar built from the geometry of the card, an inertial kinetic
 // energy, a dissipation function and a potential assembled from those positions, free-body
 // balances of the collar and of the arms, finite differences of solve, and scaling laws.
+#include <Eigen/Dense>
 #include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <vector>
-
-#include <Eigen/Dense>
 
 // Relative path: the double pendulum has a closed_form.hpp of its own on the include path.
 #include "../plugins/governor/closed_form.hpp"
@@ -109,7 +108,8 @@ double dissipation(const gv::Params& p, double phi, double phid) {
 double potential(const gv::Params& p, double phi) {
   const double g = p[gv::kG];
   double V = 0;
-  for (int i = 0; i < 2; ++i) V += p[i == 0 ? gv::kBallMass1 : gv::kBallMass2] * g * ball(p, i, phi).y();
+  for (int i = 0; i < 2; ++i)
+    V += p[i == 0 ? gv::kBallMass1 : gv::kBallMass2] * g * ball(p, i, phi).y();
   V += p[gv::kCollarMass] * g * collar(p, phi).y();
   const double e = spring_length(p, phi) - p[gv::kFreeLength];
   return V + 0.5 * p[gv::kK] * e * e;
@@ -174,7 +174,8 @@ TEST_CASE("collar height reproduces Table 3 and the geometry of the card",
   const gv::Params p = gv::Params::nominal();
   // Arms horizontal: y = 0.2 - sqrt(0.1092^2 - 0.08^2) = 0.125672 (Table 3 prints 0.1256).
   CHECK(gv::collar_height(p, kPi / 2) == Approx(0.1256).margin(1e-4));
-  CHECK(gv::collar_height(p, kPi / 2) == Approx(0.2 - std::sqrt(0.1092 * 0.1092 - 0.0064)).epsilon(1e-14));
+  CHECK(gv::collar_height(p, kPi / 2) ==
+        Approx(0.2 - std::sqrt(0.1092 * 0.1092 - 0.0064)).epsilon(1e-14));
   // Arms hanging: y = h - a - L.
   CHECK(gv::collar_height(p, 0) == Approx(0.2 - 0.08 - 0.1092).epsilon(1e-14));
   for (const gv::Params& q : random_params(5, 1, false)) {
@@ -262,21 +263,21 @@ TEST_CASE("parameter partials at fixed phi against finite differences", "[govern
           lo[b] -= h;
           const double s = force_scale(p, w) / p[b];
           // Independent: mixed differences of the potential built from positions.
-          CHECK(dg[b] == Approx((fd1(hi, w, phi, 1e-4) - fd1(lo, w, phi, 1e-4)) / (2 * h))
-                             .margin(1e-5 * s));
+          CHECK(dg[b] ==
+                Approx((fd1(hi, w, phi, 1e-4) - fd1(lo, w, phi, 1e-4)) / (2 * h)).margin(1e-5 * s));
           // Tight: differences of the tested functions.
           CHECK(dg[b] == Approx((gv::gradient(hi, w, phi) - gv::gradient(lo, w, phi)) / (2 * h))
                              .margin(1e-8 * s));
-          CHECK(dk[b] ==
-                Approx((gv::stiffness(hi, w, phi) - gv::stiffness(lo, w, phi)) / (2 * h))
-                    .margin(1e-8 * s));
+          CHECK(dk[b] == Approx((gv::stiffness(hi, w, phi) - gv::stiffness(lo, w, phi)) / (2 * h))
+                             .margin(1e-8 * s));
         }
       }
     }
   }
 }
 
-TEST_CASE("equilibrium: converged, unique, stable and rising with speed", "[governor_closed_form]") {
+TEST_CASE("equilibrium: converged, unique, stable and rising with speed",
+          "[governor_closed_form]") {
   std::vector<gv::Params> params = random_params(6, 8, true);
   params.insert(params.begin(), gv::Params::nominal());
   for (const gv::Params& p : params) {
@@ -334,8 +335,8 @@ TEST_CASE("damping ratio peaks a little below 1 between 10 and 15 rad/s, frequen
       at_f = w;
     }
   }
-  INFO("peak zeta " << zeta_max << " at " << at_zeta << " rad/s; min frequency " << f_min
-                    << " at " << at_f << " rad/s");
+  INFO("peak zeta " << zeta_max << " at " << at_zeta << " rad/s; min frequency " << f_min << " at "
+                    << at_f << " rad/s");
   CHECK(at_zeta > 10);
   CHECK(at_zeta < 15);
   CHECK(zeta_max < 1);
@@ -378,15 +379,16 @@ TEST_CASE("sensitivities against central differences of solve", "[governor_close
         const double pb = p[b];
         // Per relative parameter change: rad, m, and fractions of frequency / damping ratio.
         if (has_frequency) {
-          CHECK(pb * pt.dfrequency[b] == Approx(pb * fd_solve(p, w, b, 1e-5, freq))
-                                             .epsilon(1e-6)
-                                             .margin(1e-9 * pt.frequency));
+          CHECK(
+              pb * pt.dfrequency[b] ==
+              Approx(pb * fd_solve(p, w, b, 1e-5, freq)).epsilon(1e-6).margin(1e-9 * pt.frequency));
         } else if (pt.overdamped) {
           CHECK(std::isnan(pt.dfrequency[b]));
         }
         CHECK(pb * pt.ddamping[b] ==
               Approx(pb * fd_solve(p, w, b, 1e-5, zeta)).epsilon(1e-6).margin(1e-9));
-        CHECK(pb * pt.dphi[b] == Approx(pb * fd_solve(p, w, b, 1e-5, phi)).epsilon(1e-6).margin(1e-10));
+        CHECK(pb * pt.dphi[b] ==
+              Approx(pb * fd_solve(p, w, b, 1e-5, phi)).epsilon(1e-6).margin(1e-10));
         CHECK(pb * pt.dcollar[b] ==
               Approx(pb * fd_solve(p, w, b, 1e-5, coll)).epsilon(1e-6).margin(1e-12));
       }
@@ -413,7 +415,8 @@ TEST_CASE("paired parameters: each member gives half the symmetric derivative",
                             std::pair{gv::kArmLength1, gv::kArmLength2}}) {
         const double pb = p[b1];
         for (const gv::ParamArray* a : {&pt.dfrequency, &pt.ddamping, &pt.dphi, &pt.dcollar}) {
-          if (!pt.overdamped || a != &pt.dfrequency) CHECK((*a)[b1] == Approx((*a)[b2]).epsilon(1e-13));
+          if (!pt.overdamped || a != &pt.dfrequency)
+            CHECK((*a)[b1] == Approx((*a)[b2]).epsilon(1e-13));
         }
         // Both balls (arms) moved together, the paper's correlation-1 study.
         if (pt.damping_ratio < 0.999) {
@@ -427,13 +430,14 @@ TEST_CASE("paired parameters: each member gives half the symmetric derivative",
   }
 }
 
-TEST_CASE("governor closed form: sensitivities obey the scaling laws of the model", "[governor_closed_form]") {
+TEST_CASE("governor closed form: sensitivities obey the scaling laws of the model",
+          "[governor_closed_form]") {
   // Scaling every mass, inertia, k and c by s scales M, C and K by s: nothing observed changes.
   // Scaling every length and g by s, the inertia by s^2: V_eff, M and C scale by s^2, so angle,
   // frequency and damping ratio are unchanged and the collar height scales by s.
   using namespace gv;
   const std::vector<int> mass_like = {kK, kC, kBallMass1, kBallMass2, kBallInertia, kCollarMass};
-  const std::vector<int> length_like = {kFreeLength, kArmLength1, kArmLength2, kLinkOffset,
+  const std::vector<int> length_like = {kFreeLength, kArmLength1,  kArmLength2, kLinkOffset,
                                         kLinkLength, kHingeHeight, kG};
   std::vector<Params> params = random_params(4, 12, true);
   params.push_back(random_params(1, 13, false)[0]);
@@ -507,8 +511,8 @@ TEST_CASE("link tension against free-body balances of the collar and the arms",
       const Vector3d O1 = hinge(p), O4 = collar(p, phi);
       // Collar: weight, spring (tension k (s - l0) pulls O4 toward O1), the links' pull T u_i
       // toward P and Q; the translational joint reacts only normal to the axis.
-      const Vector3d spring = p[gv::kK] * ((O1 - O4).norm() - p[gv::kFreeLength]) *
-                              (O1 - O4).normalized();
+      const Vector3d spring =
+          p[gv::kK] * ((O1 - O4).norm() - p[gv::kFreeLength]) * (O1 - O4).normalized();
       const Vector3d u1 = (link_point(p, 0, phi) - O4).normalized();
       const Vector3d u2 = (link_point(p, 1, phi) - O4).normalized();
       const double rest = spring.y() - p[gv::kCollarMass] * p[gv::kG];

@@ -83,8 +83,10 @@ TEST_CASE("general C: right and left eigenvectors are null vectors of P(lambda)"
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) a(i, j) = z(rng), b(i, j) = z(rng), c(i, j) = z(rng);
     lin.M = a * a.transpose() + n * Eigen::MatrixXd::Identity(n, n);
-    lin.K = b * b.transpose() + 10.0 * n * Eigen::MatrixXd::Identity(n, n) + 0.3 * c;  // non-symmetric
-    lin.C = 0.2 * (c - c.transpose()) + 0.1 * Eigen::MatrixXd::Identity(n, n);  // gyroscopic + damping
+    lin.K =
+        b * b.transpose() + 10.0 * n * Eigen::MatrixXd::Identity(n, n) + 0.3 * c;  // non-symmetric
+    lin.C =
+        0.2 * (c - c.transpose()) + 0.1 * Eigen::MatrixXd::Identity(n, n);  // gyroscopic + damping
     lin.damped = true;
     const ModalResult m = modal_analysis(lin);
     REQUIRE(m.status == Status::ok);

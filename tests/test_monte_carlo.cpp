@@ -1,7 +1,8 @@
 // Monte Carlo: sampling, its own error estimates, agreement with first order away from the
 // bifurcation, and identical numbers for any thread count.
-#include <catch2/catch.hpp>
 #include <tbb/global_control.h>
+
+#include <catch2/catch.hpp>
 
 #include "spinvar/monte_carlo.hpp"
 #include "support.hpp"

@@ -106,6 +106,7 @@ TEST_CASE("damped slider: complex eigenvalue sensitivities by left and right mod
                      run(model, ws, lo, w, guess).modal.modes[0].damping_ratio) /
                     2e-5;
   CHECK(std::abs(s.ddamping(0, 2) - fd) < 1e-7);
-  const double fdn = (std::abs(slider_lambda(m, k, hi[2], w)) - std::abs(slider_lambda(m, k, lo[2], w))) / 2e-5;
+  const double fdn =
+      (std::abs(slider_lambda(m, k, hi[2], w)) - std::abs(slider_lambda(m, k, lo[2], w))) / 2e-5;
   CHECK(std::abs(s.dnatural(0, 2) - fdn) < 1e-7);
 }

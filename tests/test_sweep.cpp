@@ -31,8 +31,7 @@ Study small_study(std::vector<MethodSpec> methods) {
 }
 }  // namespace
 
-TEST_CASE("first order through the multibody formulation equals the analytic method",
-          "[sweep]") {
+TEST_CASE("first order through the multibody formulation equals the analytic method", "[sweep]") {
   const Study s = small_study({{MethodKind::first_order}, {MethodKind::analytic}});
   const StudyResult r = run_study(pendulum_model(), s);
   REQUIRE(r.rows.size() == 2 * 2 * 31 * 2);

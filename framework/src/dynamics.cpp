@@ -98,9 +98,9 @@ void apply_point_force(KinematicScratch<S>& k, int body, const Vec3<S>& x, const
 }  // namespace
 
 template <class S>
-void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed,
-                       std::span<const S> q, std::span<const S> qd, std::span<const S> qdd,
-                       std::span<const S> lambda, std::span<S> out, KinematicScratch<S>& k) {
+void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, std::span<const S> q,
+                       std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
+                       std::span<S> out, KinematicScratch<S>& k) {
   using std::sqrt;
   kinematics(m, t, speed, q, qd, qdd, true, k);
   const std::size_t nb = m.bodies.size();
@@ -152,8 +152,8 @@ void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed,
     const auto i = static_cast<std::size_t>(t.coordinate_body[c]);
     const Body<S>& b = m.bodies[i];
     const int p = b.parent;
-    const Vec3<S> axis = p == kGround ? b.joint_axis
-                                      : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
+    const Vec3<S> axis =
+        p == kGround ? b.joint_axis : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
     out[c] = b.joint == JointType::revolute ? axis.dot(k.N[i]) : axis.dot(k.F[i]);
   }
 }
@@ -171,14 +171,12 @@ void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<con
   }
 }
 
-#define SPINVAR_DYNAMICS_INSTANTIATE(S)                                                    \
-  template void dynamics_residual<S>(const Mechanism<S>&, const Topology&, double,         \
-                                     std::span<const S>, std::span<const S>,               \
-                                     std::span<const S>, std::span<const S>, std::span<S>, \
-                                     KinematicScratch<S>&);                                \
-  template void constraint_residual<S>(const Mechanism<S>&, const Topology&,               \
-                                       std::span<const S>, std::span<S>, KinematicScratch<S>&, \
-                                       bool);
+#define SPINVAR_DYNAMICS_INSTANTIATE(S)                                                          \
+  template void dynamics_residual<S>(const Mechanism<S>&, const Topology&, double,               \
+                                     std::span<const S>, std::span<const S>, std::span<const S>, \
+                                     std::span<const S>, std::span<S>, KinematicScratch<S>&);    \
+  template void constraint_residual<S>(const Mechanism<S>&, const Topology&, std::span<const S>, \
+                                       std::span<S>, KinematicScratch<S>&, bool);
 SPINVAR_DYNAMICS_INSTANTIATE(double)
 SPINVAR_DYNAMICS_INSTANTIATE(AD1)
 SPINVAR_DYNAMICS_INSTANTIATE(AD2)

@@ -58,7 +58,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     evaluate_residual(model, ws, p, speed, qt, lt, Ftry);
     if (m > 0) evaluate_constraints(model, ws, p, qt, Phitry);
     return Ftry.allFinite() && Phitry.allFinite() ? merit(Ftry, Phitry, w)
-                                                   : std::numeric_limits<double>::infinity();
+                                                  : std::numeric_limits<double>::infinity();
   };
   Phitry.resize(m);
   for (int it = 0; it < opt.max_iterations; ++it) {
@@ -71,8 +71,10 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       lu.compute(bordered(t));
     } else {
       evaluate_residual(model, ws, p, speed, q, lambda, t.F);
-      if (m > 0) evaluate_constraints(model, ws, p, q, t.Phi);
-      else t.Phi.resize(0);
+      if (m > 0)
+        evaluate_constraints(model, ws, p, q, t.Phi);
+      else
+        t.Phi.resize(0);
     }
     if (!t.F.allFinite() || !t.Phi.allFinite()) return out;
     const double phi = merit(t.F, t.Phi, w);
@@ -127,9 +129,9 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     }
     if (!accepted) {
       // No decrease possible: converged if already at roundoff, else stuck.
-      out.converged = step.size() == n + m &&
-                      step.head(n).lpNorm<Eigen::Infinity>() <=
-                          opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>());
+      out.converged =
+          step.size() == n + m && step.head(n).lpNorm<Eigen::Infinity>() <=
+                                      opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>());
       break;
     }
     if (taken <= opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>())) {
@@ -233,10 +235,9 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
                               double speed, const Eigen::VectorXd& guess,
                               const EquilibriumOptions& opt, const Tangent* chord,
                               const Eigen::VectorXd* multipliers) {
-  const Eigen::VectorXd lambda0 =
-      multipliers && multipliers->size() == model.topology().constraints
-          ? *multipliers
-          : start_multipliers(model, ws, p, speed, guess);
+  const Eigen::VectorXd lambda0 = multipliers && multipliers->size() == model.topology().constraints
+                                      ? *multipliers
+                                      : start_multipliers(model, ws, p, speed, guess);
   const Newton first = newton(model, ws, p, speed, guess, lambda0, opt, chord);
   StabilityCheck sc;
   Equilibrium best;
@@ -320,8 +321,8 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
   return path;
 }
 
-double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> p,
-                           double lo, double hi, const Eigen::VectorXd& guess, double tolerance) {
+double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> p, double lo,
+                           double hi, const Eigen::VectorXd& guess, double tolerance) {
   // Along the branch that continues from `guess` without switching: Newton only.
   EquilibriumOptions opt;
   auto stiffness = [&](double speed, Eigen::VectorXd& q) {

@@ -1,7 +1,7 @@
 // The spinvar command: plugins, describe, modal, run.
+#include <algorithm>
 #include <boost/json.hpp>
 #include <boost/program_options.hpp>
-#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -85,8 +85,8 @@ int cmd_plugins(const std::vector<std::string>& args) {
 
 int cmd_describe(const std::vector<std::string>& args) {
   po::options_description opts("spinvar describe PLUGIN: parameters, units, design variables");
-  opts.add_options()("help,h", "show this help")(
-      "plugin", po::value<std::string>()->required(), "plugin name");
+  opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
+                                                 "plugin name");
   po::positional_options_description pos;
   pos.add("plugin", 1);
   const auto vm = parse(args, opts, pos);
@@ -97,8 +97,8 @@ int cmd_describe(const std::vector<std::string>& args) {
   const PluginRegistry reg;
   const Model model(load_plugin(reg, vm["plugin"].as<std::string>()));
   std::cout << model.name() << ": " << model.plugin().description() << "\n\n";
-  std::cout << std::left << std::setw(16) << "parameter" << std::setw(10) << "unit"
-            << std::setw(12) << "nominal" << std::setw(24) << "range" << std::setw(8) << "design"
+  std::cout << std::left << std::setw(16) << "parameter" << std::setw(10) << "unit" << std::setw(12)
+            << "nominal" << std::setw(24) << "range" << std::setw(8) << "design"
             << "description\n";
   for (const Parameter& p : model.parameters().all()) {
     std::ostringstream range;
@@ -144,7 +144,8 @@ int cmd_modal(const std::vector<std::string>& args) {
     throw InputError("", "--speed", "expected a finite non-negative speed, got " + got.str());
   }
   std::vector<double> p = model.parameters().nominal();
-  if (vm.count("model")) p = load_model_file(vm["model"].as<std::string>(), plugin, model.parameters());
+  if (vm.count("model"))
+    p = load_model_file(vm["model"].as<std::string>(), plugin, model.parameters());
   if (vm.count("set"))
     for (const std::string& kv : vm["set"].as<std::vector<std::string>>()) {
       const auto eq = kv.find('=');
@@ -163,8 +164,8 @@ int cmd_modal(const std::vector<std::string>& args) {
       set_parameter(p, model.parameters(), kv.substr(0, eq), value, "", "--set");
     }
 
-  // Follow the branch from rest in steps of at most 0.05 rad/s (2000 steps at most), so that the result is the
-  // stable branch a spinning-up machine reaches.
+  // Follow the branch from rest in steps of at most 0.05 rad/s (2000 steps at most), so that the
+  // result is the stable branch a spinning-up machine reaches.
   const int steps = static_cast<int>(std::clamp(std::ceil(speed / 0.05) + 1.0, 2.0, 2001.0));
   std::vector<double> speeds(static_cast<std::size_t>(steps));
   for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
@@ -184,7 +185,8 @@ int cmd_modal(const std::vector<std::string>& args) {
     o["status"] = std::string(to_string(eq.status));
     json::object e;
     for (std::size_t i = 0; i < out.size(); ++i)
-      e[model.output_names()[i]] = eq.status == Status::no_equilibrium ? json::value(nullptr) : number(out[i]);
+      e[model.output_names()[i]] =
+          eq.status == Status::no_equilibrium ? json::value(nullptr) : number(out[i]);
     o["equilibrium"] = e;
     json::array ms;
     for (std::size_t j = 0; j < modal.modes.size(); ++j) {
@@ -202,7 +204,8 @@ int cmd_modal(const std::vector<std::string>& args) {
       for (std::size_t k = 0; k < vars.size(); ++k)
         s[model.parameters()[vars[k]].name] =
             oscillates && sens.dfrequency.rows() > static_cast<Eigen::Index>(j)
-                ? number(sens.dfrequency(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)))
+                ? number(
+                      sens.dfrequency(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)))
                 : json::value(nullptr);
       mo["sensitivity"] = s;
       ms.push_back(mo);
@@ -210,18 +213,19 @@ int cmd_modal(const std::vector<std::string>& args) {
     o["modes"] = ms;
     std::cout << json::serialize(o) << "\n";
   } else {
-    std::cout << std::setprecision(10) << model.name() << " at " << speed << " rad/s: "
-              << to_string(eq.status) << (eq.switched_branch ? " (after a branch switch)" : "")
-              << "\nequilibrium:";
+    std::cout << std::setprecision(10) << model.name() << " at " << speed
+              << " rad/s: " << to_string(eq.status)
+              << (eq.switched_branch ? " (after a branch switch)" : "") << "\nequilibrium:";
     for (std::size_t i = 0; i < out.size(); ++i)
       std::cout << " " << model.output_names()[i] << " = " << out[i];
     std::cout << "\n";
     for (std::size_t j = 0; j < modal.modes.size(); ++j) {
       const Mode& m = modal.modes[j];
-      std::cout << "mode " << j + 1 << " [" << to_string(m.status) << "]: lambda = "
-                << m.eigenvalue.real() << (m.eigenvalue.imag() < 0 ? " - " : " + ")
-                << std::abs(m.eigenvalue.imag()) << "i, frequency " << m.frequency
-                << " rad/s, damping ratio " << m.damping_ratio << "\n  d frequency / d:";
+      std::cout << "mode " << j + 1 << " [" << to_string(m.status)
+                << "]: lambda = " << m.eigenvalue.real()
+                << (m.eigenvalue.imag() < 0 ? " - " : " + ") << std::abs(m.eigenvalue.imag())
+                << "i, frequency " << m.frequency << " rad/s, damping ratio " << m.damping_ratio
+                << "\n  d frequency / d:";
       for (std::size_t k = 0; k < vars.size(); ++k)
         std::cout << " " << model.parameters()[vars[k]].name << " = "
                   << sens.dfrequency(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k));
@@ -233,7 +237,8 @@ int cmd_modal(const std::vector<std::string>& args) {
 
 int cmd_run(const std::vector<std::string>& args) {
   po::options_description opts(
-      "spinvar run STUDY.json [--out DIR] [--threads N]: run a study (schema in studies/README.md)");
+      "spinvar run STUDY.json [--out DIR] [--threads N]: run a study (schema in "
+      "studies/README.md)");
   opts.add_options()("help,h", "show this help")("study", po::value<std::string>()->required(),
                                                  "study file")(
       "out", po::value<std::string>()->default_value("out"), "output folder")(
@@ -257,7 +262,8 @@ int cmd_run(const std::vector<std::string>& args) {
   const Study study = load_study(vm["study"].as<std::string>(), parameters_of);
   RunOptions ro;
   ro.threads = threads;
-  if (!vm.count("quiet")) ro.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
+  if (!vm.count("quiet"))
+    ro.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
   const StudyResult result = run_study(*model, study, ro);
   ReportOptions rep;
   rep.plots = !vm.count("no-plots");

@@ -43,8 +43,7 @@ Topology analyse_topology(const Mechanism<double>& m) {
     if (b.driven) {
       if (b.joint != JointType::revolute)
         throw std::invalid_argument(label + ": the driven joint must be revolute");
-      if (t.driven_body >= 0)
-        throw std::invalid_argument(label + ": only one joint may be driven");
+      if (t.driven_body >= 0) throw std::invalid_argument(label + ": only one joint may be driven");
       t.driven_body = static_cast<int>(i);
     } else if (b.joint != JointType::fixed) {
       t.body_coordinate[i] = static_cast<int>(t.coordinate_body.size());
@@ -65,14 +64,15 @@ Topology analyse_topology(const Mechanism<double>& m) {
   for (const auto& c : m.cut_joints) {
     check_point(c.body_a, nb, "cut joint '" + c.name + "'");
     check_point(c.body_b, nb, "cut joint '" + c.name + "'");
-    if (!(c.length > 0.0)) throw std::invalid_argument("cut joint '" + c.name + "': length must be positive");
+    if (!(c.length > 0.0))
+      throw std::invalid_argument("cut joint '" + c.name + "': length must be positive");
     t.constraints += constraint_count(c.type);
   }
   if (t.coordinate_body.empty()) throw std::invalid_argument("mechanism has no free coordinate");
   if (static_cast<int>(t.coordinates()) > kMaxCoordinates)
     throw std::invalid_argument("mechanism has " + std::to_string(t.coordinates()) +
-                                " coordinates; at most " +
-                                std::to_string(kMaxCoordinates) + " are supported");
+                                " coordinates; at most " + std::to_string(kMaxCoordinates) +
+                                " are supported");
   if (t.constraints >= static_cast<int>(t.coordinates()))
     throw std::invalid_argument("mechanism has no degree of freedom left after its cut joints");
   return t;

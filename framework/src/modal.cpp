@@ -11,8 +11,8 @@ using cd = std::complex<double>;
 
 // Right and left null vectors of P(lambda) from its smallest singular triple.
 void null_vectors(const Linearisation& lin, cd lambda, Mode& m) {
-  const Eigen::MatrixXcd P = (lambda * lambda) * lin.M.cast<cd>() + lambda * lin.C.cast<cd>() +
-                             lin.K.cast<cd>();
+  const Eigen::MatrixXcd P =
+      (lambda * lambda) * lin.M.cast<cd>() + lambda * lin.C.cast<cd>() + lin.K.cast<cd>();
   Eigen::JacobiSVD<Eigen::MatrixXcd> svd(P, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const auto last = P.cols() - 1;
   m.right = svd.matrixV().col(last);
@@ -104,8 +104,7 @@ ModalResult modal_analysis(const Linearisation& lin) {
     r.modes.push_back(std::move(m));
   }
   // Real roots pair up as overdamped modes, slow root first (nearest zero).
-  std::sort(real_roots.begin(), real_roots.end(),
-            [](cd a, cd b) { return a.real() > b.real(); });
+  std::sort(real_roots.begin(), real_roots.end(), [](cd a, cd b) { return a.real() > b.real(); });
   for (std::size_t i = 0; i < real_roots.size(); i += 2) {
     Mode m;
     m.eigenvalue = real_roots[i];
@@ -121,9 +120,8 @@ ModalResult modal_analysis(const Linearisation& lin) {
                           : 0.0;
     r.modes.push_back(std::move(m));
   }
-  std::sort(r.modes.begin(), r.modes.end(), [](const Mode& a, const Mode& b) {
-    return a.natural_frequency < b.natural_frequency;
-  });
+  std::sort(r.modes.begin(), r.modes.end(),
+            [](const Mode& a, const Mode& b) { return a.natural_frequency < b.natural_frequency; });
   return r;
 }
 

@@ -36,10 +36,9 @@ Model::Model(std::shared_ptr<const ModelPlugin> plugin) : plugin_(std::move(plug
     independent_.push_back(static_cast<int>(it - names.begin()));
   }
   if (!independent_.empty() && independent_.size() != topology_.dof())
-    throw std::invalid_argument("plugin '" + name_ + "' names " +
-                                std::to_string(independent_.size()) +
-                                " independent coordinates for " +
-                                std::to_string(topology_.dof()) + " degrees of freedom");
+    throw std::invalid_argument(
+        "plugin '" + name_ + "' names " + std::to_string(independent_.size()) +
+        " independent coordinates for " + std::to_string(topology_.dof()) + " degrees of freedom");
 }
 
 void Model::check_parameters(std::span<const double> p) const {

@@ -39,9 +39,8 @@ void MonteCarloOptions::validate() const {
   if (samples < 2) throw std::invalid_argument("Monte Carlo needs at least 2 samples");
 }
 
-void draw_sample(std::span<const double> nominal, const ToleranceCase& c,
-                 const Eigen::MatrixXd& L, std::uint64_t seed, std::uint64_t index,
-                 std::vector<double>& values) {
+void draw_sample(std::span<const double> nominal, const ToleranceCase& c, const Eigen::MatrixXd& L,
+                 std::uint64_t seed, std::uint64_t index, std::vector<double>& values) {
   values.assign(nominal.begin(), nominal.end());
   SplitMix mix{seed};
   SplitMix rng{mix.next() ^ (index * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull)};

@@ -8,7 +8,8 @@ namespace spinvar {
 ParameterSet::ParameterSet(std::vector<Parameter> params) : params_(std::move(params)) {
   for (std::size_t i = 0; i < params_.size(); ++i) {
     const Parameter& p = params_[i];
-    if (p.name.empty()) throw std::invalid_argument("parameter " + std::to_string(i) + " has no name");
+    if (p.name.empty())
+      throw std::invalid_argument("parameter " + std::to_string(i) + " has no name");
     for (std::size_t j = 0; j < i; ++j)
       if (params_[j].name == p.name)
         throw std::invalid_argument("parameter '" + p.name + "' is declared twice");

@@ -81,16 +81,16 @@ std::shared_ptr<const ModelPlugin> PluginRegistry::load(const std::string& name)
     if (e.name != name) continue;
     auto p = load_file(e.file);
     if (p->name() != name)
-      throw InputError(e.file.string(), "",
-                       "plugin file is named '" + name + "' but the plugin calls itself '" +
-                           p->name() + "'");
+      throw InputError(
+          e.file.string(), "",
+          "plugin file is named '" + name + "' but the plugin calls itself '" + p->name() + "'");
     return p;
   }
   std::string known;
   for (const auto& e : list()) known += (known.empty() ? "" : ", ") + e.name;
-  throw InputError("", "", "unknown plugin '" + name + "' (found: " +
-                               (known.empty() ? "none" : known) + "; searched " +
-                               folders(search_) + ")");
+  throw InputError("", "",
+                   "unknown plugin '" + name + "' (found: " + (known.empty() ? "none" : known) +
+                       "; searched " + folders(search_) + ")");
 }
 
 }  // namespace spinvar

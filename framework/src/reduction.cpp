@@ -7,7 +7,8 @@ namespace {
 
 Eigen::MatrixXd columns(const Eigen::MatrixXd& A, const std::vector<int>& idx) {
   Eigen::MatrixXd out(A.rows(), static_cast<Eigen::Index>(idx.size()));
-  for (std::size_t j = 0; j < idx.size(); ++j) out.col(static_cast<Eigen::Index>(j)) = A.col(idx[j]);
+  for (std::size_t j = 0; j < idx.size(); ++j)
+    out.col(static_cast<Eigen::Index>(j)) = A.col(idx[j]);
   return out;
 }
 
@@ -62,9 +63,11 @@ Eigen::MatrixXd reduction_derivative(const Reduction& r, const Eigen::MatrixXd& 
   const Eigen::MatrixXd Au = columns(A, r.dependent);
   const Eigen::MatrixXd dAu = columns(dA, r.dependent), dAv = columns(dA, r.independent);
   Eigen::MatrixXd Ru(static_cast<Eigen::Index>(r.dependent.size()), r.R.cols());
-  for (std::size_t i = 0; i < r.dependent.size(); ++i) Ru.row(static_cast<Eigen::Index>(i)) = r.R.row(r.dependent[i]);
+  for (std::size_t i = 0; i < r.dependent.size(); ++i)
+    Ru.row(static_cast<Eigen::Index>(i)) = r.R.row(r.dependent[i]);
   const Eigen::MatrixXd dRu = -Au.fullPivLu().solve(dAv + dAu * Ru);
-  for (std::size_t i = 0; i < r.dependent.size(); ++i) dR.row(r.dependent[i]) = dRu.row(static_cast<Eigen::Index>(i));
+  for (std::size_t i = 0; i < r.dependent.size(); ++i)
+    dR.row(r.dependent[i]) = dRu.row(static_cast<Eigen::Index>(i));
   return dR;
 }
 

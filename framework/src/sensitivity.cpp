@@ -60,7 +60,8 @@ Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const dou
                              R.transpose() * X * dR);
     };
     const Eigen::MatrixXd dM = reduced(t.M, d.M), dK = reduced(t.K, d.K);
-    const Eigen::MatrixXd dC = lin.damped ? reduced(t.C, d.C) : Eigen::MatrixXd::Zero(dM.rows(), dM.cols());
+    const Eigen::MatrixXd dC =
+        lin.damped ? reduced(t.C, d.C) : Eigen::MatrixXd::Zero(dM.rows(), dM.cols());
     for (Eigen::Index j = 0; j < nm; ++j) {
       const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
       const cd l = mode.eigenvalue;

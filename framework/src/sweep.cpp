@@ -21,7 +21,9 @@ namespace spinvar {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Status of one reported mode at one nominal point.
@@ -45,7 +47,8 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   const std::vector<double>& p = study.parameters;
   const std::vector<double>& speeds = study.speeds;
   const std::size_t ns = speeds.size();
-  const std::size_t dof = model.coordinates() - static_cast<std::size_t>(model.topology().constraints);
+  const std::size_t dof =
+      model.coordinates() - static_cast<std::size_t>(model.topology().constraints);
   std::vector<int> modes;  // 0-based
   for (std::size_t i = 0; i < study.modes.size(); ++i) {
     if (study.modes[i] < 1 || static_cast<std::size_t>(study.modes[i]) > dof)
@@ -108,7 +111,8 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
       const Status st = mode_status(path[i], modal[i], mi);
       const bool has = mi < modal[i].modes.size();
       row.mode_status.push_back(st);
-      row.frequencies.push_back(has && st != Status::overdamped ? modal[i].modes[mi].frequency : kNaN);
+      row.frequencies.push_back(has && st != Status::overdamped ? modal[i].modes[mi].frequency
+                                                                : kNaN);
       row.damping_ratios.push_back(has ? modal[i].modes[mi].damping_ratio : kNaN);
     }
   }
@@ -120,7 +124,8 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   std::sort(vars.begin(), vars.end());
   vars.erase(std::unique(vars.begin(), vars.end()), vars.end());
   auto column_of = [&](std::size_t param) {
-    return static_cast<Eigen::Index>(std::lower_bound(vars.begin(), vars.end(), param) - vars.begin());
+    return static_cast<Eigen::Index>(std::lower_bound(vars.begin(), vars.end(), param) -
+                                     vars.begin());
   };
 
   std::vector<Sensitivity> sens;
@@ -191,8 +196,9 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
               nominal = modal[i].modes[mi].frequency;
               zeta = modal[i].modes[mi].damping_ratio;
               for (Eigen::Index j = 0; j < nt; ++j)
-                g(j) = sens[i].dfrequency(static_cast<Eigen::Index>(mi),
-                                          column_of(c.tolerances[static_cast<std::size_t>(j)].parameter));
+                g(j) = sens[i].dfrequency(
+                    static_cast<Eigen::Index>(mi),
+                    column_of(c.tolerances[static_cast<std::size_t>(j)].parameter));
             } else if (st == Status::ok) {
               st = sens[i].status == Status::ok ? Status::failed : sens[i].status;
             }
@@ -205,16 +211,18 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
               nominal = ref.modes[mi].frequency;
               zeta = ref.modes[mi].damping_ratio;
               for (Eigen::Index j = 0; j < nt; ++j)
-                g(j) = ref.modes[mi].dfrequency[c.tolerances[static_cast<std::size_t>(j)].parameter];
+                g(j) =
+                    ref.modes[mi].dfrequency[c.tolerances[static_cast<std::size_t>(j)].parameter];
             } else if (st == Status::ok) {
               st = Status::failed;
             }
             secs = analytic_seconds / static_cast<double>(ns * nm);
           }
           const FirstOrderMoment fm = first_order_moment(nominal, g, cov, st);
-          r.rows.push_back({c.name, speeds[i], modes[m] + 1, name, fm.mean, fm.std, 0.0, 0.0,
-                            fm.status == Status::ok || fm.status == Status::near_bifurcation ? zeta : kNaN,
-                            1, secs, fm.status});
+          r.rows.push_back(
+              {c.name, speeds[i], modes[m] + 1, name, fm.mean, fm.std, 0.0, 0.0,
+               fm.status == Status::ok || fm.status == Status::near_bifurcation ? zeta : kNaN, 1,
+               secs, fm.status});
         }
     }
   }

@@ -69,8 +69,8 @@ void evaluate_residual(const Model& model, Workspace& ws, std::span<const double
   std::fill(w.qd.begin(), w.qd.end(), 0.0);
   std::fill(w.qdd.begin(), w.qdd.end(), 0.0);
   set_constants(w.lambda, span_of(lambda));
-  dynamics_residual<double>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda,
-                            w.out, w.kin);
+  dynamics_residual<double>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                            w.kin);
   F = Eigen::Map<const Eigen::VectorXd>(w.out.data(), static_cast<Eigen::Index>(n));
 }
 
@@ -133,11 +133,10 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
   }
 }
 
-void evaluate_parameter_jacobian(const Model& model, Workspace& ws,
-                                 std::span<const double> params, double speed,
-                                 const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                                 std::span<const std::size_t> vars, Eigen::MatrixXd& Fb,
-                                 Eigen::MatrixXd& Phib) {
+void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,
+                                 double speed, const Eigen::VectorXd& q,
+                                 const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
+                                 Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   auto& w = ws.a1;
   prepare(w, n, m);
@@ -156,8 +155,8 @@ void evaluate_parameter_jacobian(const Model& model, Workspace& ws,
     std::fill(w.qd.begin(), w.qd.end(), constant<AD1>(0.0, seeds));
     std::fill(w.qdd.begin(), w.qdd.end(), constant<AD1>(0.0, seeds));
     set_constants(w.lambda, m > 0 ? span_of(lambda) : std::span<const double>(), seeds);
-    dynamics_residual<AD1>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda,
-                           w.out, w.kin);
+    dynamics_residual<AD1>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                           w.kin);
     for (std::size_t r = 0; r < n; ++r)
       for (std::size_t s = 0; s < count; ++s)
         Fb(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + s)) =
@@ -171,11 +170,10 @@ void evaluate_parameter_jacobian(const Model& model, Workspace& ws,
   }
 }
 
-void evaluate_tangent_derivative(const Model& model, Workspace& ws,
-                                 std::span<const double> params, double speed,
-                                 const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                                 const Eigen::VectorXd& dq, const Eigen::VectorXd& dlambda,
-                                 std::size_t var, Tangent& out) {
+void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<const double> params,
+                                 double speed, const Eigen::VectorXd& q,
+                                 const Eigen::VectorXd& lambda, const Eigen::VectorXd& dq,
+                                 const Eigen::VectorXd& dlambda, std::size_t var, Tangent& out) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
   const int seeds = static_cast<int>(3 * n);

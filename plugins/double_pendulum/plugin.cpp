@@ -60,7 +60,8 @@ class Plugin final : public MechanismPlugin<Plugin> {
       mode.status = r.status;
       mode.frequency = s.omega(i);
       mode.dfrequency.resize(kParams);
-      for (int j = 0; j < kParams; ++j) mode.dfrequency[static_cast<std::size_t>(j)] = s.domega(i, j);
+      for (int j = 0; j < kParams; ++j)
+        mode.dfrequency[static_cast<std::size_t>(j)] = s.domega(i, j);
       r.modes.push_back(std::move(mode));
     }
     return r;

@@ -55,8 +55,8 @@ Terms<T> terms(const std::array<T, kParams>& b, T phi, double speed) {
   Terms<T> t;
   // y = h - a cos phi - r, r = sqrt(L^2 - a^2 sin^2 phi).
   t.r = sqrt(L * L - a * a * S * S);
-  const T q = a * a * S * Cs;                                      // -r r'
-  const T dr = -q / t.r;                                           // r'
+  const T q = a * a * S * Cs;                                                  // -r r'
+  const T dr = -q / t.r;                                                       // r'
   const T d2r = -a * a * (Cs * Cs - S * S) / t.r - q * q / (t.r * t.r * t.r);  // r''
   t.y = h - a * Cs - t.r;
   t.dy = a * S - dr;
@@ -159,8 +159,8 @@ void fill(Point& pt, const Params& p, double speed, double phi) {
   pt.residual = std::abs(t.dV);
   pt.link_tension = tension(t, p);
   pt.stable = pt.converged && pt.K > 0 && pt.M > 0;
-  for (ParamArray* a : {&pt.dfrequency, &pt.ddamping, &pt.dphi, &pt.dcollar, &pt.dM, &pt.dC,
-                        &pt.dK}) {
+  for (ParamArray* a :
+       {&pt.dfrequency, &pt.ddamping, &pt.dphi, &pt.dcollar, &pt.dM, &pt.dC, &pt.dK}) {
     a->fill(kNaN);
   }
   pt.frequency = kNaN;
@@ -282,9 +282,7 @@ double collar_slope(const Params& p, double phi) { return terms_at(p, 0, phi).dy
 double collar_curvature(const Params& p, double phi) { return terms_at(p, 0, phi).d2y; }
 double potential(const Params& p, double speed, double phi) { return terms_at(p, speed, phi).V; }
 double gradient(const Params& p, double speed, double phi) { return terms_at(p, speed, phi).dV; }
-double stiffness(const Params& p, double speed, double phi) {
-  return terms_at(p, speed, phi).d2V;
-}
+double stiffness(const Params& p, double speed, double phi) { return terms_at(p, speed, phi).d2V; }
 double mass(const Params& p, double phi) { return terms_at(p, 0, phi).M; }
 double damping(const Params& p, double phi) { return terms_at(p, 0, phi).C; }
 

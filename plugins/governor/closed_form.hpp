@@ -44,24 +44,33 @@ namespace spinvar::governor {
 // design variables.
 inline constexpr int kParams = 13;
 enum ParamIndex : int {
-  kK = 0,            // spring stiffness, N/m
-  kC = 1,            // damper constant, N s/m
-  kFreeLength = 2,   // spring free length, m
-  kBallMass1 = 3,    // kg
-  kBallMass2 = 4,    // kg
-  kBallInertia = 5,  // each ball, about any axis through its centre, kg m^2
-  kArmLength1 = 6,   // hinge O1 to ball 1 centre, m
-  kArmLength2 = 7,   // m
-  kLinkOffset = 8,   // hinge O1 to link point P (Q), m
-  kLinkLength = 9,   // P-O4 and Q-O4, m
-  kCollarMass = 10,  // kg
-  kHingeHeight = 11, // y of O1, m
-  kG = 12,           // gravity, m/s^2 (not a design variable)
+  kK = 0,             // spring stiffness, N/m
+  kC = 1,             // damper constant, N s/m
+  kFreeLength = 2,    // spring free length, m
+  kBallMass1 = 3,     // kg
+  kBallMass2 = 4,     // kg
+  kBallInertia = 5,   // each ball, about any axis through its centre, kg m^2
+  kArmLength1 = 6,    // hinge O1 to ball 1 centre, m
+  kArmLength2 = 7,    // m
+  kLinkOffset = 8,    // hinge O1 to link point P (Q), m
+  kLinkLength = 9,    // P-O4 and Q-O4, m
+  kCollarMass = 10,   // kg
+  kHingeHeight = 11,  // y of O1, m
+  kG = 12,            // gravity, m/s^2 (not a design variable)
 };
-inline constexpr std::array<std::string_view, kParams> kParamNames = {
-    "k",           "c",           "free_length",  "ball_mass_1", "ball_mass_2",
-    "ball_inertia", "arm_length_1", "arm_length_2", "link_offset", "link_length",
-    "collar_mass", "hinge_height", "g"};
+inline constexpr std::array<std::string_view, kParams> kParamNames = {"k",
+                                                                      "c",
+                                                                      "free_length",
+                                                                      "ball_mass_1",
+                                                                      "ball_mass_2",
+                                                                      "ball_inertia",
+                                                                      "arm_length_1",
+                                                                      "arm_length_2",
+                                                                      "link_offset",
+                                                                      "link_length",
+                                                                      "collar_mass",
+                                                                      "hinge_height",
+                                                                      "g"};
 
 using ParamArray = std::array<double, kParams>;
 
@@ -78,12 +87,12 @@ struct Params {
 };
 
 struct Point {
-  bool converged = false;   // an equilibrium (minimum of V_eff) found to working precision
-  bool stable = false;      // K > 0 there (M > 0 always)
-  bool overdamped = false;  // C^2 >= 4 M K: no oscillation, frequency and dfrequency are NaN
-  int minima = 0;           // minima of V_eff found on [0, phi_max); the lowest is returned
-  double phi = 0;           // equilibrium arm angle, rad (both arms)
-  double collar = 0;        // equilibrium collar height y*, m
+  bool converged = false;      // an equilibrium (minimum of V_eff) found to working precision
+  bool stable = false;         // K > 0 there (M > 0 always)
+  bool overdamped = false;     // C^2 >= 4 M K: no oscillation, frequency and dfrequency are NaN
+  int minima = 0;              // minima of V_eff found on [0, phi_max); the lowest is returned
+  double phi = 0;              // equilibrium arm angle, rad (both arms)
+  double collar = 0;           // equilibrium collar height y*, m
   double M = 0, C = 0, K = 0;  // kg m^2, N m s, N m (per rad^2)
   double residual = 0;         // |V_eff'(phi*)|, N m
   // Root with the larger real part: (-C + i sqrt(4MK - C^2)) / (2M) when underdamped, the
@@ -110,9 +119,9 @@ double phi_max(const Params& p);
 Point solve(const Params& p, double speed);
 
 // Pieces, exposed for tests; phi-derivatives at fixed parameters.
-double collar_height(const Params& p, double phi);     // y(phi)
-double collar_slope(const Params& p, double phi);      // y'(phi)
-double collar_curvature(const Params& p, double phi);  // y''(phi)
+double collar_height(const Params& p, double phi);            // y(phi)
+double collar_slope(const Params& p, double phi);             // y'(phi)
+double collar_curvature(const Params& p, double phi);         // y''(phi)
 double potential(const Params& p, double speed, double phi);  // V_eff (constant included)
 double gradient(const Params& p, double speed, double phi);   // V_eff'
 double stiffness(const Params& p, double speed, double phi);  // V_eff''

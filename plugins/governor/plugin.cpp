@@ -31,8 +31,7 @@ class Plugin final : public MechanismPlugin<Plugin> {
         {"link_length", "m", "distance links P-O4 and Q-O4", 0.1092, 1e-6, 10.0, true},
         {"collar_mass", "kg", "collar", 1.0, 1e-6, 1e6, true},
         {"hinge_height", "m", "height of the hinge O1 on the spindle", 0.2, 0.0, 10.0, true},
-        {"g", "m/s^2", "gravitational acceleration, down the spindle", 9.80665, 0.0, 1e3,
-         false},
+        {"g", "m/s^2", "gravitational acceleration, down the spindle", 9.80665, 0.0, 1e3, false},
     };
   }
   std::vector<std::string> output_names() const override { return {"phi1", "phi2", "collar"}; }
@@ -62,10 +61,10 @@ class Plugin final : public MechanismPlugin<Plugin> {
     spindle.inertia = Vec3<S>(S(25), S(50), S(25)).asDiagonal();
     m.bodies.push_back(spindle);
     // Pendulum 1 swings out to -x: about -z, so that its angle is positive outward.
-    m.bodies.push_back(pendulum<S>("pendulum1", hinge, S(-1), p[kBallMass1], p[kArmLength1],
-                                   p[kBallInertia]));
-    m.bodies.push_back(pendulum<S>("pendulum2", hinge, S(1), p[kBallMass2], p[kArmLength2],
-                                   p[kBallInertia]));
+    m.bodies.push_back(
+        pendulum<S>("pendulum1", hinge, S(-1), p[kBallMass1], p[kArmLength1], p[kBallInertia]));
+    m.bodies.push_back(
+        pendulum<S>("pendulum2", hinge, S(1), p[kBallMass2], p[kArmLength2], p[kBallInertia]));
     Body<S> collar;
     collar.name = "collar";
     collar.parent = 0;

@@ -14,9 +14,9 @@ namespace spinvar {
 // dynamic equilibrium (eqs. 10, 16). `lambda` holds one multiplier per cut-joint equation, or is
 // empty for an open tree; a distance multiplier is the link's tension in N.
 template <class S>
-void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed,
-                       std::span<const S> q, std::span<const S> qd, std::span<const S> qdd,
-                       std::span<const S> lambda, std::span<S> out, KinematicScratch<S>& ks);
+void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, std::span<const S> q,
+                       std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
+                       std::span<S> out, KinematicScratch<S>& ks);
 
 // out = Phi(q), the cut-joint equations (distance: |x_b - x_a| - length). With `reuse`, the
 // positions already in `ks` (from dynamics_residual at the same q) are used.
@@ -24,13 +24,12 @@ template <class S>
 void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<const S> q,
                          std::span<S> out, KinematicScratch<S>& ks, bool reuse = false);
 
-#define SPINVAR_DYNAMICS_EXTERN(S)                                                            \
-  extern template void dynamics_residual<S>(const Mechanism<S>&, const Topology&, double,     \
-                                            std::span<const S>, std::span<const S>,           \
-                                            std::span<const S>, std::span<const S>,           \
-                                            std::span<S>, KinematicScratch<S>&);              \
-  extern template void constraint_residual<S>(const Mechanism<S>&, const Topology&,           \
-                                              std::span<const S>, std::span<S>,               \
+#define SPINVAR_DYNAMICS_EXTERN(S)                                                          \
+  extern template void dynamics_residual<S>(                                                \
+      const Mechanism<S>&, const Topology&, double, std::span<const S>, std::span<const S>, \
+      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);          \
+  extern template void constraint_residual<S>(const Mechanism<S>&, const Topology&,         \
+                                              std::span<const S>, std::span<S>,             \
                                               KinematicScratch<S>&, bool);
 SPINVAR_DYNAMICS_EXTERN(double)
 SPINVAR_DYNAMICS_EXTERN(AD1)

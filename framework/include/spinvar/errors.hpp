@@ -9,9 +9,7 @@ class InputError : public std::runtime_error {
  public:
   // what() reads "<file>: <json_path>: <message>"; either part may be empty.
   InputError(const std::string& file, const std::string& json_path, const std::string& message)
-      : std::runtime_error(compose(file, json_path, message)),
-        file_(file),
-        path_(json_path) {}
+      : std::runtime_error(compose(file, json_path, message)), file_(file), path_(json_path) {}
   const std::string& file() const { return file_; }
   const std::string& json_path() const { return path_; }
 

@@ -34,8 +34,8 @@ struct Body {
   Vec3<S> joint_axis = Vec3<S>::UnitZ();  // unit, in the parent frame
   bool driven = false;                    // the one joint turning at the constant speed
   S mass = S(0);
-  Vec3<S> com = Vec3<S>::Zero();          // in the body frame
-  Mat3<S> inertia = Mat3<S>::Zero();      // about the centre of mass, body axes
+  Vec3<S> com = Vec3<S>::Zero();      // in the body frame
+  Mat3<S> inertia = Mat3<S>::Zero();  // about the centre of mass, body axes
 };
 
 // Linear spring and viscous damper in parallel between two points (tension positive).
@@ -69,7 +69,8 @@ struct CutJoint {
 
 inline int constraint_count(CutJointType t) {
   switch (t) {
-    case CutJointType::distance: return 1;
+    case CutJointType::distance:
+      return 1;
   }
   return 0;
 }
@@ -92,8 +93,8 @@ struct Mechanism {
 
 // The coordinate layout of a mechanism: which body's joint each coordinate belongs to.
 struct Topology {
-  std::vector<int> coordinate_body;   // coordinate k -> body index
-  std::vector<int> body_coordinate;   // body -> coordinate index, -1 if fixed or driven
+  std::vector<int> coordinate_body;  // coordinate k -> body index
+  std::vector<int> body_coordinate;  // body -> coordinate index, -1 if fixed or driven
   std::vector<std::string> coordinate_names;
   int driven_body = -1;
   int constraints = 0;  // number of cut-joint equations

@@ -11,15 +11,15 @@
 namespace spinvar {
 
 struct Mode {
-  Status status = Status::ok;  // ok, overdamped, unstable, near_bifurcation
+  Status status = Status::ok;       // ok, overdamped, unstable, near_bifurcation
   std::complex<double> eigenvalue;  // Im >= 0 of a conjugate pair; overdamped: the slower root
   std::complex<double> partner;     // the conjugate, or the faster real root when overdamped
-  double frequency = 0.0;          // damped natural frequency Im(lambda), rad/s
-  double natural_frequency = 0.0;  // |lambda|, rad/s
-  double damping_ratio = 0.0;      // -Re(lambda) / |lambda|
-  Eigen::VectorXcd right;          // (lambda^2 M + lambda C + K) right = 0
-  Eigen::VectorXcd left;           // left^T (lambda^2 M + lambda C + K) = 0
-  double condition = 1.0;          // |left||right| / |left^T (2 lambda M + C) right|
+  double frequency = 0.0;           // damped natural frequency Im(lambda), rad/s
+  double natural_frequency = 0.0;   // |lambda|, rad/s
+  double damping_ratio = 0.0;       // -Re(lambda) / |lambda|
+  Eigen::VectorXcd right;           // (lambda^2 M + lambda C + K) right = 0
+  Eigen::VectorXcd left;            // left^T (lambda^2 M + lambda C + K) = 0
+  double condition = 1.0;           // |left||right| / |left^T (2 lambda M + C) right|
 };
 
 struct ModalResult {

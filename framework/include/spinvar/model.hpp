@@ -16,7 +16,7 @@ namespace spinvar {
 // independently of the multibody formulation.
 struct ReferenceMode {
   Status status = Status::ok;
-  double frequency = 0.0;      // damped natural frequency, rad/s
+  double frequency = 0.0;  // damped natural frequency, rad/s
   double damping_ratio = 0.0;
   std::vector<double> dfrequency;  // d frequency / d parameter, one per model parameter
 };
@@ -103,10 +103,10 @@ class Model {
 
 // Exports a plugin class from a shared library under the name the registry looks for.
 #include <boost/dll/alias.hpp>
-#define SPINVAR_EXPORT_PLUGIN(Class)                                          \
-  namespace spinvar_plugin_export {                                          \
-  inline std::shared_ptr<spinvar::ModelPlugin> create_plugin() {             \
-    return std::make_shared<Class>();                                        \
-  }                                                                          \
-  }                                                                          \
+#define SPINVAR_EXPORT_PLUGIN(Class)                             \
+  namespace spinvar_plugin_export {                              \
+  inline std::shared_ptr<spinvar::ModelPlugin> create_plugin() { \
+    return std::make_shared<Class>();                            \
+  }                                                              \
+  }                                                              \
   BOOST_DLL_ALIAS(spinvar_plugin_export::create_plugin, spinvar_create_plugin)

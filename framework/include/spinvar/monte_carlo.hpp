@@ -38,8 +38,8 @@ struct MonteCarloResult {
 // Draws sample `index` of the toleranced variables into `values` (a copy of the nominal
 // parameters): normals with sigma = T/3, uniforms on +-T through a Gaussian copula.
 void draw_sample(std::span<const double> nominal, const ToleranceCase& c,
-                 const Eigen::MatrixXd& correlation_factor, std::uint64_t seed,
-                 std::uint64_t index, std::vector<double>& values);
+                 const Eigen::MatrixXd& correlation_factor, std::uint64_t seed, std::uint64_t index,
+                 std::vector<double>& values);
 
 // `modes` are 0-based indices into the tracked modes (ascending natural frequency at the
 // first speed).

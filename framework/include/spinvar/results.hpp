@@ -12,15 +12,15 @@ namespace spinvar {
 struct MomentRow {
   std::string case_name;
   double speed = 0.0;
-  int mode = 1;             // 1-based
-  std::string method;       // "first_order", "analytic", "monte_carlo"
-  double mean = 0.0;        // rad/s (damped natural frequency)
-  double std = 0.0;         // rad/s
-  double mean_se = 0.0;     // Monte Carlo standard error of the mean; 0 otherwise
-  double std_se = 0.0;      // Monte Carlo standard error of the standard deviation; 0 otherwise
+  int mode = 1;          // 1-based
+  std::string method;    // "first_order", "analytic", "monte_carlo"
+  double mean = 0.0;     // rad/s (damped natural frequency)
+  double std = 0.0;      // rad/s
+  double mean_se = 0.0;  // Monte Carlo standard error of the mean; 0 otherwise
+  double std_se = 0.0;   // Monte Carlo standard error of the standard deviation; 0 otherwise
   double damping_ratio = 0.0;
-  long evaluations = 0;     // model evaluations behind the row (samples for Monte Carlo)
-  double seconds = 0.0;     // CPU time attributed to the row
+  long evaluations = 0;  // model evaluations behind the row (samples for Monte Carlo)
+  double seconds = 0.0;  // CPU time attributed to the row
   Status status = Status::ok;
 };
 

@@ -17,14 +17,22 @@ enum class Status {
 
 constexpr std::string_view to_string(Status s) {
   switch (s) {
-    case Status::ok: return "ok";
-    case Status::unstable: return "unstable";
-    case Status::no_equilibrium: return "no_equilibrium";
-    case Status::not_converged: return "not_converged";
-    case Status::overdamped: return "overdamped";
-    case Status::near_bifurcation: return "near_bifurcation";
-    case Status::partial: return "partial";
-    case Status::failed: return "failed";
+    case Status::ok:
+      return "ok";
+    case Status::unstable:
+      return "unstable";
+    case Status::no_equilibrium:
+      return "no_equilibrium";
+    case Status::not_converged:
+      return "not_converged";
+    case Status::overdamped:
+      return "overdamped";
+    case Status::near_bifurcation:
+      return "near_bifurcation";
+    case Status::partial:
+      return "partial";
+    case Status::failed:
+      return "failed";
   }
   return "failed";
 }

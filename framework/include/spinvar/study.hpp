@@ -24,17 +24,17 @@ struct MethodSpec {
 std::string_view method_name(MethodKind k);  // "first_order", "analytic", "monte_carlo"
 
 struct Study {
-  std::filesystem::path file;    // the study file as given
-  std::string name;              // "study"
-  std::string description;       // optional "description"
-  std::string plugin;            // "plugin"
-  std::filesystem::path model;   // "model" resolved against the study's folder; empty if absent
+  std::filesystem::path file;      // the study file as given
+  std::string name;                // "study"
+  std::string description;         // optional "description"
+  std::string plugin;              // "plugin"
+  std::filesystem::path model;     // "model" resolved against the study's folder; empty if absent
   std::vector<double> parameters;  // plugin nominal, then the model file, then "set"
   std::vector<double> speeds;      // rad/s, non-negative, strictly increasing
   std::vector<int> modes;          // 1-based mode numbers
   std::vector<ToleranceCase> cases;
   std::vector<MethodSpec> methods;
-  boost::json::object source;      // the study as read
+  boost::json::object source;  // the study as read
 };
 
 // Returns the parameters of a plugin by name; throws InputError if there is no such plugin.

@@ -35,19 +35,17 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
                       bool full, Tangent& out);
 
 // dF/db and dPhi/db for the listed parameters at fixed (q, lambda), one column each.
-void evaluate_parameter_jacobian(const Model& model, Workspace& ws,
-                                 std::span<const double> params, double speed,
-                                 const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                                 std::span<const std::size_t> vars, Eigen::MatrixXd& Fb,
-                                 Eigen::MatrixXd& Phib);
+void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,
+                                 double speed, const Eigen::VectorXd& q,
+                                 const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
+                                 Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib);
 
 // The derivative of F, K, C, M, Phi and A along (q + e dq, lambda + e dlambda,
 // b + e unit(var)) at e = 0: with the equilibrium's own derivatives it is the total
 // derivative including the move of the equilibrium.
-void evaluate_tangent_derivative(const Model& model, Workspace& ws,
-                                 std::span<const double> params, double speed,
-                                 const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                                 const Eigen::VectorXd& dq, const Eigen::VectorXd& dlambda,
-                                 std::size_t var, Tangent& out);
+void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<const double> params,
+                                 double speed, const Eigen::VectorXd& q,
+                                 const Eigen::VectorXd& lambda, const Eigen::VectorXd& dq,
+                                 const Eigen::VectorXd& dlambda, std::size_t var, Tangent& out);
 
 }  // namespace spinvar

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "spinvar/errors.hpp"
+#include "spinvar/gradient_check.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
 #include "spinvar/plugin.hpp"
@@ -30,6 +31,7 @@ constexpr const char* kUsage =
     "  describe PLUGIN         parameters, units and design variables of a plugin\n"
     "  modal PLUGIN --speed W  equilibrium, eigenvalues, frequencies and sensitivities\n"
     "  run STUDY.json          run a study: CSV, JSON and PNG plots in --out\n"
+    "  check PLUGIN --speed W  autodiff sensitivities against differences of the pipeline\n"
     "\n"
     "'spinvar <command> --help' describes a command. Plugins are searched in\n"
     "$SPINVAR_PLUGIN_PATH (':'-separated), then in the plugins/ folder beside this program.\n";
@@ -200,14 +202,21 @@ int cmd_modal(const std::vector<std::string>& args) {
       mo["frequency"] = oscillates ? number(m.frequency) : json::value(nullptr);
       mo["natural_frequency"] = number(m.natural_frequency);
       mo["damping_ratio"] = number(m.damping_ratio);
-      json::object s;
-      for (std::size_t k = 0; k < vars.size(); ++k)
-        s[model.parameters()[vars[k]].name] =
-            oscillates && sens.dfrequency.rows() > static_cast<Eigen::Index>(j)
-                ? number(
-                      sens.dfrequency(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)))
-                : json::value(nullptr);
+      // d frequency / d b (the damped natural frequency), and beside it the sensitivities of
+      // the undamped natural frequency |lambda| and of the damping ratio.
+      const auto row = static_cast<Eigen::Index>(j);
+      const bool have = sens.dfrequency.rows() > row;
+      json::object s, sn, sz;
+      for (std::size_t k = 0; k < vars.size(); ++k) {
+        const auto col = static_cast<Eigen::Index>(k);
+        const std::string& name = model.parameters()[vars[k]].name;
+        s[name] = oscillates && have ? number(sens.dfrequency(row, col)) : json::value(nullptr);
+        sn[name] = have ? number(sens.dnatural(row, col)) : json::value(nullptr);
+        sz[name] = have ? number(sens.ddamping(row, col)) : json::value(nullptr);
+      }
       mo["sensitivity"] = s;
+      mo["natural_frequency_sensitivity"] = sn;
+      mo["damping_ratio_sensitivity"] = sz;
       ms.push_back(mo);
     }
     o["modes"] = ms;
@@ -233,6 +242,34 @@ int cmd_modal(const std::vector<std::string>& args) {
     }
   }
   return eq.status == Status::no_equilibrium ? 3 : 0;
+}
+
+int cmd_check(const std::vector<std::string>& args) {
+  po::options_description opts(
+      "spinvar check PLUGIN --speed W [--tolerance T]: the plugin's autodiff frequency and\n"
+      "damping-ratio sensitivities against central differences of the whole pipeline");
+  opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
+                                                 "plugin name")(
+      "speed", po::value<double>()->required(), "driving speed, rad/s")(
+      "tolerance", po::value<double>()->default_value(1e-6), "largest relative error accepted");
+  po::positional_options_description pos;
+  pos.add("plugin", 1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  const PluginRegistry reg;
+  const Model model(load_plugin(reg, vm["plugin"].as<std::string>()));
+  const double speed = vm["speed"].as<double>();
+  if (!std::isfinite(speed) || speed < 0)
+    throw InputError("", "--speed", "expected a finite non-negative speed");
+  const GradientCheck g =
+      check_gradients(model, model.parameters().nominal(), speed, vm["tolerance"].as<double>());
+  std::cout << g.report << "status " << to_string(g.status) << ", largest relative error "
+            << g.max_error << (g.worst.empty() ? "" : " (" + g.worst + ")") << ": "
+            << (g.ok ? "ok" : "FAILED") << "\n";
+  return g.ok ? 0 : 1;
 }
 
 int cmd_run(const std::vector<std::string>& args) {
@@ -294,6 +331,7 @@ int main(int argc, char** argv) {
     if (cmd == "describe") return cmd_describe(args);
     if (cmd == "modal") return cmd_modal(args);
     if (cmd == "run") return cmd_run(args);
+    if (cmd == "check") return cmd_check(args);
     std::cerr << "spinvar: unknown command '" << cmd << "'\n\n" << kUsage;
     return 2;
   } catch (const Usage& e) {

@@ -1,14 +1,18 @@
 // Google Benchmark timings of the double pendulum study (paper section 4): one first-order
 // point, one modal analysis with sensitivities, one Monte Carlo sample, and the whole study at
-// one and two threads. A summary against the targets and the paper's timing table is printed
-// at the end.
+// one and two threads; and of the governor (paper section 4, Fig. 9: two closed loops, three
+// coordinates, one degree of freedom): one first-order point, one Monte Carlo sample, and the
+// four paper studies (spring, damping, mass, length) at two threads, and at one thread with
+// SPINVAR_BENCH_SLOW=1 (it takes about four minutes more). A summary against the targets and
+// the paper's timing tables is printed at the end.
 //
-//   cmake -S . -B build && cmake --build build -j2 --target spinvar_bench spinvar_plugin_double_pendulum
-//   ./build/spinvar_bench                          # all of it (the study takes a while)
+//   cmake -S . -B build && cmake --build build -j2 --target spinvar_bench  # and the plugins
+//   ./build/spinvar_bench                          # all of it (the studies take a while)
 //   ./build/spinvar_bench --benchmark_filter=Point  # any Google Benchmark flag works
+//   SPINVAR_BENCH_SLOW=1 ./build/spinvar_bench     # also the governor studies at one thread
 //
-// The plugin comes from PluginRegistry::default_search_path() (SPINVAR_PLUGIN_PATH, then
-// <binary dir>/plugins); the study file from $SPINVAR_SOURCE_DIR/studies, else
+// The plugins come from PluginRegistry::default_search_path() (SPINVAR_PLUGIN_PATH, then
+// <binary dir>/plugins); the study files from $SPINVAR_SOURCE_DIR/studies, else
 // <binary dir>/../studies.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
@@ -61,6 +65,27 @@ constexpr double kTargetPointMicros = 20.0;
 constexpr double kTargetStudySeconds = 30.0;
 constexpr double kPaperFirstOrder = 3.297, kPaperMonteCarlo = 3286.0, kPaperRatio = 997.0;
 
+// The governor: the paper's grid 0..30 rad/s, its one mode, the four paper studies run one
+// after the other, the targets and the paper's timing table (summed over the four studies).
+constexpr const char* kGovernor = "governor";
+constexpr std::size_t kGovernorSpeeds = 121;
+constexpr double kGovernorMaxSpeed = 30.0;
+constexpr double kGovernorStep =
+    kGovernorMaxSpeed / static_cast<double>(kGovernorSpeeds - 1);  // 0.25 rad/s
+constexpr int kGovernorModes[] = {0};                              // mode 1, 0-based
+constexpr const char* kGovernorStudies[] = {"governor_spring", "governor_damping", "governor_mass",
+                                            "governor_length"};
+constexpr double kTargetGovernorPointMicros = 50.0;
+constexpr double kTargetGovernorStudySeconds = 60.0;
+constexpr double kPaperGovernorFirstOrder = 2.188, kPaperGovernorMonteCarlo = 2525.0,
+                 kPaperGovernorRatio = 1154.0;
+
+// SPINVAR_BENCH_SLOW=1 adds the governor studies at one thread.
+bool slow_runs() {
+  const char* s = std::getenv("SPINVAR_BENCH_SLOW");
+  return s && std::strcmp(s, "1") == 0;
+}
+
 fs::path binary_dir() { return fs::path(boost::dll::program_location().parent_path().string()); }
 
 fs::path source_dir() {
@@ -107,12 +132,69 @@ struct Env {
   }
 };
 
-// Null (with the reason in `error`) if the plugin cannot be loaded.
-const Env* env(std::string* error = nullptr) {
+// The same for the governor: its variables in the paper's four studies, and those studies'
+// tolerance cases built the way the study files put them (normal, T = 3 sigma; the two ball
+// masses and the two arm lengths each toleranced together, correlation 1).
+struct GovernorEnv {
+  PluginRegistry registry;  // default_search_path()
+  std::shared_ptr<const Model> model;
+  std::vector<double> nominal;
+  std::vector<double> speeds;
+  std::vector<std::size_t> paper;  // k, c, ball_mass_1, ball_mass_2, arm_length_1, arm_length_2
+
+  // One paper case: its tolerances, and their columns in a Sensitivity to `paper`.
+  struct Case {
+    ToleranceCase tolerances;
+    std::vector<Eigen::Index> columns;
+  };
+
+  GovernorEnv() {
+    model = std::make_shared<const Model>(registry.load(kGovernor));
+    nominal = model->parameters().nominal();
+    for (const char* name :
+         {"k", "c", "ball_mass_1", "ball_mass_2", "arm_length_1", "arm_length_2"})
+      paper.push_back(model->parameters().index(name));
+    for (std::size_t i = 0; i < kGovernorSpeeds; ++i)
+      speeds.push_back(kGovernorMaxSpeed * static_cast<double>(i) /
+                       static_cast<double>(kGovernorSpeeds - 1));
+  }
+
+  // "spring", "damping", "mass" or "length" at T = relative.
+  Case paper_case(const std::string& study, double relative) const {
+    std::vector<std::size_t> columns;  // positions in `paper`
+    if (study == "spring") columns = {0};
+    if (study == "damping") columns = {1};
+    if (study == "mass") columns = {2, 3};
+    if (study == "length") columns = {4, 5};
+    if (columns.empty()) throw std::invalid_argument("no governor paper study '" + study + "'");
+    Case c;
+    c.tolerances.name =
+        study + " T" + std::to_string(static_cast<int>(std::lround(relative * 100)));
+    for (std::size_t j : columns) {
+      const std::size_t i = paper[j];
+      c.tolerances.tolerances.push_back(
+          {i, relative * std::fabs(nominal[i]), Distribution::normal});
+      c.columns.push_back(static_cast<Eigen::Index>(j));
+    }
+    if (columns.size() == 2) c.tolerances.correlations.push_back({0, 1, 1.0});
+    return c;
+  }
+
+  Equilibrium equilibrium_at(Workspace& ws, double speed) const {
+    std::vector<double> path;
+    for (double s : speeds)
+      if (s <= speed + 1e-12) path.push_back(s);
+    return follow_equilibrium(*model, ws, nominal, path).back();
+  }
+};
+
+// Null (with the reason in `error`) if the plugin cannot be loaded. E is Env or GovernorEnv.
+template <class E = Env>
+const E* env(std::string* error = nullptr) {
   static std::string failure;
-  static const std::unique_ptr<const Env> e = []() -> std::unique_ptr<const Env> {
+  static const std::unique_ptr<const E> e = []() -> std::unique_ptr<const E> {
     try {
-      return std::make_unique<const Env>();
+      return std::make_unique<const E>();
     } catch (const std::exception& ex) {
       failure = ex.what();
       return nullptr;
@@ -122,9 +204,10 @@ const Env* env(std::string* error = nullptr) {
   return e.get();
 }
 
-const Env* env_or_skip(benchmark::State& state) {
+template <class E = Env>
+const E* env_or_skip(benchmark::State& state) {
   std::string error;
-  const Env* e = env(&error);
+  const E* e = env<E>(&error);
   if (!e) state.SkipWithError(("cannot load plugin: " + error).c_str());
   return e;
 }
@@ -340,6 +423,224 @@ BENCHMARK(BM_PaperStudy)
     ->UseRealTime()
     ->Unit(benchmark::kSecond);
 
+// The governor's equilibrium and mode 1, for the benchmark's label.
+std::string describe_governor(const Equilibrium& eq, const ModalResult& modal) {
+  std::string s = std::string(to_string(eq.status)) + (eq.stable ? " stable" : " not stable");
+  if (eq.q.size() >= 3)
+    s += ", phi=(" + fixed(eq.q(0)) + "," + fixed(eq.q(1)) + ") rad, collar=" + fixed(eq.q(2), 4) +
+         " m";
+  if (!modal.modes.empty()) {
+    const Mode& m = modal.modes[0];
+    s += ", w1=" + fixed(m.frequency) + ", zeta1=" + fixed(m.damping_ratio);
+    if (m.status != Status::ok) s += " (" + std::string(to_string(m.status)) + ")";
+  }
+  return s;
+}
+
+// 5. One governor first-order point, as a sweep does it at `speed`: the equilibrium from the
+// previous speed's (speed - 0.25) with its tangent as the chord and its multipliers as the
+// start, the linearisation, the mode, the sensitivities to the six variables of the paper's four
+// studies (k, c, both ball masses, both arm lengths), and the first-order moments of mode 1 for
+// the T = 3 % case of each of the four studies.
+void BM_GovernorFirstOrderPoint(benchmark::State& state, double speed) {
+  const GovernorEnv* e = env_or_skip<GovernorEnv>(state);
+  if (!e) return;
+  const Model& model = *e->model;
+  Workspace ws;
+  const Equilibrium previous = e->equilibrium_at(ws, speed - kGovernorStep);
+  std::vector<GovernorEnv::Case> cases;
+  std::vector<Eigen::MatrixXd> cov;
+  std::vector<Eigen::VectorXd> g;
+  for (const char* study : {"spring", "damping", "mass", "length"}) {
+    cases.push_back(e->paper_case(study, 0.03));
+    cov.push_back(covariance(cases.back().tolerances));
+    g.push_back(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cases.back().columns.size())));
+  }
+  const auto mi = static_cast<std::size_t>(kGovernorModes[0]);
+
+  Equilibrium eq;
+  ModalResult modal;
+  std::vector<FirstOrderMoment> fm(cases.size());
+  for (auto _ : state) {
+    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, {}, &previous.tangent,
+                           &previous.multipliers);
+    const Linearisation lin = linearise(eq);
+    modal = modal_analysis(lin);
+    const Sensitivity sens = sensitivities(model, ws, e->nominal, speed, eq, lin, modal, e->paper);
+    const bool has =
+        mi < modal.modes.size() && sens.dfrequency.rows() > static_cast<Eigen::Index>(mi);
+    const Status st = !has                      ? Status::failed
+                      : eq.status != Status::ok ? eq.status
+                                                : modal.modes[mi].status;
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      if (has)
+        for (Eigen::Index j = 0; j < g[k].size(); ++j)
+          g[k](j) = sens.dfrequency(static_cast<Eigen::Index>(mi),
+                                    cases[k].columns[static_cast<std::size_t>(j)]);
+      fm[k] = first_order_moment(has ? modal.modes[mi].frequency : 0.0, g[k], cov[k], st);
+    }
+    benchmark::DoNotOptimize(fm.data());
+    benchmark::ClobberMemory();
+  }
+  if (eq.status != Status::ok || modal.status != Status::ok) {
+    state.SkipWithError(("equilibrium/modal not ok: " + describe_governor(eq, modal)).c_str());
+    return;
+  }
+  std::string label = describe_governor(eq, modal) + ", sd";
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    label += (k ? "/" : " ") + fixed(fm[k].std, 4);
+    if (fm[k].status != Status::ok) label += " (" + std::string(to_string(fm[k].status)) + ")";
+  }
+  state.SetLabel(label + " (k/c/m/L T3)");
+  state.counters["newton_it"] = static_cast<double>(eq.iterations);
+}
+BENCHMARK_CAPTURE(BM_GovernorFirstOrderPoint, near_critical_12rad_s, 12.0)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_GovernorFirstOrderPoint, fast_25rad_s, 25.0)->Unit(benchmark::kMicrosecond);
+
+// 6. One governor Monte Carlo sample as monte_carlo() does it, over the 121 speeds: draw it,
+// check it, follow the equilibrium, and linearise, analyse and track the mode at each speed.
+// Successive iterations take successive sample indices (seed 1, as in the studies).
+void BM_GovernorMonteCarloSample(benchmark::State& state, const char* study, double relative) {
+  const GovernorEnv* e = env_or_skip<GovernorEnv>(state);
+  if (!e) return;
+  const Model& model = *e->model;
+  const ToleranceCase c = e->paper_case(study, relative).tolerances;
+  const Eigen::MatrixXd L = correlation_factor(c);
+  const std::size_t ns = e->speeds.size(), nm = std::size(kGovernorModes);
+  constexpr std::uint64_t kSeed = 1;
+  Workspace ws;
+  std::vector<double> p;
+  std::vector<double> freq(ns * nm), zeta(ns * nm);
+  std::uint64_t index = 0;
+  long invalid = 0, missing = 0;
+
+  for (auto _ : state) {
+    std::fill(freq.begin(), freq.end(), std::nan(""));
+    draw_sample(e->nominal, c, L, kSeed, index++, p);
+    bool valid = true;
+    try {
+      model.check_parameters(p);
+    } catch (const std::invalid_argument&) {
+      valid = false;
+      ++invalid;
+    }
+    if (valid) {
+      const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, e->speeds);
+      ModalResult previous;
+      for (std::size_t i = 0; i < ns; ++i) {
+        ModalResult mr = modal_analysis(linearise(path[i]));
+        if (path[i].status != Status::ok || mr.status != Status::ok) continue;
+        if (!previous.modes.empty()) track_modes(previous, mr);
+        for (std::size_t m = 0; m < nm; ++m) {
+          const auto mi = static_cast<std::size_t>(kGovernorModes[m]);
+          if (mi >= mr.modes.size() || mr.modes[mi].status != Status::ok) continue;
+          freq[i * nm + m] = mr.modes[mi].frequency;
+          zeta[i * nm + m] = mr.modes[mi].damping_ratio;
+        }
+        previous = std::move(mr);
+      }
+    }
+    for (double f : freq) missing += std::isnan(f) ? 1 : 0;
+    benchmark::DoNotOptimize(freq.data());
+    benchmark::DoNotOptimize(zeta.data());
+    benchmark::ClobberMemory();
+  }
+  const auto points = static_cast<double>(state.iterations()) * static_cast<double>(ns);
+  state.counters["t_point"] =
+      benchmark::Counter(points, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["points/s"] = benchmark::Counter(points, benchmark::Counter::kIsRate);
+  state.counters["speeds"] = benchmark::Counter(points, benchmark::Counter::kAvgIterations);
+  // Mode values missing per sample (of 121: overdamped or failed points), and rejected draws.
+  state.counters["gaps"] =
+      benchmark::Counter(static_cast<double>(missing), benchmark::Counter::kAvgIterations);
+  state.counters["rejected"] = static_cast<double>(invalid);
+  state.SetLabel(c.name + ", " + std::to_string(state.iterations()) + " samples");
+}
+BENCHMARK_CAPTURE(BM_GovernorMonteCarloSample, spring_T3, "spring", 0.03)
+    ->Unit(benchmark::kMillisecond);
+
+// 7. The governor paper study: the four study files (spring, damping, mass, length; each with
+// first order, analytic and Monte Carlo 3 x 3000 samples) run one after the other at
+// state.range(0) threads. The files are read once, outside the timing; the times are summed.
+void BM_GovernorPaperStudy(benchmark::State& state) {
+  const GovernorEnv* e = env_or_skip<GovernorEnv>(state);
+  if (!e) return;
+  std::shared_ptr<const Model> model;
+  const ParametersOf parameters_of = [&](const std::string& name) {
+    model = name == e->model->name() ? e->model
+                                     : std::make_shared<const Model>(e->registry.load(name));
+    return model->parameters();
+  };
+  std::vector<Study> studies;
+  std::vector<std::shared_ptr<const Model>> models;
+  for (const char* name : kGovernorStudies) {
+    const fs::path file = source_dir() / "studies" / (std::string(name) + ".json");
+    model.reset();
+    try {
+      studies.push_back(load_study(file, parameters_of));
+    } catch (const std::exception& ex) {
+      state.SkipWithError((std::string("cannot load study: ") + ex.what()).c_str());
+      return;
+    }
+    if (!model) {
+      state.SkipWithError(("the study " + file.string() + " named no plugin").c_str());
+      return;
+    }
+    models.push_back(model);
+  }
+  RunOptions opt;
+  opt.threads = static_cast<int>(state.range(0));
+  std::vector<StudyResult> results(studies.size());
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < studies.size(); ++i) {
+      results[i] = run_study(*models[i], studies[i], opt);
+      benchmark::DoNotOptimize(results[i].rows.data());
+    }
+  }
+  double total = 0.0, fo = 0.0, an = 0.0, mc = 0.0;
+  long rows = 0, failed = 0;
+  std::string each;
+  for (const StudyResult& r : results) {
+    const MethodTiming* f = timing(r, "first_order");
+    const MethodTiming* m = timing(r, "monte_carlo");
+    const MethodTiming* a = timing(r, "analytic");
+    if (!f || !m) {
+      state.SkipWithError(
+          ("study " + r.study + " has no first_order or monte_carlo timing").c_str());
+      return;
+    }
+    total += r.seconds;
+    fo += f->seconds;
+    mc += m->seconds;
+    an += a ? a->seconds : 0.0;
+    rows += static_cast<long>(r.rows.size());
+    for (const auto& row : r.rows) failed += row.status == Status::failed ? 1 : 0;
+    std::string name = r.study;
+    if (name.rfind("governor_", 0) == 0) name.erase(0, std::strlen("governor_"));
+    each += (each.empty() ? "" : ", ") + name + " " + fixed(r.seconds, 1) + " s";
+  }
+  state.counters["threads"] = results.empty() ? 0 : results.front().threads;
+  state.counters["study_s"] = total;
+  state.counters["first_order_s"] = fo;
+  state.counters["analytic_s"] = an;
+  state.counters["monte_carlo_s"] = mc;
+  state.counters["mc/fo"] = mc / fo;
+  state.SetLabel(std::to_string(results.size()) + " studies (" + each + "), " +
+                 std::to_string(rows) + " rows, " + std::to_string(failed) + " failed");
+}
+// Two threads always; one thread (about four minutes) only with SPINVAR_BENCH_SLOW=1.
+void governor_study_threads(benchmark::internal::Benchmark* b) {
+  if (slow_runs()) b->Arg(1);
+  b->Arg(2);
+}
+BENCHMARK(BM_GovernorPaperStudy)
+    ->ArgName("threads")
+    ->Apply(governor_study_threads)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond);
+
 // Forwards to the reporter --benchmark_format asks for and keeps the runs for the summary.
 class Recorder : public benchmark::BenchmarkReporter {
  public:
@@ -476,6 +777,50 @@ void print_summary(const Recorder& rec, std::FILE* out) {
   }
   line("speedup, threads=1 / threads=2",
        study[1] && study[2] ? fixed(*study[1] / *study[2], 2) : "-", "x", "ideal 2");
+
+  std::fprintf(out, "%s\n", std::string(100, '-').c_str());
+  std::fprintf(out, "governor (closed loops, 3 coordinates, 1 degree of freedom)\n");
+  for (const char* name : {"near_critical_12rad_s", "fast_25rad_s"}) {
+    const auto t = rec.seconds(std::string("BM_GovernorFirstOrderPoint/") + name);
+    line(std::string("first-order point, ") + name, cell(t, 1e6, 2), "us",
+         vs_target(t ? std::optional<double>(*t * 1e6) : std::nullopt, kTargetGovernorPointMicros,
+                   "us"));
+  }
+  {
+    const auto t = rec.seconds("BM_GovernorMonteCarloSample/spring_T3");
+    const auto per_point =
+        t ? std::optional<double>(*t / static_cast<double>(kGovernorSpeeds)) : std::nullopt;
+    line("Monte Carlo sample, spring_T3", cell(t, 1e3, 3), "ms",
+         "per (sample, speed) point " + cell(per_point, 1e6, 2) + " us");
+    if (t)
+      line("  => 4 x 3 x 3000 samples, one thread", fixed(4 * 3 * 3000.0 * *t, 2), "s",
+           "(prediction from spring_T3)");
+  }
+  std::optional<double> governor[3];
+  for (int th : {1, 2}) {
+    const std::string key = "BM_GovernorPaperStudy/threads:" + std::to_string(th);
+    governor[th] = rec.seconds(key);
+    if (th == 1 && !governor[th]) {
+      line("paper study (4 studies), threads=1", "-", "s",
+           slow_runs() ? "" : "not run: set SPINVAR_BENCH_SLOW=1 (about 4 min)");
+      continue;
+    }
+    line("paper study (4 studies), threads=" + std::to_string(th), cell(governor[th], 1.0, 2), "s",
+         vs_target(governor[th], kTargetGovernorStudySeconds, "s"));
+    const auto fo = rec.counter(key, "first_order_s");
+    const auto mc = rec.counter(key, "monte_carlo_s");
+    const auto ratio = rec.counter(key, "mc/fo");
+    line("  first order / Monte Carlo (summed)", cell(fo, 1.0, 4) + " / " + cell(mc, 1.0, 2), "s",
+         "paper " + fixed(kPaperGovernorFirstOrder) + " s / " + fixed(kPaperGovernorMonteCarlo, 0) +
+             " s");
+    line("  Monte Carlo / first order time ratio (summed)", cell(ratio, 1.0, 1), "",
+         "paper " + fixed(kPaperGovernorRatio, 0) +
+             (ratio ? " (" + fixed(*ratio / kPaperGovernorRatio, 2) + "x the paper's)"
+                    : std::string()));
+  }
+  if (governor[1])
+    line("speedup, threads=1 / threads=2",
+         governor[2] ? fixed(*governor[1] / *governor[2], 2) : "-", "x", "ideal 2");
   std::fprintf(out, "%s\n", std::string(100, '-').c_str());
 }
 
@@ -488,6 +833,8 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   std::string error;
   if (!env(&error)) std::fprintf(stderr, "spinvar_bench: cannot load plugin '%s': %s\n", kPlugin, error.c_str());
+  if (!env<GovernorEnv>(&error))
+    std::fprintf(stderr, "spinvar_bench: cannot load plugin '%s': %s\n", kGovernor, error.c_str());
   std::fflush(stdout);
   benchmark::RunSpecifiedBenchmarks(&recorder);
   benchmark::Shutdown();

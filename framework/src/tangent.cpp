@@ -48,6 +48,42 @@ AD2 constant2(double v, double slope, int seeds) {
   return AD2(Dual(v, D1(slope)), Derivatives2::Constant(seeds, Dual(0.0)));
 }
 
+// The same for the literals a plugin writes into its mechanism (S(12), Identity(), ...): a
+// product of two empty-derivative scalars next to a full one is exactly what Eigen cannot mend.
+void coerce(AD1& x, int seeds) {
+  if (x.derivatives().size() == 0) x.derivatives() = Derivatives::Zero(seeds);
+}
+void coerce(AD2& x, int seeds) {
+  if (x.derivatives().size() == 0) x.derivatives() = Derivatives2::Constant(seeds, Dual(0.0));
+}
+template <class S, int R, int C>
+void coerce(Eigen::Matrix<S, R, C>& m, int seeds) {
+  for (Eigen::Index i = 0; i < m.size(); ++i) coerce(m.data()[i], seeds);
+}
+template <class S>
+void coerce(Mechanism<S>& m, int seeds) {
+  coerce(m.gravity, seeds);
+  for (Body<S>& b : m.bodies) {
+    coerce(b.joint_point, seeds);
+    coerce(b.joint_axis, seeds);
+    coerce(b.mass, seeds);
+    coerce(b.com, seeds);
+    coerce(b.inertia, seeds);
+  }
+  for (SpringDamper<S>& f : m.forces) {
+    coerce(f.point_a, seeds);
+    coerce(f.point_b, seeds);
+    coerce(f.stiffness, seeds);
+    coerce(f.free_length, seeds);
+    coerce(f.damping, seeds);
+  }
+  for (CutJoint<S>& c : m.cut_joints) {
+    coerce(c.point_a, seeds);
+    coerce(c.point_b, seeds);
+    coerce(c.length, seeds);
+  }
+}
+
 std::size_t constraints_of(const Model& model) {
   return static_cast<std::size_t>(model.topology().constraints);
 }
@@ -96,6 +132,7 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
   w.params.resize(params.size());
   set_constants(w.params, params, seeds);
   model.plugin().build(std::span<const AD1>(w.params), w.mechanism);
+  coerce(w.mechanism, seeds);
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);
     w.q[i] = AD1(q(k), seeds, k);
@@ -151,6 +188,7 @@ void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<co
     for (std::size_t s = 0; s < count; ++s)
       w.params[vars[start + s]] = AD1(params[vars[start + s]], seeds, static_cast<int>(s));
     model.plugin().build(std::span<const AD1>(w.params), w.mechanism);
+    coerce(w.mechanism, seeds);
     set_constants(w.q, span_of(q), seeds);
     std::fill(w.qd.begin(), w.qd.end(), constant<AD1>(0.0, seeds));
     std::fill(w.qdd.begin(), w.qdd.end(), constant<AD1>(0.0, seeds));
@@ -183,6 +221,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
   for (std::size_t j = 0; j < params.size(); ++j)
     w.params[j] = constant2(params[j], j == var ? 1.0 : 0.0, seeds);
   model.plugin().build(std::span<const AD2>(w.params), w.mechanism);
+  coerce(w.mechanism, seeds);
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);
     w.q[i] = AD2(Dual(q(k), D1(dq(k))), seeds, k);

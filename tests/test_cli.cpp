@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "../plugins/double_pendulum/closed_form.hpp"
+#include "scratch.hpp"
 
 namespace {
 
@@ -26,34 +27,7 @@ namespace dp = spinvar::double_pendulum;
 const fs::path kProgram = fs::path(SPINVAR_BINARY_DIR) / "spinvar";
 const fs::path kModelFile = fs::path(SPINVAR_SOURCE_DIR) / "models" / "double_pendulum.json";
 
-// A fresh directory per use, removed afterwards even when the test fails.
-class Scratch {
- public:
-  Scratch() {
-    std::random_device rd;
-    for (int attempt = 0;; ++attempt) {
-      dir_ = fs::temp_directory_path() /
-             ("spinvar_test_cli_" + std::to_string(rd()) + "_" + std::to_string(attempt));
-      if (fs::create_directory(dir_)) break;
-    }
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-
-  const fs::path& dir() const { return dir_; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path p = dir_ / name;
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-
- private:
-  fs::path dir_;
-};
+using Scratch = spinvar::test::Scratch;
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

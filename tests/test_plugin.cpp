@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "../plugins/double_pendulum/closed_form.hpp"
+#include "scratch.hpp"
 #include "spinvar/errors.hpp"
 #include "spinvar/mechanism.hpp"
 #include "spinvar/model.hpp"
@@ -24,34 +25,7 @@ namespace fs = std::filesystem;
 const fs::path kPluginDir = fs::path(SPINVAR_BINARY_DIR) / "plugins";
 const fs::path kCoreLibrary = fs::path(SPINVAR_BINARY_DIR) / "libspinvar_core.so";
 
-// A fresh directory per test, removed afterwards even when the test fails.
-class Scratch {
- public:
-  Scratch() {
-    std::random_device rd;
-    for (int attempt = 0;; ++attempt) {
-      dir_ = fs::temp_directory_path() /
-             ("spinvar_test_plugin_" + std::to_string(rd()) + "_" + std::to_string(attempt));
-      if (fs::create_directory(dir_)) break;
-    }
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-
-  const fs::path& dir() const { return dir_; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path p = dir_ / name;
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-
- private:
-  fs::path dir_;
-};
+using Scratch = spinvar::test::Scratch;
 
 // Sets (or unsets) an environment variable for the lifetime of the object, then restores it.
 class EnvGuard {

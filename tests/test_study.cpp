@@ -8,6 +8,7 @@
 #include <random>
 #include <string>
 
+#include "scratch.hpp"
 #include "spinvar/errors.hpp"
 #include "spinvar/study.hpp"
 
@@ -32,38 +33,7 @@ ParameterSet fake_plugins(const std::string& name) {
   throw InputError("", "", "unknown plugin '" + name + "' (known: double_pendulum)");
 }
 
-// A fresh directory per test, removed afterwards even when the test fails.
-class Scratch {
- public:
-  Scratch() {
-    std::random_device rd;
-    for (int attempt = 0;; ++attempt) {
-      dir_ = fs::temp_directory_path() /
-             ("spinvar_test_study_" + std::to_string(rd()) + "_" + std::to_string(attempt));
-      if (fs::create_directory(dir_)) break;
-    }
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-
-  const fs::path& dir() const { return dir_; }
-
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path p = dir_ / name;
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-  fs::path write_json(const std::string& name, const json::value& v) const {
-    return write(name, json::serialize(v));
-  }
-
- private:
-  fs::path dir_;
-};
+using Scratch = spinvar::test::Scratch;
 
 const char* const valid_study_text = R"({
   "study": "dp_basic",

@@ -1,5 +1,6 @@
 #include "spinvar/equilibrium.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -319,6 +320,14 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
     path.push_back(std::move(e));
   }
   return path;
+}
+
+Equilibrium equilibrium_at(const Model& model, Workspace& ws, std::span<const double> p,
+                           double speed, const EquilibriumOptions& opt, double step) {
+  const auto steps = static_cast<int>(std::clamp(std::ceil(speed / step) + 1.0, 2.0, 2001.0));
+  std::vector<double> speeds(static_cast<std::size_t>(steps));
+  for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
+  return follow_equilibrium(model, ws, p, speeds, opt).back();
 }
 
 double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> p, double lo,

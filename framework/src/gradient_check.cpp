@@ -15,11 +15,7 @@ GradientCheck check_gradients(const Model& model, std::span<const double> params
   model.check_parameters(params);
   Workspace ws;
   const std::vector<double> p(params.begin(), params.end());
-  // Reach the branch a machine spinning up would, then differentiate there.
-  const int steps = std::max(2, static_cast<int>(std::ceil(speed / 0.05)) + 1);
-  std::vector<double> speeds(static_cast<std::size_t>(steps));
-  for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
-  const Equilibrium eq = follow_equilibrium(model, ws, p, speeds, opt).back();
+  const Equilibrium eq = equilibrium_at(model, ws, p, speed, opt);
   const Linearisation lin = linearise(eq);
   const ModalResult modal = modal_analysis(lin);
   out.status = eq.status != Status::ok ? eq.status : modal.status;

@@ -166,13 +166,9 @@ int cmd_modal(const std::vector<std::string>& args) {
       set_parameter(p, model.parameters(), kv.substr(0, eq), value, "", "--set");
     }
 
-  // Follow the branch from rest in steps of at most 0.05 rad/s (2000 steps at most), so that the
-  // result is the stable branch a spinning-up machine reaches.
-  const int steps = static_cast<int>(std::clamp(std::ceil(speed / 0.05) + 1.0, 2.0, 2001.0));
-  std::vector<double> speeds(static_cast<std::size_t>(steps));
-  for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
+  // The stable branch a spinning-up machine reaches.
   Workspace ws;
-  const Equilibrium eq = follow_equilibrium(model, ws, p, speeds).back();
+  const Equilibrium eq = equilibrium_at(model, ws, p, speed);
   const Linearisation lin = linearise(eq);
   const ModalResult modal = modal_analysis(lin);
   const std::vector<std::size_t> vars = model.parameters().design_variables();

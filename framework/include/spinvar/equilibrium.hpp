@@ -54,6 +54,11 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
                                             std::span<const double> speeds,
                                             const EquilibriumOptions& opt = {});
 
+// The stable equilibrium at `speed` as a machine spinning up from rest reaches it: continuation
+// from 0 in steps of at most `step` (and at most 2000 steps).
+Equilibrium equilibrium_at(const Model& model, Workspace& ws, std::span<const double> params,
+                           double speed, const EquilibriumOptions& opt = {}, double step = 0.05);
+
 // The speed in [lo, hi] where the smallest stiffness eigenvalue of the equilibrium reached
 // from `guess` crosses zero (bisection along the branch from lo). Returns a negative value if
 // it does not change sign.

@@ -108,6 +108,33 @@ MonteCarloPoint summarise(std::span<const double> x, std::span<const double> zet
   return p;
 }
 
+bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
+                     std::span<const double> speeds, std::span<const int> modes,
+                     const EquilibriumOptions& eq, std::span<double> frequency,
+                     std::span<double> damping) {
+  try {
+    model.check_parameters(p);
+  } catch (const std::invalid_argument&) {
+    return false;
+  }
+  const std::size_t nm = modes.size();
+  const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds, eq);
+  ModalResult previous;
+  for (std::size_t i = 0; i < speeds.size(); ++i) {
+    ModalResult mr = modal_analysis(linearise(path[i]));
+    if (path[i].status != Status::ok || mr.status != Status::ok) continue;
+    if (!previous.modes.empty()) track_modes(previous, mr);
+    for (std::size_t m = 0; m < nm; ++m) {
+      const auto mi = static_cast<std::size_t>(modes[m]);
+      if (mi >= mr.modes.size() || mr.modes[mi].status != Status::ok) continue;
+      frequency[i * nm + m] = mr.modes[mi].frequency;
+      damping[i * nm + m] = mr.modes[mi].damping_ratio;
+    }
+    previous = std::move(mr);
+  }
+  return true;
+}
+
 MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal,
                              std::span<const double> speeds, std::span<const int> modes,
                              const ToleranceCase& c, const MonteCarloOptions& opt,
@@ -125,28 +152,10 @@ MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal
     std::vector<double> p;
     for (std::size_t s = range.begin(); s != range.end(); ++s) {
       draw_sample(nominal, c, L, opt.seed, s, p);
-      bool valid = true;
-      try {
-        model.check_parameters(p);
-      } catch (const std::invalid_argument&) {
-        valid = false;  // a draw outside the parameter's range (say, a negative length)
-      }
-      if (valid) {
-        const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds, eq);
-        ModalResult previous;
-        for (std::size_t i = 0; i < ns; ++i) {
-          ModalResult mr = modal_analysis(linearise(path[i]));
-          if (path[i].status != Status::ok || mr.status != Status::ok) continue;
-          if (!previous.modes.empty()) track_modes(previous, mr);
-          for (std::size_t m = 0; m < nm; ++m) {
-            const auto mi = static_cast<std::size_t>(modes[m]);
-            if (mi >= mr.modes.size() || mr.modes[mi].status != Status::ok) continue;
-            freq[(s * ns + i) * nm + m] = mr.modes[mi].frequency;
-            zeta[(s * ns + i) * nm + m] = mr.modes[mi].damping_ratio;
-          }
-          previous = std::move(mr);
-        }
-      }
+      const std::size_t block = ns * nm;
+      evaluate_sample(model, ws, p, speeds, modes, eq,
+                      std::span<double>(freq).subspan(s * block, block),
+                      std::span<double>(zeta).subspan(s * block, block));
       const std::size_t k = ++done;
       if (opt.progress && (k % 100 == 0 || k == N)) {
         std::lock_guard<std::mutex> lock(progress_mutex);

@@ -17,8 +17,8 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
-#include <boost/dll/runtime_symbol_info.hpp>
 #include <algorithm>
+#include <boost/dll/runtime_symbol_info.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -247,7 +247,8 @@ void BM_FirstOrderPoint(benchmark::State& state, double speed) {
     eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, {}, &previous.tangent);
     const Linearisation lin = linearise(eq);
     modal = modal_analysis(lin);
-    const Sensitivity sens = sensitivities(model, ws, e->nominal, speed, eq, lin, modal, e->lengths);
+    const Sensitivity sens =
+        sensitivities(model, ws, e->nominal, speed, eq, lin, modal, e->lengths);
     for (int k = 0; k < 2; ++k) {
       const auto mi = static_cast<std::size_t>(kModes[k]);
       if (mi >= modal.modes.size() || sens.dfrequency.rows() <= static_cast<Eigen::Index>(mi)) {
@@ -266,7 +267,8 @@ void BM_FirstOrderPoint(benchmark::State& state, double speed) {
     state.SkipWithError(("equilibrium/modal not ok: " + describe(eq, modal)).c_str());
     return;
   }
-  state.SetLabel(describe(eq, modal) + ", sd1=" + fixed(fm[0].std, 4) + ", sd2=" + fixed(fm[1].std, 4));
+  state.SetLabel(describe(eq, modal) + ", sd1=" + fixed(fm[0].std, 4) +
+                 ", sd2=" + fixed(fm[1].std, 4));
   state.counters["newton_it"] = static_cast<double>(eq.iterations);
 }
 BENCHMARK_CAPTURE(BM_FirstOrderPoint, deflected_5rad_s, 5.0)->Unit(benchmark::kMicrosecond);
@@ -318,29 +320,7 @@ void BM_MonteCarloSample(benchmark::State& state, double relative) {
   for (auto _ : state) {
     std::fill(freq.begin(), freq.end(), std::nan(""));
     draw_sample(e->nominal, c, L, kSeed, index++, p);
-    bool valid = true;
-    try {
-      model.check_parameters(p);
-    } catch (const std::invalid_argument&) {
-      valid = false;
-      ++invalid;
-    }
-    if (valid) {
-      const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, e->speeds);
-      ModalResult previous;
-      for (std::size_t i = 0; i < ns; ++i) {
-        ModalResult mr = modal_analysis(linearise(path[i]));
-        if (path[i].status != Status::ok || mr.status != Status::ok) continue;
-        if (!previous.modes.empty()) track_modes(previous, mr);
-        for (std::size_t m = 0; m < nm; ++m) {
-          const auto mi = static_cast<std::size_t>(kModes[m]);
-          if (mi >= mr.modes.size() || mr.modes[mi].status != Status::ok) continue;
-          freq[i * nm + m] = mr.modes[mi].frequency;
-          zeta[i * nm + m] = mr.modes[mi].damping_ratio;
-        }
-        previous = std::move(mr);
-      }
-    }
+    if (!evaluate_sample(model, ws, p, e->speeds, kModes, {}, freq, zeta)) ++invalid;
     for (double f : freq) missing += std::isnan(f) ? 1 : 0;
     benchmark::DoNotOptimize(freq.data());
     benchmark::DoNotOptimize(zeta.data());
@@ -376,8 +356,8 @@ void BM_PaperStudy(benchmark::State& state) {
   const fs::path file = source_dir() / "studies" / "double_pendulum_paper.json";
   std::shared_ptr<const Model> model;
   const ParametersOf parameters_of = [&](const std::string& name) {
-    model = name == e->model->name() ? e->model
-                                     : std::make_shared<const Model>(e->registry.load(name));
+    model =
+        name == e->model->name() ? e->model : std::make_shared<const Model>(e->registry.load(name));
     return model->parameters();
   };
   std::optional<Study> study;
@@ -518,29 +498,7 @@ void BM_GovernorMonteCarloSample(benchmark::State& state, const char* study, dou
   for (auto _ : state) {
     std::fill(freq.begin(), freq.end(), std::nan(""));
     draw_sample(e->nominal, c, L, kSeed, index++, p);
-    bool valid = true;
-    try {
-      model.check_parameters(p);
-    } catch (const std::invalid_argument&) {
-      valid = false;
-      ++invalid;
-    }
-    if (valid) {
-      const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, e->speeds);
-      ModalResult previous;
-      for (std::size_t i = 0; i < ns; ++i) {
-        ModalResult mr = modal_analysis(linearise(path[i]));
-        if (path[i].status != Status::ok || mr.status != Status::ok) continue;
-        if (!previous.modes.empty()) track_modes(previous, mr);
-        for (std::size_t m = 0; m < nm; ++m) {
-          const auto mi = static_cast<std::size_t>(kGovernorModes[m]);
-          if (mi >= mr.modes.size() || mr.modes[mi].status != Status::ok) continue;
-          freq[i * nm + m] = mr.modes[mi].frequency;
-          zeta[i * nm + m] = mr.modes[mi].damping_ratio;
-        }
-        previous = std::move(mr);
-      }
-    }
+    if (!evaluate_sample(model, ws, p, e->speeds, kGovernorModes, {}, freq, zeta)) ++invalid;
     for (double f : freq) missing += std::isnan(f) ? 1 : 0;
     benchmark::DoNotOptimize(freq.data());
     benchmark::DoNotOptimize(zeta.data());
@@ -568,8 +526,8 @@ void BM_GovernorPaperStudy(benchmark::State& state) {
   if (!e) return;
   std::shared_ptr<const Model> model;
   const ParametersOf parameters_of = [&](const std::string& name) {
-    model = name == e->model->name() ? e->model
-                                     : std::make_shared<const Model>(e->registry.load(name));
+    model =
+        name == e->model->name() ? e->model : std::make_shared<const Model>(e->registry.load(name));
     return model->parameters();
   };
   std::vector<Study> studies;
@@ -644,7 +602,8 @@ BENCHMARK(BM_GovernorPaperStudy)
 // Forwards to the reporter --benchmark_format asks for and keeps the runs for the summary.
 class Recorder : public benchmark::BenchmarkReporter {
  public:
-  explicit Recorder(std::unique_ptr<benchmark::BenchmarkReporter> inner) : inner_(std::move(inner)) {}
+  explicit Recorder(std::unique_ptr<benchmark::BenchmarkReporter> inner)
+      : inner_(std::move(inner)) {}
   bool ReportContext(const Context& c) override {
     inner_->SetOutputStream(&GetOutputStream());
     inner_->SetErrorStream(&GetErrorStream());
@@ -656,7 +615,8 @@ class Recorder : public benchmark::BenchmarkReporter {
       if (r.error_occurred) continue;
       // Keyed by the family name (with the capture name) and the arguments; with repetitions
       // the mean wins over the single repetitions.
-      const std::string key = r.run_name.function_name + (r.run_name.args.empty() ? "" : "/" + r.run_name.args);
+      const std::string key =
+          r.run_name.function_name + (r.run_name.args.empty() ? "" : "/" + r.run_name.args);
       if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "mean") continue;
       if (r.run_type == Run::RT_Iteration && means_.count(key)) continue;
       if (r.run_type == Run::RT_Aggregate) means_.insert(key);
@@ -692,7 +652,7 @@ class Recorder : public benchmark::BenchmarkReporter {
 // The display reporter Google Benchmark's own main would make (flags read before Initialize
 // strips them).
 std::unique_ptr<benchmark::BenchmarkReporter> make_display_reporter(int argc, char** argv,
-                                                                   bool* console) {
+                                                                    bool* console) {
   std::string format = "console";
   bool tabular = false;
   std::optional<bool> color;
@@ -749,7 +709,8 @@ void print_summary(const Recorder& rec, std::FILE* out) {
   for (const char* name : {"T3", "T6", "T12"}) {
     const std::string key = std::string("BM_MonteCarloSample/") + name;
     const auto t = rec.seconds(key);
-    const auto per_point = t ? std::optional<double>(*t / static_cast<double>(kSpeeds)) : std::nullopt;
+    const auto per_point =
+        t ? std::optional<double>(*t / static_cast<double>(kSpeeds)) : std::nullopt;
     line(std::string("Monte Carlo sample, ") + name, cell(t, 1e3, 3), "ms",
          "per (sample, speed) point " + cell(per_point, 1e6, 2) + " us");
     if (t)
@@ -758,7 +719,8 @@ void print_summary(const Recorder& rec, std::FILE* out) {
       all_cases = false;
   }
   if (all_cases)
-    line("  => 3 x 3000 samples, one thread", fixed(predicted, 2), "s", "(prediction from the above)");
+    line("  => 3 x 3000 samples, one thread", fixed(predicted, 2), "s",
+         "(prediction from the above)");
 
   std::optional<double> study[3];
   for (int th : {1, 2}) {
@@ -769,8 +731,8 @@ void print_summary(const Recorder& rec, std::FILE* out) {
     const auto fo = rec.counter(key, "first_order_s");
     const auto mc = rec.counter(key, "monte_carlo_s");
     const auto ratio = rec.counter(key, "mc/fo");
-    line("  first order / Monte Carlo (StudyResult)", cell(fo, 1.0, 4) + " / " + cell(mc, 1.0, 2), "s",
-         "paper " + fixed(kPaperFirstOrder) + " s / " + fixed(kPaperMonteCarlo, 0) + " s");
+    line("  first order / Monte Carlo (StudyResult)", cell(fo, 1.0, 4) + " / " + cell(mc, 1.0, 2),
+         "s", "paper " + fixed(kPaperFirstOrder) + " s / " + fixed(kPaperMonteCarlo, 0) + " s");
     line("  Monte Carlo / first order time ratio", cell(ratio, 1.0, 1), "",
          "paper " + fixed(kPaperRatio, 0) +
              (ratio ? " (" + fixed(*ratio / kPaperRatio, 2) + "x the paper's)" : std::string()));
@@ -832,7 +794,8 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   std::string error;
-  if (!env(&error)) std::fprintf(stderr, "spinvar_bench: cannot load plugin '%s': %s\n", kPlugin, error.c_str());
+  if (!env(&error))
+    std::fprintf(stderr, "spinvar_bench: cannot load plugin '%s': %s\n", kPlugin, error.c_str());
   if (!env<GovernorEnv>(&error))
     std::fprintf(stderr, "spinvar_bench: cannot load plugin '%s': %s\n", kGovernor, error.c_str());
   std::fflush(stdout);

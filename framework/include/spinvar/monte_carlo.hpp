@@ -41,6 +41,15 @@ void draw_sample(std::span<const double> nominal, const ToleranceCase& c,
                  const Eigen::MatrixXd& correlation_factor, std::uint64_t seed, std::uint64_t index,
                  std::vector<double>& values);
 
+// One sample: checks p against the parameter ranges (false if outside, e.g. a negative length),
+// follows the equilibrium along `speeds`, tracks the modes, and writes the frequency and damping
+// ratio of mode modes[m] at speed i into [i * modes.size() + m]. Entries where the mode does not
+// oscillate (or there is no stable equilibrium) are left as the caller set them.
+bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
+                     std::span<const double> speeds, std::span<const int> modes,
+                     const EquilibriumOptions& eq, std::span<double> frequency,
+                     std::span<double> damping);
+
 // `modes` are 0-based indices into the tracked modes (ascending natural frequency at the
 // first speed).
 MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal,

@@ -55,8 +55,15 @@ po::variables_map parse(const std::vector<std::string>& args, const po::options_
 
 json::value number(double x) { return std::isfinite(x) ? json::value(x) : json::value(nullptr); }
 
-std::shared_ptr<const ModelPlugin> load_plugin(const PluginRegistry& reg, const std::string& name) {
-  return reg.load(name);
+// --speed, checked: finite and non-negative.
+double read_speed(const po::variables_map& vm) {
+  const double speed = vm["speed"].as<double>();
+  if (!std::isfinite(speed) || speed < 0) {
+    std::ostringstream got;
+    got << speed;
+    throw InputError("", "--speed", "expected a finite non-negative speed, got " + got.str());
+  }
+  return speed;
 }
 
 int cmd_plugins(const std::vector<std::string>& args) {
@@ -97,7 +104,7 @@ int cmd_describe(const std::vector<std::string>& args) {
     return 0;
   }
   const PluginRegistry reg;
-  const Model model(load_plugin(reg, vm["plugin"].as<std::string>()));
+  const Model model(reg.load(vm["plugin"].as<std::string>()));
   std::cout << model.name() << ": " << model.plugin().description() << "\n\n";
   std::cout << std::left << std::setw(16) << "parameter" << std::setw(10) << "unit" << std::setw(12)
             << "nominal" << std::setw(24) << "range" << std::setw(8) << "design"
@@ -138,13 +145,8 @@ int cmd_modal(const std::vector<std::string>& args) {
   }
   const PluginRegistry reg;
   const std::string plugin = vm["plugin"].as<std::string>();
-  const Model model(load_plugin(reg, plugin));
-  const double speed = vm["speed"].as<double>();
-  if (!std::isfinite(speed) || speed < 0) {
-    std::ostringstream got;
-    got << speed;
-    throw InputError("", "--speed", "expected a finite non-negative speed, got " + got.str());
-  }
+  const Model model(reg.load(plugin));
+  const double speed = read_speed(vm);
   std::vector<double> p = model.parameters().nominal();
   if (vm.count("model"))
     p = load_model_file(vm["model"].as<std::string>(), plugin, model.parameters());
@@ -256,10 +258,8 @@ int cmd_check(const std::vector<std::string>& args) {
     return 0;
   }
   const PluginRegistry reg;
-  const Model model(load_plugin(reg, vm["plugin"].as<std::string>()));
-  const double speed = vm["speed"].as<double>();
-  if (!std::isfinite(speed) || speed < 0)
-    throw InputError("", "--speed", "expected a finite non-negative speed");
+  const Model model(reg.load(vm["plugin"].as<std::string>()));
+  const double speed = read_speed(vm);
   const GradientCheck g =
       check_gradients(model, model.parameters().nominal(), speed, vm["tolerance"].as<double>());
   std::cout << g.report << "status " << to_string(g.status) << ", largest relative error "
@@ -289,7 +289,7 @@ int cmd_run(const std::vector<std::string>& args) {
   const PluginRegistry reg;
   std::shared_ptr<const Model> model;
   const ParametersOf parameters_of = [&](const std::string& name) {
-    model = std::make_shared<const Model>(load_plugin(reg, name));
+    model = std::make_shared<const Model>(reg.load(name));
     return model->parameters();
   };
   const Study study = load_study(vm["study"].as<std::string>(), parameters_of);

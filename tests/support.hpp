@@ -5,6 +5,8 @@
 #include <cmath>
 #include <complex>
 #include <memory>
+#include <random>
+#include <vector>
 
 #include "../plugins/double_pendulum/closed_form.hpp"
 #include "spinvar/model.hpp"
@@ -16,6 +18,12 @@ inline const Model& pendulum_model() {
   static const Model model(
       PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("double_pendulum"));
   return model;
+}
+
+// Parameters of a random double pendulum: masses 1-5 kg, lengths 0.5-2 m, standard gravity.
+inline std::vector<double> random_dp_params(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> mass(1.0, 5.0), length(0.5, 2.0);
+  return {mass(rng), mass(rng), length(rng), length(rng), 9.80665};
 }
 
 inline double_pendulum::Params dp_params(std::span<const double> p) {

@@ -9,13 +9,6 @@
 using namespace spinvar;
 using namespace spinvar::test;
 
-namespace {
-std::vector<double> random_dp_params(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> mass(1.0, 5.0), length(0.5, 2.0);
-  return {mass(rng), mass(rng), length(rng), length(rng), 9.80665};
-}
-}  // namespace
-
 TEST_CASE("double pendulum: M, C, K at the equilibrium equal the closed form to 1e-8",
           "[dynamics]") {
   const Model& model = pendulum_model();

@@ -36,11 +36,10 @@ TEST_CASE("double pendulum sensitivities match central differences of the whole 
   const Model& model = pendulum_model();
   Workspace ws;
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> mass(1.0, 5.0), length(0.5, 2.0);
   const std::vector<std::size_t> vars{0, 1, 2, 3};
   for (int set = 0; set < 4; ++set) {
     std::vector<double> p = model.parameters().nominal();
-    if (set > 0) p = {mass(rng), mass(rng), length(rng), length(rng), 9.80665};
+    if (set > 0) p = random_dp_params(rng);
     const double wc = double_pendulum::critical_speed(dp_params(p));
     for (double ratio : {0.0, 0.5, 0.9, 1.2, 2.0, 3.5}) {
       const double speed = ratio * wc;

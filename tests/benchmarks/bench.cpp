@@ -303,13 +303,13 @@ BENCHMARK_CAPTURE(BM_ModalWithSensitivities, below_critical_2rad_s, 2.0)
 // 3. One Monte Carlo sample as monte_carlo() does it: draw it, check it, follow the equilibrium
 // over the 201 speeds, and linearise, analyse and track the modes at each. Successive
 // iterations take successive sample indices (seed 1, as in the study).
-void BM_MonteCarloSample(benchmark::State& state, double relative) {
-  const Env* e = env_or_skip(state);
-  if (!e) return;
-  const Model& model = *e->model;
-  const ToleranceCase c = e->lengths_case(relative);
+// The timed loop shared by the Monte Carlo sample benchmarks: successive iterations take
+// successive sample indices (seed 1, as in the studies).
+void run_samples(benchmark::State& state, const Model& model, std::span<const double> nominal,
+                 std::span<const double> speeds, const ToleranceCase& c,
+                 std::span<const int> modes) {
   const Eigen::MatrixXd L = correlation_factor(c);
-  const std::size_t ns = e->speeds.size(), nm = std::size(kModes);
+  const std::size_t ns = speeds.size(), nm = modes.size();
   constexpr std::uint64_t kSeed = 1;
   Workspace ws;
   std::vector<double> p;
@@ -319,8 +319,8 @@ void BM_MonteCarloSample(benchmark::State& state, double relative) {
 
   for (auto _ : state) {
     std::fill(freq.begin(), freq.end(), std::nan(""));
-    draw_sample(e->nominal, c, L, kSeed, index++, p);
-    if (!evaluate_sample(model, ws, p, e->speeds, kModes, {}, freq, zeta)) ++invalid;
+    draw_sample(nominal, c, L, kSeed, index++, p);
+    if (!evaluate_sample(model, ws, p, speeds, modes, {}, freq, zeta)) ++invalid;
     for (double f : freq) missing += std::isnan(f) ? 1 : 0;
     benchmark::DoNotOptimize(freq.data());
     benchmark::DoNotOptimize(zeta.data());
@@ -332,11 +332,18 @@ void BM_MonteCarloSample(benchmark::State& state, double relative) {
       benchmark::Counter(points, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["points/s"] = benchmark::Counter(points, benchmark::Counter::kIsRate);
   state.counters["speeds"] = benchmark::Counter(points, benchmark::Counter::kAvgIterations);
-  // Mode values missing per sample (of 201 x 2), and samples rejected by check_parameters.
+  // Mode values missing per sample (overdamped or failed points), and samples rejected by
+  // check_parameters.
   state.counters["gaps"] =
       benchmark::Counter(static_cast<double>(missing), benchmark::Counter::kAvgIterations);
   state.counters["rejected"] = static_cast<double>(invalid);
   state.SetLabel(c.name + ", " + std::to_string(state.iterations()) + " samples");
+}
+
+void BM_MonteCarloSample(benchmark::State& state, double relative) {
+  const Env* e = env_or_skip(state);
+  if (!e) return;
+  run_samples(state, *e->model, e->nominal, e->speeds, e->lengths_case(relative), kModes);
 }
 BENCHMARK_CAPTURE(BM_MonteCarloSample, T3, 0.03)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_MonteCarloSample, T6, 0.06)->Unit(benchmark::kMillisecond);
@@ -484,36 +491,8 @@ BENCHMARK_CAPTURE(BM_GovernorFirstOrderPoint, fast_25rad_s, 25.0)->Unit(benchmar
 void BM_GovernorMonteCarloSample(benchmark::State& state, const char* study, double relative) {
   const GovernorEnv* e = env_or_skip<GovernorEnv>(state);
   if (!e) return;
-  const Model& model = *e->model;
-  const ToleranceCase c = e->paper_case(study, relative).tolerances;
-  const Eigen::MatrixXd L = correlation_factor(c);
-  const std::size_t ns = e->speeds.size(), nm = std::size(kGovernorModes);
-  constexpr std::uint64_t kSeed = 1;
-  Workspace ws;
-  std::vector<double> p;
-  std::vector<double> freq(ns * nm), zeta(ns * nm);
-  std::uint64_t index = 0;
-  long invalid = 0, missing = 0;
-
-  for (auto _ : state) {
-    std::fill(freq.begin(), freq.end(), std::nan(""));
-    draw_sample(e->nominal, c, L, kSeed, index++, p);
-    if (!evaluate_sample(model, ws, p, e->speeds, kGovernorModes, {}, freq, zeta)) ++invalid;
-    for (double f : freq) missing += std::isnan(f) ? 1 : 0;
-    benchmark::DoNotOptimize(freq.data());
-    benchmark::DoNotOptimize(zeta.data());
-    benchmark::ClobberMemory();
-  }
-  const auto points = static_cast<double>(state.iterations()) * static_cast<double>(ns);
-  state.counters["t_point"] =
-      benchmark::Counter(points, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["points/s"] = benchmark::Counter(points, benchmark::Counter::kIsRate);
-  state.counters["speeds"] = benchmark::Counter(points, benchmark::Counter::kAvgIterations);
-  // Mode values missing per sample (of 121: overdamped or failed points), and rejected draws.
-  state.counters["gaps"] =
-      benchmark::Counter(static_cast<double>(missing), benchmark::Counter::kAvgIterations);
-  state.counters["rejected"] = static_cast<double>(invalid);
-  state.SetLabel(c.name + ", " + std::to_string(state.iterations()) + " samples");
+  run_samples(state, *e->model, e->nominal, e->speeds, e->paper_case(study, relative).tolerances,
+              kGovernorModes);
 }
 BENCHMARK_CAPTURE(BM_GovernorMonteCarloSample, spring_T3, "spring", 0.03)
     ->Unit(benchmark::kMillisecond);

@@ -17,6 +17,7 @@
 #include <utility>
 
 #include "spinvar/errors.hpp"
+#include "study_detail.hpp"
 
 namespace spinvar {
 
@@ -32,15 +33,10 @@ std::string_view method_name(MethodKind k) {
   return "unknown";
 }
 
-namespace {
+namespace detail {
 
 namespace json = boost::json;
 namespace fs = std::filesystem;
-
-// Largest count of a speed range: guards against a typo allocating gigabytes.
-constexpr std::int64_t max_speed_count = 1'000'000;
-// Doubles are exact integers up to here, so an integral double above it is not trusted.
-constexpr double max_exact_integer = 9007199254740992.0;  // 2^53
 
 // ---------------------------------------------------------------------------------------------
 // Text helpers for messages
@@ -52,7 +48,7 @@ std::string format_number(double d) {
 }
 
 // Long user values are cut so that a message stays one readable line; paths are not.
-std::string in_quotes(std::string_view s, std::size_t limit = 60) {
+std::string in_quotes(std::string_view s, std::size_t limit) {
   std::string out = "'";
   out.append(s.substr(0, limit));
   if (s.size() > limit) out += "...";
@@ -309,118 +305,6 @@ json::object parse_object_file(const fs::path& file) {
   return std::move(doc.get_object());
 }
 
-// ---------------------------------------------------------------------------------------------
-// Typed access to a JSON document, each failure naming file, path, expectation and value.
-
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  const std::string& file() const { return file_; }
-
-  [[noreturn]] void fail(const std::string& path, const std::string& message) const {
-    throw InputError(file_, path, message);
-  }
-  [[noreturn]] void expected(const std::string& path, std::string_view what, const json::value& got,
-                             bool show_type = false) const {
-    fail(path, "expected " + std::string(what) + ", got " +
-                   (show_type ? typed_text(got) : value_text(got)));
-  }
-
-  void check_keys(const json::object& o, const std::string& path,
-                  std::initializer_list<std::string_view> allowed) const {
-    for (const auto& kv : o) {
-      const std::string_view key(kv.key().data(), kv.key().size());
-      if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
-      std::vector<std::string> names(allowed.begin(), allowed.end());
-      fail(join_path(path, key), "unknown key " + in_quotes(key) + " (expected one of: " +
-                                     join_list(names) + ")" + suggestion(key, names));
-    }
-  }
-
-  const json::value& required(const json::object& o, const std::string& path,
-                              std::string_view key) const {
-    const json::value* v = o.if_contains(key);
-    if (!v) fail(path, "missing field '" + std::string(key) + "'");
-    return *v;
-  }
-
-  const json::object& object(const json::value& v, const std::string& path) const {
-    if (!v.is_object()) expected(path, "an object", v, true);
-    return v.get_object();
-  }
-
-  const json::array& array(const json::value& v, const std::string& path) const {
-    if (!v.is_array()) expected(path, "an array", v, true);
-    return v.get_array();
-  }
-
-  const json::array& nonempty_array(const json::value& v, const std::string& path) const {
-    const json::array& a = array(v, path);
-    if (a.empty()) fail(path, "expected a non-empty array, got []");
-    return a;
-  }
-
-  std::string string(const json::value& v, const std::string& path) const {
-    if (!v.is_string()) expected(path, "a string", v, true);
-    return std::string(v.get_string());
-  }
-
-  std::string nonempty_string(const json::value& v, const std::string& path) const {
-    std::string s = string(v, path);
-    if (s.empty()) fail(path, "expected a non-empty string, got ''");
-    return s;
-  }
-
-  double number(const json::value& v, const std::string& path) const {
-    if (!v.is_number()) expected(path, "a number", v, true);
-    const double d = v.to_number<double>();
-    if (!std::isfinite(d)) expected(path, "a finite number", v);
-    return d;
-  }
-
-  double nonnegative(const json::value& v, const std::string& path) const {
-    const double d = number(v, path);
-    if (d < 0) expected(path, "a non-negative number", v);
-    return d;
-  }
-
-  // Integral doubles (2.0, 3e3) are accepted since JSON does not tell them apart from integers.
-  std::int64_t integer(const json::value& v, const std::string& path, std::int64_t lo,
-                       std::int64_t hi, std::string_view what) const {
-    if (!v.is_number()) expected(path, what, v, true);
-    std::int64_t i = 0;
-    if (v.is_int64()) {
-      i = v.get_int64();
-    } else if (v.is_uint64()) {
-      if (v.get_uint64() > static_cast<std::uint64_t>(hi)) expected(path, what, v);
-      i = static_cast<std::int64_t>(v.get_uint64());
-    } else {
-      const double d = v.get_double();
-      if (!std::isfinite(d) || std::floor(d) != d || std::fabs(d) > max_exact_integer)
-        expected(path, what, v);
-      i = static_cast<std::int64_t>(d);
-    }
-    if (i < lo || i > hi) expected(path, what, v);
-    return i;
-  }
-
-  std::uint64_t seed(const json::value& v, const std::string& path) const {
-    constexpr std::string_view what = "a non-negative integer (64-bit)";
-    if (v.is_uint64()) return v.get_uint64();
-    if (v.is_int64() && v.get_int64() >= 0) return static_cast<std::uint64_t>(v.get_int64());
-    if (v.is_double()) {
-      const double d = v.get_double();
-      if (d >= 0 && std::floor(d) == d && d <= max_exact_integer)
-        return static_cast<std::uint64_t>(d);
-    }
-    expected(path, what, v, !v.is_number());
-  }
-
- private:
-  std::string file_;
-};
-
 std::vector<std::string> names_of(const ParameterSet& params, bool design_only) {
   std::vector<std::string> names;
   for (const auto& p : params.all())
@@ -431,8 +315,7 @@ std::vector<std::string> names_of(const ParameterSet& params, bool design_only) 
 // ---------------------------------------------------------------------------------------------
 // Study sections
 
-std::vector<double> read_speeds(const Reader& r, const json::value& v) {
-  const std::string path = "speeds";
+std::vector<double> read_speeds(const Reader& r, const json::value& v, const std::string& path) {
   const json::object& o = r.object(v, path);
   r.check_keys(o, path, {"from", "to", "count", "values"});
   const bool has_values = o.contains("values");
@@ -513,6 +396,7 @@ Tolerance read_tolerance(const Reader& r, const json::value& v, const std::strin
       r.fail(p, "a relative tolerance of " + param.name +
                     ", whose value is 0, would be 0; give 'absolute' instead");
     t.half_width = f * std::fabs(value);
+    t.relative = f;
   } else {
     t.half_width = r.nonnegative(*abs, path + ".absolute");
   }
@@ -596,51 +480,54 @@ bool valid_case_name_char(char ch) {
   return static_cast<unsigned char>(ch) >= 0x20 && ch != 0x7f && ch != ',' && ch != '"';
 }
 
+ToleranceCase read_case(const Reader& r, const json::value& v, const std::string& p,
+                        const ParameterSet& params, const std::vector<double>& values,
+                        const std::vector<ToleranceCase>& earlier) {
+  const std::vector<std::string> design = names_of(params, true);
+  const json::object& o = r.object(v, p);
+  r.check_keys(o, p, {"name", "tolerances", "correlations"});
+
+  ToleranceCase c;
+  c.name = r.nonempty_string(r.required(o, p, "name"), p + ".name");
+  if (!std::all_of(c.name.begin(), c.name.end(), valid_case_name_char))
+    r.fail(p + ".name",
+           "expected a name without commas, double quotes or control characters, got " +
+               in_quotes(c.name));
+  for (std::size_t j = 0; j < earlier.size(); ++j)
+    if (earlier[j].name == c.name)
+      r.fail(p + ".name", "case name " + in_quotes(c.name) + " is used twice (first at " +
+                              index_path("cases", j) + ")");
+
+  const std::string pt = p + ".tolerances";
+  const json::object& tol = r.object(r.required(o, p, "tolerances"), pt);
+  if (tol.empty()) r.fail(pt, "expected at least one tolerance, got {} (nothing would vary)");
+  for (const auto& kv : tol) {
+    const std::string name(kv.key());
+    const std::string pp = join_path(pt, name);
+    const auto idx = params.find(name);
+    if (!idx)
+      r.fail(pp, "unknown parameter " + in_quotes(name) +
+                     " (design variables: " + join_list(design) + ")" + suggestion(name, design));
+    const Parameter& param = params[*idx];
+    if (!param.design)
+      r.fail(pp, "parameter " + in_quotes(name) +
+                     " is not a design variable and cannot carry a tolerance (design variables: " +
+                     join_list(design) + ")");
+    c.tolerances.push_back(read_tolerance(r, kv.value(), pp, *idx, param, values[*idx]));
+  }
+  if (const json::value* corr = o.if_contains("correlations"))
+    c.correlations = read_correlations(r, *corr, p + ".correlations", c, params);
+  return c;
+}
+
 std::vector<ToleranceCase> read_cases(const Reader& r, const json::value& v,
                                       const ParameterSet& params,
                                       const std::vector<double>& values) {
   const std::string path = "cases";
   const json::array& a = r.nonempty_array(v, path);
-  const std::vector<std::string> design = names_of(params, true);
   std::vector<ToleranceCase> cases;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const std::string p = index_path(path, i);
-    const json::object& o = r.object(a[i], p);
-    r.check_keys(o, p, {"name", "tolerances", "correlations"});
-
-    ToleranceCase c;
-    c.name = r.nonempty_string(r.required(o, p, "name"), p + ".name");
-    if (!std::all_of(c.name.begin(), c.name.end(), valid_case_name_char))
-      r.fail(p + ".name",
-             "expected a name without commas, double quotes or control characters, got " +
-                 in_quotes(c.name));
-    for (std::size_t j = 0; j < cases.size(); ++j)
-      if (cases[j].name == c.name)
-        r.fail(p + ".name", "case name " + in_quotes(c.name) + " is used twice (first at " +
-                                index_path(path, j) + ")");
-
-    const std::string pt = p + ".tolerances";
-    const json::object& tol = r.object(r.required(o, p, "tolerances"), pt);
-    if (tol.empty()) r.fail(pt, "expected at least one tolerance, got {} (nothing would vary)");
-    for (const auto& kv : tol) {
-      const std::string name(kv.key());
-      const std::string pp = join_path(pt, name);
-      const auto idx = params.find(name);
-      if (!idx)
-        r.fail(pp, "unknown parameter " + in_quotes(name) +
-                       " (design variables: " + join_list(design) + ")" + suggestion(name, design));
-      const Parameter& param = params[*idx];
-      if (!param.design)
-        r.fail(pp,
-               "parameter " + in_quotes(name) +
-                   " is not a design variable and cannot carry a tolerance (design variables: " +
-                   join_list(design) + ")");
-      c.tolerances.push_back(read_tolerance(r, kv.value(), pp, *idx, param, values[*idx]));
-    }
-    if (const json::value* corr = o.if_contains("correlations"))
-      c.correlations = read_correlations(r, *corr, p + ".correlations", c, params);
-    cases.push_back(std::move(c));
-  }
+  for (std::size_t i = 0; i < a.size(); ++i)
+    cases.push_back(read_case(r, a[i], index_path(path, i), params, values, cases));
   return cases;
 }
 
@@ -711,7 +598,9 @@ bool valid_study_name(const std::string& s) {
   });
 }
 
-}  // namespace
+}  // namespace detail
+
+using namespace detail;
 
 void set_parameter(std::vector<double>& values, const ParameterSet& params, std::string_view name,
                    double value, const std::string& file, const std::string& json_path) {
@@ -757,6 +646,51 @@ std::vector<double> load_model_file(const std::filesystem::path& file, const std
   return values;
 }
 
+namespace detail {
+
+StudyHeader read_header(const Reader& r, const json::object& doc, const fs::path& file,
+                        const ParametersOf& parameters_of) {
+  StudyHeader h;
+  h.name = r.string(r.required(doc, "", "study"), "study");
+  if (!valid_study_name(h.name))
+    r.fail("study",
+           "expected a name of letters, digits, '_' or '-' (it names the output files), "
+           "got " +
+               in_quotes(h.name));
+  if (const json::value* d = doc.if_contains("description"))
+    h.description = r.string(*d, "description");
+
+  h.plugin = r.nonempty_string(r.required(doc, "", "plugin"), "plugin");
+  try {
+    h.params = parameters_of(h.plugin);
+  } catch (const InputError& e) {
+    if (e.file() == r.file() && !e.json_path().empty()) throw;
+    throw InputError(r.file(), "plugin", e.what());
+  }
+
+  h.values = h.params.nominal();
+  if (const json::value* m = doc.if_contains("model")) {
+    const std::string rel = r.nonempty_string(*m, "model");
+    h.model = file.parent_path() / rel;
+    std::error_code ec;
+    if (!fs::is_regular_file(h.model, ec))
+      r.fail("model", "model file " + in_quotes(h.model.string(), std::string::npos) +
+                          (fs::exists(h.model, ec) ? " is not a regular file" : " not found") +
+                          " (the path is relative to the study's folder)");
+    h.values = load_model_file(h.model, h.plugin, h.params);
+  }
+  if (const json::value* set = doc.if_contains("set")) {
+    const json::object& o = r.object(*set, "set");
+    for (const auto& kv : o) {
+      const std::string path = join_path("set", kv.key());
+      set_parameter(h.values, h.params, kv.key(), r.number(kv.value(), path), r.file(), path);
+    }
+  }
+  return h;
+}
+
+}  // namespace detail
+
 Study load_study(const std::filesystem::path& file, const ParametersOf& parameters_of) {
   const Reader r(file.string());
   Study s;
@@ -771,44 +705,15 @@ Study load_study(const std::filesystem::path& file, const ParametersOf& paramete
   for (std::string_view key : {"study", "plugin", "speeds", "modes", "cases", "methods"})
     r.required(doc, "", key);
 
-  s.name = r.string(doc.at("study"), "study");
-  if (!valid_study_name(s.name))
-    r.fail("study",
-           "expected a name of letters, digits, '_' or '-' (it names the output files), "
-           "got " +
-               in_quotes(s.name));
-  if (const json::value* d = doc.if_contains("description"))
-    s.description = r.string(*d, "description");
+  StudyHeader h = read_header(r, doc, file, parameters_of);
+  s.name = std::move(h.name);
+  s.description = std::move(h.description);
+  s.plugin = std::move(h.plugin);
+  s.model = std::move(h.model);
+  s.parameters = std::move(h.values);
+  const ParameterSet& params = h.params;
 
-  s.plugin = r.nonempty_string(doc.at("plugin"), "plugin");
-  ParameterSet params;
-  try {
-    params = parameters_of(s.plugin);
-  } catch (const InputError& e) {
-    if (e.file() == r.file() && !e.json_path().empty()) throw;
-    throw InputError(r.file(), "plugin", e.what());
-  }
-
-  s.parameters = params.nominal();
-  if (const json::value* m = doc.if_contains("model")) {
-    const std::string rel = r.nonempty_string(*m, "model");
-    s.model = file.parent_path() / rel;
-    std::error_code ec;
-    if (!fs::is_regular_file(s.model, ec))
-      r.fail("model", "model file " + in_quotes(s.model.string(), std::string::npos) +
-                          (fs::exists(s.model, ec) ? " is not a regular file" : " not found") +
-                          " (the path is relative to the study's folder)");
-    s.parameters = load_model_file(s.model, s.plugin, params);
-  }
-  if (const json::value* set = doc.if_contains("set")) {
-    const json::object& o = r.object(*set, "set");
-    for (const auto& kv : o) {
-      const std::string path = join_path("set", kv.key());
-      set_parameter(s.parameters, params, kv.key(), r.number(kv.value(), path), r.file(), path);
-    }
-  }
-
-  s.speeds = read_speeds(r, doc.at("speeds"));
+  s.speeds = read_speeds(r, doc.at("speeds"), "speeds");
   s.modes = read_modes(r, doc.at("modes"));
   s.cases = read_cases(r, doc.at("cases"), params, s.parameters);
   s.methods = read_methods(r, doc.at("methods"));

@@ -13,6 +13,9 @@ struct Tolerance {
   std::size_t parameter = 0;  // index into the model's ParameterSet
   double half_width = 0.0;    // absolute T; a normal has T = 3 sigma, a uniform is +-T
   Distribution distribution = Distribution::normal;
+  // Given as a fraction of the nominal (T = relative x |value|, and it follows a moving nominal
+  // in an optimisation); 0 when given as an absolute half-width.
+  double relative = 0.0;
 };
 
 struct Correlation {

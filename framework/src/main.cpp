@@ -7,6 +7,9 @@
 #include <iostream>
 #include <sstream>
 
+#include "spinvar/design_report.hpp"
+#include "spinvar/design_run.hpp"
+#include "spinvar/design_study.hpp"
 #include "spinvar/errors.hpp"
 #include "spinvar/gradient_check.hpp"
 #include "spinvar/linearisation.hpp"
@@ -292,7 +295,29 @@ int cmd_run(const std::vector<std::string>& args) {
     model = std::make_shared<const Model>(reg.load(name));
     return model->parameters();
   };
-  const Study study = load_study(vm["study"].as<std::string>(), parameters_of);
+  const std::string file = vm["study"].as<std::string>();
+  if (study_kind(file) != "sweep") {
+    const DesignStudy study = load_design_study(file, parameters_of);
+    DesignRunOptions ro;
+    ro.threads = threads;
+    if (!vm.count("quiet"))
+      ro.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
+    DesignStudyResult result;
+    try {
+      result = run_design_study(*model, study, ro);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(file, "", e.what());
+    }
+    ReportOptions rep;
+    rep.plots = !vm.count("no-plots");
+    const auto files = write_design_report(result, vm["out"].as<std::string>(), rep);
+    print_design_summary(result, std::cout);
+    std::cout << "\nwrote:";
+    for (const auto& f : files) std::cout << " " << f.string();
+    std::cout << "\n";
+    return 0;
+  }
+  const Study study = load_study(file, parameters_of);
   RunOptions ro;
   ro.threads = threads;
   if (!vm.count("quiet"))

@@ -1,0 +1,228 @@
+#include "spinvar/design_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+namespace spinvar {
+namespace {
+
+namespace json = boost::json;
+
+json::value num(double x) { return std::isfinite(x) ? json::value(x) : json::value(nullptr); }
+
+std::string text(double x, int digits = 6) {
+  if (!std::isfinite(x)) return "-";
+  std::ostringstream os;
+  os << std::setprecision(digits) << x;
+  return os.str();
+}
+
+json::object design_json(const DesignStudyResult& r, const DesignEvaluation& e) {
+  json::object o;
+  json::object design, tolerances;
+  const DesignProblem& pr = r.problem;
+  for (const DesignVariable& v : pr.variables) {
+    const std::string& name = r.parameter_names[v.parameter];
+    design[name] = num(e.parameters[v.parameter]);
+  }
+  for (std::size_t i = 0; i < e.tolerances.tolerances.size(); ++i) {
+    const Tolerance& t = e.tolerances.tolerances[i];
+    json::object to;
+    if (t.relative > 0) to["relative"] = num(t.relative);
+    to["absolute"] = num(t.half_width);
+    tolerances[r.tolerance_names[i]] = to;
+  }
+  o["design"] = design;
+  o["tolerances"] = tolerances;
+  o["objective"] = num(e.objective);
+  o["feasible"] = e.feasible;
+  o["status"] = std::string(to_string(e.status));
+  if (!e.reason.empty()) o["reason"] = e.reason;
+  o["max_violation"] = num(e.max_violation);
+  json::array cs;
+  for (const ConstraintValue& c : e.constraints) {
+    json::object co;
+    co["quantity"] = std::string(to_string(c.quantity));
+    co["mode"] = c.mode + 1;
+    co["speed"] = num(c.speed);
+    co["value"] = num(c.value);
+    co["min"] = c.min ? num(*c.min) : json::value(nullptr);
+    co["max"] = c.max ? num(*c.max) : json::value(nullptr);
+    if (c.quantity == QuantityKind::peak_std_speed) co["outside"] = true;
+    co["satisfied"] = c.satisfied;
+    cs.push_back(co);
+  }
+  o["constraints"] = cs;
+  return o;
+}
+
+}  // namespace
+
+boost::json::object design_summary_json(const DesignStudyResult& r) {
+  json::object o;
+  o["study"] = r.study;
+  o["plugin"] = r.plugin;
+  o["kind"] = std::string(to_string(r.kind));
+  o["algorithm"] = r.algorithm;
+  o["objective_kind"] = std::string(to_string(r.problem.objective.kind));
+  json::array vars;
+  for (const auto& v : r.variable_names) vars.push_back(json::value(v));
+  o["variables"] = vars;
+  o["start"] = design_json(r, r.result.start);
+  o["optimum"] = design_json(r, r.result.optimum);
+  o["starts"] = static_cast<std::int64_t>(r.result.starts.size());
+  o["best_start"] = r.result.best_start;
+  json::array runs;
+  for (const StartResult& s : r.result.starts) {
+    json::object so;
+    json::array a, b;
+    for (double x : s.initial) a.push_back(num(x));
+    for (double x : s.final) b.push_back(num(x));
+    so["initial"] = a;
+    so["final"] = b;
+    so["objective"] = num(s.evaluation.objective);
+    so["feasible"] = s.evaluation.feasible;
+    so["evaluations"] = s.evaluations;
+    so["analyses"] = s.analyses;
+    so["result"] = s.result;
+    runs.push_back(so);
+  }
+  o["runs"] = runs;
+  o["evaluations"] = r.result.evaluations;
+  o["analyses"] = r.result.analyses;
+  o["threads"] = r.result.threads;
+  o["seconds"] = num(r.seconds);
+  o["optimiser_seconds"] = num(r.result.seconds);
+  if (r.check.run) {
+    json::object mc;
+    mc["samples"] = static_cast<std::int64_t>(r.check.samples);
+    mc["seed"] = r.check.seed;
+    mc["agrees"] = r.check.agrees;
+    mc["sigmas"] = kCheckSigmas;
+    mc["seconds"] = num(r.check.seconds);
+    json::array pts;
+    for (const CheckPoint& p : r.check.points) {
+      json::object po;
+      po["speed"] = num(p.speed);
+      po["mode"] = p.mode + 1;
+      po["status"] = std::string(to_string(p.status));
+      po["first_order_mean"] = num(p.first_order_mean);
+      po["first_order_std"] = num(p.first_order_std);
+      po["mean"] = num(p.mean);
+      po["std"] = num(p.std);
+      po["mean_se"] = num(p.mean_se);
+      po["std_se"] = num(p.std_se);
+      po["std_z"] = num(p.std_z);
+      po["mean_z"] = num(p.mean_z);
+      po["agrees"] = p.agrees;
+      pts.push_back(po);
+    }
+    mc["points"] = pts;
+    o["monte_carlo_check"] = mc;
+  } else {
+    o["monte_carlo_check"] = nullptr;
+  }
+  o["confirmed"] = r.result.optimum.feasible && r.check.run && r.check.agrees;
+  o["settings"] = r.settings;
+  return o;
+}
+
+void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
+  const DesignEvaluation& s = r.result.start;
+  const DesignEvaluation& o = r.result.optimum;
+  os << r.study << " (" << to_string(r.kind) << ", " << r.plugin << "): " << r.algorithm << ", "
+     << r.result.starts.size() << " starts, " << r.result.evaluations << " evaluations ("
+     << r.result.analyses << " analyses) in " << text(r.result.seconds, 3) << " s on "
+     << r.result.threads << " threads\n\n";
+  std::vector<std::vector<std::string>> rows{{"", "start", "optimum"}};
+  const DesignProblem& pr = r.problem;
+  for (const DesignVariable& v : pr.variables) {
+    const std::string& name = r.parameter_names[v.parameter];
+    if (r.kind == DesignKind::optimise) {
+      rows.push_back({name, text(s.parameters[v.parameter]), text(o.parameters[v.parameter])});
+    } else {
+      rows.push_back({"T(" + name + ") relative",
+                      text(s.tolerances.tolerances[v.tolerance].relative),
+                      text(o.tolerances.tolerances[v.tolerance].relative)});
+    }
+  }
+  rows.push_back({"objective: " + std::string(to_string(pr.objective.kind)), text(s.objective),
+                  text(o.objective)});
+  for (std::size_t i = 0; i < o.constraints.size(); ++i) {
+    const ConstraintValue& c = o.constraints[i];
+    std::string label = std::string(to_string(c.quantity)) + " mode " + std::to_string(c.mode + 1);
+    if (c.quantity != QuantityKind::peak_std_speed) label += " at " + text(c.speed, 4);
+    std::string bound;
+    if (c.quantity == QuantityKind::peak_std_speed)
+      bound = " outside (" + text(*c.min, 4) + ", " + text(*c.max, 4) + ")";
+    else if (c.min && c.max)
+      bound = " in [" + text(*c.min, 4) + ", " + text(*c.max, 4) + "]";
+    else if (c.min)
+      bound = " >= " + text(*c.min, 4);
+    else if (c.max)
+      bound = " <= " + text(*c.max, 4);
+    const ConstraintValue* sc = i < s.constraints.size() ? &s.constraints[i] : nullptr;
+    auto cell = [](const ConstraintValue* v) {
+      if (!v) return std::string("-");
+      return text(v->value) + (v->satisfied ? "" : " (violated)");
+    };
+    rows.push_back({label + bound, cell(sc), cell(&c)});
+  }
+  auto verdict = [](const DesignEvaluation& e) {
+    if (e.feasible) return std::string("yes");
+    return e.status == Status::ok ? std::string("no")
+                                  : "no (" + std::string(to_string(e.status)) + ")";
+  };
+  rows.push_back({"feasible", verdict(s), verdict(o)});
+  std::vector<std::size_t> width(3, 0);
+  for (const auto& row : rows)
+    for (std::size_t j = 0; j < row.size(); ++j) width[j] = std::max(width[j], row[j].size());
+  for (const auto& row : rows) {
+    os << "  " << std::left << std::setw(static_cast<int>(width[0])) << row[0];
+    for (std::size_t j = 1; j < row.size(); ++j)
+      os << "  " << std::right << std::setw(static_cast<int>(width[j])) << row[j];
+    os << "\n";
+  }
+  os << std::left;
+  if (!s.reason.empty()) os << "\n  start: " << s.reason << "\n";
+  if (!o.reason.empty()) os << "\n  optimum: " << o.reason << "\n";
+  if (r.check.run) {
+    os << "\nMonte Carlo check at the optimum (" << r.check.samples << " samples, mode "
+       << r.profile_mode + 1 << "):\n";
+    std::size_t worst = 0;
+    for (std::size_t i = 1; i < r.check.points.size(); ++i)
+      if (r.check.points[i].std_z > r.check.points[worst].std_z) worst = i;
+    for (std::size_t i = 0; i < r.check.points.size(); ++i) {
+      const CheckPoint& p = r.check.points[i];
+      if (r.check.points.size() > 6 && i != 0 && i + 1 != r.check.points.size() && i != worst &&
+          p.agrees)
+        continue;
+      os << "  " << std::setw(8) << text(p.speed, 5) << " rad/s: first-order std "
+         << text(p.first_order_std, 5) << ", Monte Carlo " << text(p.std, 5) << " +- "
+         << text(p.std_se, 2) << " (" << text(p.std_z, 2) << " se)"
+         << (p.agrees ? "" : "  DISAGREES") << "\n";
+    }
+    os << "  " << (r.check.agrees ? "agrees" : "does NOT agree") << " within " << kCheckSigmas
+       << " standard errors at all " << r.check.points.size() << " speeds\n";
+  }
+  const bool confirmed = o.feasible && r.check.run && r.check.agrees;
+  os << "\noptimum " << (o.feasible ? "feasible" : "NOT feasible") << "; "
+     << (confirmed ? "confirmed by Monte Carlo"
+                   : (r.check.run ? "NOT confirmed by Monte Carlo" : "no Monte Carlo check"))
+     << "\n";
+}
+
+}  // namespace spinvar
+
+namespace spinvar {
+std::vector<std::filesystem::path> write_design_report(const DesignStudyResult& r,
+                                                       const std::filesystem::path& dir,
+                                                       const ReportOptions&) {
+  std::filesystem::create_directories(dir);
+  const auto path = dir / (r.study + ".json");
+  write_file_atomically(path, boost::json::serialize(design_summary_json(r)));
+  return {path};
+}
+}  // namespace spinvar

@@ -687,12 +687,27 @@ std::size_t constraint_rows(const DesignProblem& pr) {
   return n;
 }
 
+// Nominal values map linearly onto [0, 1]; tolerances logarithmically, since a tolerance is a
+// scale (the cost w / T and the std ~ T are then smooth and alike at both ends of the box).
+double physical(const DesignProblem& pr, const DesignVariable& v, double u) {
+  if (pr.kind == DesignKind::allocate) return v.lower * std::pow(v.upper / v.lower, u);
+  return v.lower + u * (v.upper - v.lower);
+}
+
+double dphysical(const DesignProblem& pr, const DesignVariable& v, double x) {
+  if (pr.kind == DesignKind::allocate) return x * std::log(v.upper / v.lower);
+  return v.upper - v.lower;
+}
+
+double unit_of(const DesignProblem& pr, const DesignVariable& v, double x) {
+  if (v.upper <= v.lower) return 0.0;
+  if (pr.kind == DesignKind::allocate) return std::log(x / v.lower) / std::log(v.upper / v.lower);
+  return (x - v.lower) / (v.upper - v.lower);
+}
+
 std::vector<double> to_physical(const DesignProblem& pr, std::span<const double> u) {
   std::vector<double> x(u.size());
-  for (std::size_t i = 0; i < u.size(); ++i) {
-    const DesignVariable& v = pr.variables[i];
-    x[i] = v.lower + u[i] * (v.upper - v.lower);
-  }
+  for (std::size_t i = 0; i < u.size(); ++i) x[i] = physical(pr, pr.variables[i], u[i]);
   return x;
 }
 
@@ -781,7 +796,7 @@ ScaledPoint evaluate_scaled(const Model& model, Workspace& ws, const DesignProbl
     const std::vector<double> x = to_physical(pr, unit);
     for (std::size_t j = 0; j < n; ++j) {
       const DesignVariable& v = pr.variables[j];
-      const double width = v.upper - v.lower;
+      const double width = dphysical(pr, v, x[j]);
       double d = 0.0;
       if (pr.objective.kind == ObjectiveKind::change) {
         const double b0 = pr.parameters[v.parameter];
@@ -949,10 +964,7 @@ DesignResult optimise_design(const Model& model, DesignProblem pr,
 
   const std::vector<double> x0 = start_design(pr);
   std::vector<double> u0(n);
-  for (std::size_t j = 0; j < n; ++j) {
-    const DesignVariable& v = pr.variables[j];
-    u0[j] = v.upper > v.lower ? (x0[j] - v.lower) / (v.upper - v.lower) : 0.0;
-  }
+  for (std::size_t j = 0; j < n; ++j) u0[j] = unit_of(pr, pr.variables[j], x0[j]);
 
   const int starts = pr.optimiser.starts;
   std::vector<std::unique_ptr<StartRun>> runs(static_cast<std::size_t>(starts));
@@ -983,7 +995,7 @@ DesignResult optimise_design(const Model& model, DesignProblem pr,
     run->tick = [&] { report(false); };
     std::vector<double> u = k == 0 ? u0 : quasi_random_start(n, pr.optimiser.seed, k);
     StartResult sr;
-    sr.initial = to_physical(pr, u);
+    sr.initial = k == 0 ? x0 : to_physical(pr, u);
 
     nlopt_opt opt = nlopt_create(static_cast<nlopt_algorithm>(alg.id), static_cast<unsigned>(n));
     run->opt = opt;

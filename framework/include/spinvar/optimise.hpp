@@ -142,7 +142,8 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
 
 // The objective and every scaled constraint (in the order of DesignEvaluation::constraints,
 // each bound flattened) with their gradients in the [0, 1] variables, by central differences
-// of the analysis (one-sided at the box edges); change and cost have exact gradients.
+// of the analysis (one-sided at the box edges); change and cost have exact gradients. The
+// [0, 1] variables are linear in nominal values and logarithmic in tolerances.
 // Failed designs give a finite penalty and violated constraints, with zero gradients.
 struct ScaledPoint {
   bool ok = false;

@@ -1,4 +1,5 @@
 // Study and model file reading: one valid round trip, then every rejected input.
+#include <algorithm>
 #include <boost/json.hpp>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -10,6 +11,7 @@
 
 #include "scratch.hpp"
 #include "spinvar/errors.hpp"
+#include "spinvar/method.hpp"
 #include "spinvar/study.hpp"
 
 namespace {
@@ -161,11 +163,12 @@ TEST_CASE("a valid study reads back with every field expanded", "[study]") {
   CHECK(st.cases[1].correlations.empty());
 
   REQUIRE(st.methods.size() == 3);
-  CHECK(st.methods[0].kind == MethodKind::first_order);
-  CHECK(st.methods[1].kind == MethodKind::analytic);
-  CHECK(st.methods[2].kind == MethodKind::monte_carlo);
-  CHECK(st.methods[2].samples == 500);
-  CHECK(st.methods[2].seed == 7);
+  CHECK(st.methods[0].name() == "first_order");
+  CHECK(st.methods[1].name() == "analytic");
+  CHECK(st.methods[2].name() == "monte_carlo");
+  CHECK(st.methods[2].options_as<SamplingOptions>().samples == 500);
+  CHECK(st.methods[2].options_as<SamplingOptions>().seed == 7);
+  CHECK(!st.methods[0].options.has_value());
 
   CHECK(st.source.at("study").as_string() == "dp_basic");
   CHECK(st.source.at("speeds").as_object().at("count").to_number<int>() == 6);
@@ -188,11 +191,11 @@ TEST_CASE("speed values, method defaults and a study without a model", "[study]"
   CHECK(st.modes == std::vector<int>{3, 1});
   CHECK(st.cases[0].tolerances[0].half_width == Approx(0.03 * 3.0));
   REQUIRE(st.methods.size() == 3);
-  CHECK(st.methods[0].kind == MethodKind::monte_carlo);
-  CHECK(st.methods[0].samples == 3000);
-  CHECK(st.methods[0].seed == 1);
-  CHECK(st.methods[1].kind == MethodKind::first_order);
-  CHECK(st.methods[2].kind == MethodKind::analytic);
+  CHECK(st.methods[0].name() == "monte_carlo");
+  CHECK(st.methods[0].options_as<SamplingOptions>().samples == 3000);
+  CHECK(st.methods[0].options_as<SamplingOptions>().seed == 1);
+  CHECK(st.methods[1].name() == "first_order");
+  CHECK(st.methods[2].name() == "analytic");
 }
 
 TEST_CASE("fully correlated, zero and large-seed inputs are accepted", "[study]") {
@@ -208,13 +211,42 @@ TEST_CASE("fully correlated, zero and large-seed inputs are accepted", "[study]"
   CHECK(st.cases[0].correlations[1].a == 2);  // positions follow the tolerances' order
   CHECK(st.cases[0].correlations[1].b == 1);
   CHECK(st.cases[0].tolerances[0].half_width == 0.0);
-  CHECK(st.methods[0].seed == 18446744073709551615ull);
+  CHECK(st.methods[0].options_as<SamplingOptions>().seed == 18446744073709551615ull);
 }
 
-TEST_CASE("method names", "[study]") {
-  CHECK(method_name(MethodKind::first_order) == "first_order");
-  CHECK(method_name(MethodKind::analytic) == "analytic");
-  CHECK(method_name(MethodKind::monte_carlo) == "monte_carlo");
+TEST_CASE("the method table: names, lookup, needs and defaults", "[study]") {
+  std::vector<std::string> names;
+  for (const Method* m : methods()) {
+    REQUIRE(m != nullptr);
+    CHECK(m->run != nullptr);
+    CHECK(!m->label.empty());
+    CHECK(!m->plot_style.empty());
+    CHECK(find_method(m->name) == m);
+    CHECK(std::find(names.begin(), names.end(), m->name) == names.end());  // names are unique
+    names.emplace_back(m->name);
+  }
+  CHECK(names == std::vector<std::string>{"first_order", "analytic", "monte_carlo"});
+  CHECK(find_method("taylor") == nullptr);
+  CHECK(find_method("") == nullptr);
+  CHECK(find_method("first_order")->needs.sensitivities);
+  CHECK(find_method("analytic")->needs.closed_form);
+  CHECK(!find_method("monte_carlo")->needs.sensitivities);
+  CHECK(method_label("monte_carlo") == "Monte Carlo");
+  CHECK(method_label("first_order") == "first order");
+  CHECK(method_label("setup") == "setup");  // a name outside the table is its own label
+
+  const MethodSpec mc = method_spec("monte_carlo");
+  CHECK(mc.name() == "monte_carlo");
+  CHECK(mc.options_as<SamplingOptions>().samples == 3000);
+  CHECK(mc.options_as<SamplingOptions>().seed == 1);
+  CHECK(method_spec("monte_carlo", SamplingOptions{10, 4}).options_as<SamplingOptions>().seed == 4);
+  CHECK(!method_spec("first_order").options.has_value());
+  CHECK_THROWS_WITH(method_spec("montecarlo"),
+                    Catch::Contains("unknown method 'montecarlo'") &&
+                        Catch::Contains("first_order, analytic, monte_carlo") &&
+                        Catch::Contains("did you mean 'monte_carlo'?"));
+  CHECK(unknown_method_message("x") ==
+        "unknown method 'x' (expected one of: first_order, analytic, monte_carlo)");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -596,7 +628,11 @@ TEST_CASE("bad method lists are reported", "[study]") {
       {R"([{"monte_carlo": {"seed": 0.5}}])", "methods[0].monte_carlo.seed", "got 0.5"},
       {R"([{"monte_carlo": 3000}])", "methods[0].monte_carlo", "expected an object, got number"},
       {R"([{"first_order": {"samples": 10}}])", "methods[0].first_order.samples",
-       "takes no options"},
+       "takes no options; these methods take options: monte_carlo"},
+      {R"([{"analytic": {"seed": 1}}])", "methods[0].analytic.seed", "'analytic' takes no options"},
+      {R"([{"monte_carlo": {"sample": 10}}])", "methods[0].monte_carlo.sample",
+       "did you mean 'samples'?"},
+      {R"([5])", "methods[0]", "expected a method name or"},
       {R"([{"first_order": {}, "analytic": {}}])", "methods[0]", "got 2 keys"},
       {R"([{}])", "methods[0]", "got 0 keys"},
       {R"([{"newton": {}}])", "methods[0].newton", "unknown method 'newton'"},

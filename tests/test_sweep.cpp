@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "spinvar/errors.hpp"
+#include "spinvar/method_context.hpp"
 #include "spinvar/sweep.hpp"
 #include "support.hpp"
 
@@ -32,7 +33,7 @@ Study small_study(std::vector<MethodSpec> methods) {
 }  // namespace
 
 TEST_CASE("first order through the multibody formulation equals the analytic method", "[sweep]") {
-  const Study s = small_study({{MethodKind::first_order}, {MethodKind::analytic}});
+  const Study s = small_study({method_spec("first_order"), method_spec("analytic")});
   const StudyResult r = run_study(pendulum_model(), s);
   REQUIRE(r.rows.size() == 2 * 2 * 31 * 2);
   CHECK(r.nominal.size() == 31);
@@ -56,7 +57,8 @@ TEST_CASE("first order through the multibody formulation equals the analytic met
 }
 
 TEST_CASE("a study gives the same rows on 1 and 2 threads", "[sweep]") {
-  Study s = small_study({{MethodKind::first_order}, {MethodKind::monte_carlo, 100, 3}});
+  Study s = small_study(
+      {method_spec("first_order"), method_spec("monte_carlo", SamplingOptions{100, 3})});
   RunOptions one, two;
   one.threads = 1;
   two.threads = 2;
@@ -71,7 +73,78 @@ TEST_CASE("a study gives the same rows on 1 and 2 threads", "[sweep]") {
 }
 
 TEST_CASE("a mode beyond the model's degrees of freedom is an input error", "[sweep]") {
-  Study s = small_study({{MethodKind::first_order}});
+  Study s = small_study({method_spec("first_order")});
   s.modes = {1, 3};
   CHECK_THROWS_AS(run_study(pendulum_model(), s), InputError);
+}
+
+namespace {
+
+// A method outside the table, to check that run_study dispatches through the descriptor only:
+// the nominal frequency with no spread, needing the nominal path and nothing else.
+int nominal_runs = 0;
+MethodOutput run_nominal(const MethodContext& x, const ToleranceCase& c, const std::any& options) {
+  ++nominal_runs;
+  CHECK(std::any_cast<int>(options) == 42);
+  CHECK(x.nominal.sensitivities.empty());  // not asked for, not computed
+  CHECK(x.nominal.references.empty());
+  MethodOutput out;
+  for (std::size_t i = 0; i < x.speeds.size(); ++i)
+    for (int mode : x.modes) {
+      const auto mi = static_cast<std::size_t>(mode);
+      const Status st = nominal_mode_status(x.nominal, i, mi);
+      const double f = st == Status::ok ? x.nominal.modal[i].modes[mi].frequency : 0.0;
+      out.rows.push_back(
+          {c.name, x.speeds[i], mode + 1, "nominal", f, 0.0, 0.0, 0.0, 0.0, 1, 0.0, st});
+    }
+  out.evaluations = 5;
+  return out;
+}
+constexpr Method nominal_method{
+    .name = "nominal",
+    .label = "nominal",
+    .plot_style = "with lines",
+    .needs = {.nominal_path = true},
+    .read_options = nullptr,
+    .run = run_nominal,
+};
+
+}  // namespace
+
+TEST_CASE("run_study dispatches through the method descriptor", "[sweep]") {
+  Study s = small_study({MethodSpec{&nominal_method, 42}});
+  nominal_runs = 0;
+  const StudyResult r = run_study(pendulum_model(), s);
+  CHECK(nominal_runs == 2);  // once per case
+  CHECK(r.methods == std::vector<std::string>{"nominal"});
+  REQUIRE(r.rows.size() == 2 * 31 * 2);
+  CHECK(r.rows.front().case_name == "T6");
+  CHECK(r.rows.back().case_name == "T6m");
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    const MomentRow& row = r.rows[i];
+    CHECK(row.method == "nominal");
+    CHECK(row.seconds >= 0.0);  // the sweep spreads the measured time over the rows
+    const NominalRow& n = r.nominal[(i / 2) % 31];
+    CHECK(row.speed == n.speed);
+    if (row.status == Status::ok)
+      CHECK(row.mean == n.frequencies[static_cast<std::size_t>(row.mode - 1)]);
+  }
+  REQUIRE(r.timings.size() == 1);
+  CHECK(r.timings[0].method == "nominal");
+  CHECK(r.timings[0].evaluations == 2 * 5);  // its own evaluations; the nominal path has none
+}
+
+TEST_CASE("first order and analytic are charged the steps they need", "[sweep]") {
+  const StudyResult r = run_study(
+      pendulum_model(), small_study({method_spec("first_order"), method_spec("analytic")}));
+  REQUIRE(r.timings.size() == 2);
+  // One sensitivity or closed-form evaluation per speed for the whole study, not per case.
+  CHECK(r.timings[0].evaluations == 31);
+  CHECK(r.timings[1].evaluations == 31);
+  CHECK(r.timings[0].seconds > 0.0);
+}
+
+TEST_CASE("a spec without a method is refused", "[sweep]") {
+  Study s = small_study({MethodSpec{}});
+  CHECK_THROWS_AS(run_study(pendulum_model(), s), std::invalid_argument);
 }

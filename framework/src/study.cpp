@@ -21,18 +21,6 @@
 
 namespace spinvar {
 
-std::string_view method_name(MethodKind k) {
-  switch (k) {
-    case MethodKind::first_order:
-      return "first_order";
-    case MethodKind::analytic:
-      return "analytic";
-    case MethodKind::monte_carlo:
-      return "monte_carlo";
-  }
-  return "unknown";
-}
-
 namespace detail {
 
 namespace json = boost::json;
@@ -531,35 +519,31 @@ std::vector<ToleranceCase> read_cases(const Reader& r, const json::value& v,
   return cases;
 }
 
-MethodSpec read_method_options(const Reader& r, MethodKind kind, const json::value& v,
+// The options of one method at `path`: its own reader, or none at all.
+MethodSpec read_method_options(const Reader& r, const Method& method, const json::value& v,
                                const std::string& path) {
-  MethodSpec m;
-  m.kind = kind;
   const json::object& o = r.object(v, path);
-  if (kind != MethodKind::monte_carlo) {
-    if (!o.empty())
-      r.fail(join_path(path, o.begin()->key()), "unknown key " + in_quotes(o.begin()->key()) +
-                                                    " ('" + std::string(method_name(kind)) +
-                                                    "' takes no options; only monte_carlo has "
-                                                    "samples and seed)");
+  MethodSpec m{&method, {}};
+  if (method.read_options) {
+    m.options = method.read_options(r, o, path);
     return m;
   }
-  r.check_keys(o, path, {"samples", "seed"});
-  if (const json::value* s = o.if_contains("samples"))
-    m.samples = static_cast<std::size_t>(r.integer(
-        *s, path + ".samples", 2, std::numeric_limits<std::int64_t>::max(), "an integer >= 2"));
-  if (const json::value* s = o.if_contains("seed")) m.seed = r.seed(*s, path + ".seed");
+  if (!o.empty()) {
+    std::vector<std::string> with;
+    for (const Method* k : methods())
+      if (k->read_options) with.emplace_back(k->name);
+    r.fail(join_path(path, o.begin()->key()),
+           "unknown key " + in_quotes(o.begin()->key()) + " ('" + std::string(method.name) +
+               "' takes no options; these methods take options: " + join_list(with) + ")");
+  }
   return m;
 }
 
 std::vector<MethodSpec> read_methods(const Reader& r, const json::value& v) {
   const std::string path = "methods";
-  const std::vector<std::string> known = {"first_order", "analytic", "monte_carlo"};
-  auto kind_of = [&](const std::string& name, const std::string& p) {
-    for (MethodKind k : {MethodKind::first_order, MethodKind::analytic, MethodKind::monte_carlo})
-      if (name == method_name(k)) return k;
-    r.fail(p, "unknown method " + in_quotes(name) + " (expected one of: " + join_list(known) + ")" +
-                  suggestion(name, known));
+  auto method_of = [&](const std::string& name, const std::string& p) -> const Method& {
+    if (const Method* m = find_method(name)) return *m;
+    r.fail(p, unknown_method_message(name));
   };
 
   const json::array& a = r.nonempty_array(v, path);
@@ -569,7 +553,7 @@ std::vector<MethodSpec> read_methods(const Reader& r, const json::value& v) {
     const std::string p = index_path(path, i);
     MethodSpec m;
     if (a[i].is_string()) {
-      m.kind = kind_of(std::string(a[i].get_string()), p);
+      m = read_method_options(r, method_of(std::string(a[i].get_string()), p), json::object(), p);
     } else if (a[i].is_object()) {
       const json::object& o = a[i].get_object();
       if (o.size() != 1)
@@ -577,15 +561,15 @@ std::vector<MethodSpec> read_methods(const Reader& r, const json::value& v) {
                       std::to_string(o.size()) + " keys");
       const std::string name(o.begin()->key());
       const std::string pm = join_path(p, name);
-      m = read_method_options(r, kind_of(name, pm), o.begin()->value(), pm);
+      m = read_method_options(r, method_of(name, pm), o.begin()->value(), pm);
     } else {
       r.expected(p, "a method name or {\"monte_carlo\": {...}}", a[i], true);
     }
     for (std::size_t j = 0; j < methods.size(); ++j)
-      if (methods[j].kind == m.kind)
-        r.fail(p, "method '" + std::string(method_name(m.kind)) + "' is listed twice (first at " +
+      if (methods[j].method == m.method)
+        r.fail(p, "method '" + std::string(m.name()) + "' is listed twice (first at " +
                       index_path(path, first_at[j]) + ")");
-    methods.push_back(m);
+    methods.push_back(std::move(m));
     first_at.push_back(i);
   }
   return methods;
@@ -698,9 +682,9 @@ Study load_study(const std::filesystem::path& file, const ParametersOf& paramete
   s.source = parse_object_file(file);
   const json::object& doc = s.source;
 
-  r.check_keys(
-      doc, "",
-      {"study", "description", "plugin", "model", "set", "speeds", "modes", "cases", "methods"});
+  r.check_keys(doc, "",
+               {"study", "description", "plugin", "model", "set", "speeds", "modes", "cases",
+                "methods", "paper"});
   // All required fields up front, so one run reports the first missing one in schema order.
   for (std::string_view key : {"study", "plugin", "speeds", "modes", "cases", "methods"})
     r.required(doc, "", key);

@@ -8,20 +8,11 @@
 #include <string_view>
 #include <vector>
 
+#include "spinvar/method.hpp"
 #include "spinvar/parameters.hpp"
 #include "spinvar/uncertainty.hpp"
 
 namespace spinvar {
-
-enum class MethodKind { first_order, analytic, monte_carlo };
-
-struct MethodSpec {
-  MethodKind kind = MethodKind::first_order;
-  std::size_t samples = 3000;  // Monte Carlo only
-  std::uint64_t seed = 1;      // Monte Carlo only
-};
-
-std::string_view method_name(MethodKind k);  // "first_order", "analytic", "monte_carlo"
 
 struct Study {
   std::filesystem::path file;      // the study file as given
@@ -33,8 +24,8 @@ struct Study {
   std::vector<double> speeds;      // rad/s, non-negative, strictly increasing
   std::vector<int> modes;          // 1-based mode numbers
   std::vector<ToleranceCase> cases;
-  std::vector<MethodSpec> methods;
-  boost::json::object source;  // the study as read
+  std::vector<MethodSpec> methods;  // "methods", each read by its entry of methods()
+  boost::json::object source;       // the study as read
 };
 
 // Returns the parameters of a plugin by name; throws InputError if there is no such plugin.

@@ -1,0 +1,52 @@
+#pragma once
+// What a moment method's run function reads (method.hpp): the model, the study's nominal
+// design, speeds and modes, and the nominal path computed once for all methods and cases.
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "spinvar/equilibrium.hpp"
+#include "spinvar/linearisation.hpp"
+#include "spinvar/method.hpp"
+#include "spinvar/modal.hpp"
+#include "spinvar/model.hpp"
+#include "spinvar/sensitivity.hpp"
+
+namespace spinvar {
+
+// The nominal design along the study's speeds, shared by every method and every case.
+struct NominalPath {
+  std::vector<Equilibrium> equilibria;        // [speed]
+  std::vector<Linearisation> linearisations;  // [speed]
+  std::vector<ModalResult> modal;             // [speed], modes tracked along the speed
+  // Filled only when a method needs them (MethodNeeds):
+  std::vector<std::size_t> variables;      // sorted parameter indices toleranced in any case
+  std::vector<Sensitivity> sensitivities;  // [speed], one column per entry of `variables`
+  std::vector<ReferencePoint> references;  // [speed], the plugin's closed form
+
+  // Column of parameter `param` in `sensitivities` (param must be one of `variables`).
+  Eigen::Index column(std::size_t param) const;
+};
+
+// Status of mode `mode` (0-based) of the nominal path at speed index `i`: the equilibrium's,
+// then the modal analysis', then the mode's own.
+Status nominal_mode_status(const NominalPath& path, std::size_t i, std::size_t mode);
+
+// What a method's run function gets: the model, the study's nominal values, speeds and modes,
+// and the nominal path computed for the needs of the study's methods.
+struct MethodContext {
+  const Model& model;
+  std::span<const double> parameters;  // the nominal design (model parameter order)
+  std::span<const double> speeds;      // rad/s, increasing
+  std::span<const int> modes;          // 0-based indices into the tracked modes
+  const NominalPath& nominal;
+  const EquilibriumOptions& equilibrium;
+  std::function<void(const std::string&)> progress;  // a progress line; may be empty
+
+  void say(const std::string& line) const {
+    if (progress) progress(line);
+  }
+};
+
+}  // namespace spinvar

@@ -1,0 +1,64 @@
+#include "spinvar/method.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "spinvar/method_context.hpp"
+#include "study_detail.hpp"
+
+namespace spinvar {
+
+// The table: each entry is defined in framework/src/method_<name>.cpp.
+extern const Method first_order_method;
+extern const Method analytic_method;
+extern const Method monte_carlo_method;
+
+const std::vector<const Method*>& methods() {
+  static const std::vector<const Method*> table = {&first_order_method, &analytic_method,
+                                                   &monte_carlo_method};
+  return table;
+}
+
+const Method* find_method(std::string_view name) {
+  for (const Method* m : methods())
+    if (m->name == name) return m;
+  return nullptr;
+}
+
+std::string unknown_method_message(std::string_view name) {
+  std::vector<std::string> known;
+  for (const Method* m : methods()) known.emplace_back(m->name);
+  return "unknown method " + detail::in_quotes(name) +
+         " (expected one of: " + detail::join_list(known) + ")" + detail::suggestion(name, known);
+}
+
+std::string method_label(std::string_view name) {
+  const Method* m = find_method(name);
+  return std::string(m ? m->label : name);
+}
+
+MethodSpec method_spec(std::string_view name, std::any options) {
+  const Method* m = find_method(name);
+  if (!m) throw std::invalid_argument(unknown_method_message(name));
+  MethodSpec s{m, std::move(options)};
+  if (!s.options.has_value() && m->read_options)
+    s.options =
+        m->read_options(detail::Reader("method_spec"), boost::json::object(), std::string(name));
+  return s;
+}
+
+Eigen::Index NominalPath::column(std::size_t param) const {
+  const auto it = std::lower_bound(variables.begin(), variables.end(), param);
+  return static_cast<Eigen::Index>(it - variables.begin());
+}
+
+Status nominal_mode_status(const NominalPath& path, std::size_t i, std::size_t mode) {
+  const Equilibrium& e = path.equilibria[i];
+  const ModalResult& m = path.modal[i];
+  if (e.status != Status::ok) return e.status;
+  if (m.status != Status::ok) return m.status;
+  if (mode >= m.modes.size()) return Status::failed;
+  return m.modes[mode].status;
+}
+
+}  // namespace spinvar

@@ -123,6 +123,7 @@ StudyResult synthetic(std::vector<std::string> methods = {"first_order", "analyt
   r.seconds = 3.75;
   r.settings = json::object{{"speeds", json::object{{"from", 0}, {"to", 40}, {"step", 0.4}}},
                             {"weird", std::nan("")}};
+  r.paper = PaperTiming{"Table 1", 3.297, 3286.0, 997.0};
   const double crit = 15.0;
   const double sigmas[] = {0.01, 0.03, 0.05};
   std::vector<double> speeds;
@@ -315,6 +316,7 @@ TEST_CASE("report: JSON holds timings ratios and summary and no NaN", "[report]"
   CHECK(paper.at("monte_carlo/first_order").to_number<double>() == 997.0);
   CHECK(paper.at("first_order_seconds").to_number<double>() == 3.297);
   CHECK(paper.at("monte_carlo_seconds").to_number<double>() == 3286.0);
+  CHECK(paper.at("table").as_string() == "Table 1");
 
   CHECK(o.at("cases").as_array() == json::array{"tight", "medium \"5%\"", "loose, 10%"});
   CHECK(o.at("methods").as_array() == json::array{"first_order", "analytic", "monte_carlo"});
@@ -347,17 +349,26 @@ TEST_CASE("report: JSON holds timings ratios and summary and no NaN", "[report]"
   CHECK(saw_null);  // loose/analytic/mode 2 failed everywhere
 }
 
-TEST_CASE("report: paper ratio only for the paper's plugins", "[report]") {
+TEST_CASE("report: paper ratio only when the study gives the paper's timings", "[report]") {
   TempDir dir;
   StudyResult r = synthetic({"first_order", "monte_carlo"});
-  r.plugin = "something_else";
+  r.paper.reset();  // whatever the plugin: the figures come from the study now
   write_report(r, dir.path, {.plots = false});
   CHECK(!json::parse(slurp(dir.path / "dp_test.json")).as_object().contains("paper_ratio"));
-  r.plugin = "governor";
+  std::ostringstream none;
+  print_summary(r, none);
+  CHECK(none.str().find("paper ratio\n") != std::string::npos);
+  r.plugin = "something_else";
+  r.paper = PaperTiming{"Table 4", 2.188, 2525.0, 1154.0};
   write_report(r, dir.path, {.plots = false});
   auto o = json::parse(slurp(dir.path / "dp_test.json")).as_object();
   CHECK(o.at("paper_ratio").at("monte_carlo/first_order").to_number<double>() == 1154.0);
+  CHECK(o.at("paper_ratio").at("table").as_string() == "Table 4");
   CHECK(listing(dir.path).size() == 3);
+  std::ostringstream table;
+  print_summary(r, table);
+  CHECK(table.str().find("paper ratio (Table 4)") != std::string::npos);
+  CHECK(table.str().find("1154 (2.188 s vs 2525 s)") != std::string::npos);
 }
 
 TEST_CASE("report: PNG plots are written and nothing else remains", "[report]") {

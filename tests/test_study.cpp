@@ -169,6 +169,7 @@ TEST_CASE("a valid study reads back with every field expanded", "[study]") {
   CHECK(st.methods[2].options_as<SamplingOptions>().samples == 500);
   CHECK(st.methods[2].options_as<SamplingOptions>().seed == 7);
   CHECK(!st.methods[0].options.has_value());
+  CHECK(!st.paper);
 
   CHECK(st.source.at("study").as_string() == "dp_basic");
   CHECK(st.source.at("speeds").as_object().at("count").to_number<int>() == 6);
@@ -641,6 +642,67 @@ TEST_CASE("bad method lists are reported", "[study]") {
     DYNAMIC_SECTION(b.methods) {
       json::object study = valid_study();
       study["methods"] = json::parse(b.methods);
+      require_study_error(study, b.path, b.word);
+    }
+  }
+}
+
+TEST_CASE("the paper's timings are read from 'paper'", "[study]") {
+  json::object study = valid_study();
+  study["paper"] = json::parse(
+      R"({"table": "Table 1", "first_order_seconds": 3.297, "monte_carlo_seconds": 3286,
+          "ratio": 997})");
+  Scratch s;
+  s.write("model.json", valid_model_text);
+  Study st = load(s.write_json("study.json", study));
+  REQUIRE(st.paper);
+  CHECK(st.paper->table == "Table 1");
+  CHECK(st.paper->first_order_seconds == 3.297);
+  CHECK(st.paper->monte_carlo_seconds == 3286.0);
+  CHECK(st.paper->ratio == 997.0);
+
+  // Without a published ratio it is the quotient of the two times.
+  study["paper"].as_object().erase("ratio");
+  st = load(s.write_json("study.json", study));
+  REQUIRE(st.paper);
+  CHECK(st.paper->ratio == Approx(3286.0 / 3.297));
+}
+
+TEST_CASE("bad paper timings are reported", "[study]") {
+  struct Bad {
+    const char* paper;
+    const char* path;
+    const char* word;
+  };
+  const Bad bad[] = {
+      {R"("Table 1")", "paper", "expected an object, got string 'Table 1'"},
+      {R"({"first_order_seconds": 1, "monte_carlo_seconds": 2})", "paper", "missing field 'table'"},
+      {R"({"table": "T", "monte_carlo_seconds": 2})", "paper",
+       "missing field 'first_order_seconds'"},
+      {R"({"table": "T", "first_order_seconds": 1})", "paper",
+       "missing field 'monte_carlo_seconds'"},
+      {R"({"table": "", "first_order_seconds": 1, "monte_carlo_seconds": 2})", "paper.table",
+       "non-empty string"},
+      {R"({"table": 1, "first_order_seconds": 1, "monte_carlo_seconds": 2})", "paper.table",
+       "expected a string, got number 1"},
+      {R"({"table": "T", "first_order_seconds": 0, "monte_carlo_seconds": 2})",
+       "paper.first_order_seconds", "expected a positive number of seconds, got 0"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": -2})",
+       "paper.monte_carlo_seconds", "expected a positive number of seconds, got -2"},
+      {R"({"table": "T", "first_order_seconds": "1", "monte_carlo_seconds": 2})",
+       "paper.first_order_seconds", "expected a number, got string '1'"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": 2, "ratio": 3})",
+       "paper.ratio",
+       "expected monte_carlo_seconds / first_order_seconds (2) to within 1 %, got 3"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": 2, "ratio": null})",
+       "paper.ratio", "expected a number, got null"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": 2, "seconds": 3})",
+       "paper.seconds", "unknown key 'seconds'"},
+  };
+  for (const Bad& b : bad) {
+    DYNAMIC_SECTION(b.paper) {
+      json::object study = valid_study();
+      study["paper"] = json::parse(b.paper);
       require_study_error(study, b.path, b.word);
     }
   }

@@ -113,6 +113,7 @@ constexpr Method nominal_method{
 
 TEST_CASE("run_study dispatches through the method descriptor", "[sweep]") {
   Study s = small_study({MethodSpec{&nominal_method, 42}});
+  s.paper = PaperTiming{"Table 9", 1.0, 50.0, 50.0};
   nominal_runs = 0;
   const StudyResult r = run_study(pendulum_model(), s);
   CHECK(nominal_runs == 2);  // once per case
@@ -132,6 +133,8 @@ TEST_CASE("run_study dispatches through the method descriptor", "[sweep]") {
   REQUIRE(r.timings.size() == 1);
   CHECK(r.timings[0].method == "nominal");
   CHECK(r.timings[0].evaluations == 2 * 5);  // its own evaluations; the nominal path has none
+  REQUIRE(r.paper);
+  CHECK(r.paper->table == "Table 9");
 }
 
 TEST_CASE("first order and analytic are charged the steps they need", "[sweep]") {
@@ -142,6 +145,7 @@ TEST_CASE("first order and analytic are charged the steps they need", "[sweep]")
   CHECK(r.timings[0].evaluations == 31);
   CHECK(r.timings[1].evaluations == 31);
   CHECK(r.timings[0].seconds > 0.0);
+  CHECK(!r.paper);
 }
 
 TEST_CASE("a spec without a method is refused", "[sweep]") {

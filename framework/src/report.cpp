@@ -69,17 +69,6 @@ std::string method_label(std::string_view m) {
   return std::string(m);
 }
 
-struct PaperTiming {
-  double first_order_seconds, monte_carlo_seconds, ratio;
-};
-
-// The CPU-time table of the paper: first order vs Monte Carlo for its two examples.
-std::optional<PaperTiming> paper_timing(std::string_view plugin) {
-  if (plugin == "double_pendulum") return PaperTiming{3.297, 3286.0, 997.0};
-  if (plugin == "governor") return PaperTiming{2.188, 2525.0, 1154.0};
-  return std::nullopt;
-}
-
 // ---------------------------------------------------------------- files
 
 mode_t creation_mode() {
@@ -493,10 +482,11 @@ std::string report_json(const StudyResult& r, const Layout& l, const std::vector
   }
   o["timings"] = std::move(timings);
   o["ratios"] = std::move(ratios);
-  if (auto p = paper_timing(r.plugin))
+  if (const auto& p = r.paper)
     o["paper_ratio"] = json::object{{"monte_carlo/first_order", p->ratio},
                                     {"first_order_seconds", p->first_order_seconds},
-                                    {"monte_carlo_seconds", p->monte_carlo_seconds}};
+                                    {"monte_carlo_seconds", p->monte_carlo_seconds},
+                                    {"table", p->table}};
 
   json::array cases, methods, modes, outputs;
   for (const auto& c : l.cases) cases.push_back(json::string(c));
@@ -957,9 +947,10 @@ void print_summary(const StudyResult& r, std::ostream& os) {
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }
   if (!r.timings.empty()) {
-    const auto paper = paper_timing(r.plugin);
+    const auto& paper = r.paper;
     std::vector<std::vector<std::string>> t = {
-        {"method", "seconds", "evaluations", "ratio to first_order", "paper ratio"}};
+        {"method", "seconds", "evaluations", "ratio to first_order",
+         paper ? "paper ratio (" + paper->table + ")" : "paper ratio"}};
     for (const auto& m : r.timings) {
       auto ratio = ratio_to_first_order(r, m);
       std::string paper_text = "-";

@@ -575,6 +575,37 @@ std::vector<MethodSpec> read_methods(const Reader& r, const json::value& v) {
   return methods;
 }
 
+// The optional "paper" field: published timings of first order and Monte Carlo to compare with.
+PaperTiming read_paper(const Reader& r, const json::value& v) {
+  const std::string path = "paper";
+  const json::object& o = r.object(v, path);
+  r.check_keys(o, path, {"table", "first_order_seconds", "monte_carlo_seconds", "ratio"});
+  for (std::string_view key : {"table", "first_order_seconds", "monte_carlo_seconds"})
+    r.required(o, path, key);
+  PaperTiming t;
+  t.table = r.nonempty_string(o.at("table"), path + ".table");
+  auto positive = [&](std::string_view key) {
+    const std::string p = join_path(path, key);
+    const json::value& x = o.at(key);
+    const double d = r.number(x, p);
+    if (!(d > 0)) r.expected(p, "a positive number of seconds", x);
+    return d;
+  };
+  t.first_order_seconds = positive("first_order_seconds");
+  t.monte_carlo_seconds = positive("monte_carlo_seconds");
+  const double quotient = t.monte_carlo_seconds / t.first_order_seconds;
+  t.ratio = quotient;
+  if (o.contains("ratio")) {
+    // The published ratio is rounded; one that disagrees with the two times is a typo.
+    t.ratio = positive("ratio");
+    if (std::fabs(t.ratio - quotient) > 0.01 * quotient)
+      r.fail(path + ".ratio", "expected monte_carlo_seconds / first_order_seconds (" +
+                                  format_number(quotient) + ") to within 1 %, got " +
+                                  value_text(o.at("ratio")));
+  }
+  return t;
+}
+
 bool valid_study_name(const std::string& s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) {
     return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
@@ -701,6 +732,7 @@ Study load_study(const std::filesystem::path& file, const ParametersOf& paramete
   s.modes = read_modes(r, doc.at("modes"));
   s.cases = read_cases(r, doc.at("cases"), params, s.parameters);
   s.methods = read_methods(r, doc.at("methods"));
+  if (const json::value* p = doc.if_contains("paper")) s.paper = read_paper(r, *p);
   return s;
 }
 

@@ -170,6 +170,7 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   for (const auto& m : study.methods) r.methods.emplace_back(m.name());
   r.threads = threads;
   r.settings = study.source;
+  r.paper = study.paper;
 
   // The nominal path is always followed: the nominal CSV reports it.
   Clock::time_point t = Clock::now();

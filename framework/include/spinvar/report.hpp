@@ -25,7 +25,8 @@ std::vector<std::filesystem::path> write_report(const StudyResult& r,
                                                 const ReportOptions& options = {});
 
 // The terminal summary table: per case, method and mode the largest and mean standard deviation,
-// then the timing table with the ratios to first order (and the paper's where known).
+// then the timing table with the ratios to first order (and the paper's when the study gives its
+// "paper" timings).
 void print_summary(const StudyResult& r, std::ostream& os);
 
 // Writes to a temporary file beside `path`, fsyncs and closes it, then renames it over `path`.

@@ -1,6 +1,7 @@
 #pragma once
 // What a study run produces, independent of how it is written out.
 #include <boost/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,15 @@ struct MethodTiming {
   long evaluations = 0;
 };
 
+// A published timing to compare the run with (a study's optional "paper" field): first order
+// against Monte Carlo, as in the paper's Table 1 (double pendulum) and Table 4 (governor).
+struct PaperTiming {
+  std::string table;  // where the figures come from, e.g. "Table 1"
+  double first_order_seconds = 0.0;
+  double monte_carlo_seconds = 0.0;
+  double ratio = 0.0;  // Monte Carlo over first order as published (rounded there)
+};
+
 struct StudyResult {
   std::string study;
   std::string plugin;
@@ -53,7 +63,8 @@ struct StudyResult {
   std::vector<MethodTiming> timings;
   int threads = 1;
   double seconds = 0.0;
-  boost::json::object settings;  // the validated study as it ran
+  boost::json::object settings;      // the validated study as it ran
+  std::optional<PaperTiming> paper;  // from the study, for the timing table and the JSON
 };
 
 }  // namespace spinvar

@@ -4,12 +4,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "spinvar/method.hpp"
 #include "spinvar/parameters.hpp"
+#include "spinvar/results.hpp"
 #include "spinvar/uncertainty.hpp"
 
 namespace spinvar {
@@ -24,8 +26,9 @@ struct Study {
   std::vector<double> speeds;      // rad/s, non-negative, strictly increasing
   std::vector<int> modes;          // 1-based mode numbers
   std::vector<ToleranceCase> cases;
-  std::vector<MethodSpec> methods;  // "methods", each read by its entry of methods()
-  boost::json::object source;       // the study as read
+  std::vector<MethodSpec> methods;   // "methods", each read by its entry of methods()
+  std::optional<PaperTiming> paper;  // optional "paper": the reference timings to compare with
+  boost::json::object source;        // the study as read
 };
 
 // Returns the parameters of a plugin by name; throws InputError if there is no such plugin.

@@ -1,5 +1,7 @@
 #pragma once
 // Writes a StudyResult out: long-form CSV, nominal CSV, JSON summary, gnuplot PNGs, terminal table.
+// The parts other writers can use are public on their own: staging.hpp (atomic files),
+// json_writer.hpp, csv.hpp, gnuplot.hpp and text_table.hpp.
 #include <filesystem>
 #include <ostream>
 #include <string>
@@ -7,6 +9,7 @@
 #include <vector>
 
 #include "spinvar/results.hpp"
+#include "spinvar/staging.hpp"  // write_file_atomically, which used to be declared here
 
 namespace spinvar {
 
@@ -28,10 +31,5 @@ std::vector<std::filesystem::path> write_report(const StudyResult& r,
 // then the timing table with the ratios to first order (and the paper's when the study gives its
 // "paper" timings).
 void print_summary(const StudyResult& r, std::ostream& os);
-
-// Writes to a temporary file beside `path`, fsyncs and closes it, then renames it over `path`.
-// The parent directory must exist. Throws std::runtime_error naming `path`; on failure the old
-// file (if any) is untouched and no temporary remains.
-void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
 
 }  // namespace spinvar

@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <limits>
 
@@ -148,6 +149,47 @@ StepCost shared_cost(const MethodNeeds& needs, const StepCost& nominal, const St
   return c;
 }
 
+// The result's description of the study, before anything is computed.
+StudyResult result_header(const Model& model, const Study& study, int threads) {
+  StudyResult r;
+  r.study = study.name;
+  r.plugin = model.name();
+  r.output_names = model.output_names();
+  r.modes = study.modes;
+  for (const auto& c : study.cases) r.cases.push_back(c.name);
+  for (const auto& m : study.methods) r.methods.emplace_back(m.name());
+  r.threads = threads;
+  r.settings = study.source;
+  r.paper = study.paper;
+  return r;
+}
+
+// Each method once per case, case-major, into r.rows and r.timings. A method's time is the
+// shared steps it needs (`shared[k]`, once for the study) plus its own runs; each row gets the
+// time of its case's run and shared steps spread over the case's rows.
+void run_methods(const Study& study, const MethodContext& context,
+                 const std::vector<StepCost>& shared, StudyResult& r) {
+  const std::size_t rows_per_case = context.speeds.size() * context.modes.size();
+  for (std::size_t k = 0; k < study.methods.size(); ++k)
+    r.timings.push_back(
+        {std::string(study.methods[k].name()), shared[k].seconds, shared[k].evaluations});
+  for (const ToleranceCase& c : study.cases)
+    for (std::size_t k = 0; k < study.methods.size(); ++k) {
+      const MethodSpec& spec = study.methods[k];
+      const Clock::time_point t = Clock::now();
+      MethodOutput out = spec.method->run(context, c, spec.options);
+      const double own = since(t);
+      assert(out.rows.size() == rows_per_case);
+      r.timings[k].seconds += own;
+      r.timings[k].evaluations += out.evaluations;
+      const double per_row = (shared[k].seconds + own) / static_cast<double>(rows_per_case);
+      for (MomentRow& row : out.rows) {
+        row.seconds = per_row;
+        r.rows.push_back(std::move(row));
+      }
+    }
+}
+
 }  // namespace
 
 StudyResult run_study(const Model& model, const Study& study, const RunOptions& opt) {
@@ -159,21 +201,12 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   auto say = [&](const std::string& s) {
     if (opt.progress) opt.progress(s);
   };
-  const std::size_t ns = study.speeds.size(), nm = plan.modes.size();
+  const std::size_t ns = study.speeds.size();
+  StudyResult r = result_header(model, study, threads);
 
-  StudyResult r;
-  r.study = study.name;
-  r.plugin = model.name();
-  r.output_names = model.output_names();
-  r.modes = study.modes;
-  for (const auto& c : study.cases) r.cases.push_back(c.name);
-  for (const auto& m : study.methods) r.methods.emplace_back(m.name());
-  r.threads = threads;
-  r.settings = study.source;
-  r.paper = study.paper;
-
-  // The nominal path is always followed: the nominal CSV reports it.
-  Clock::time_point t = Clock::now();
+  // The nominal path is always followed: the nominal CSV reports it. The other shared steps
+  // only when a method needs them.
+  const Clock::time_point t = Clock::now();
   NominalPath path = follow_nominal(model, study, opt);
   const StepCost nominal_cost{since(t), 0};
   r.nominal = nominal_rows(model, study, path, plan.modes);
@@ -187,31 +220,12 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
     refs_cost = add_references(model, study, path);
   }
 
-  // Each method once per case, case-major; its time is the shared steps it needs plus its runs.
+  std::vector<StepCost> shared;
+  for (const MethodSpec& spec : study.methods)
+    shared.push_back(shared_cost(spec.method->needs, nominal_cost, sens_cost, refs_cost));
   const MethodContext context{model, study.parameters, study.speeds, plan.modes,
                               path,  opt.equilibrium,  opt.progress};
-  std::vector<MethodTiming> timings;
-  for (const MethodSpec& spec : study.methods) {
-    const StepCost shared = shared_cost(spec.method->needs, nominal_cost, sens_cost, refs_cost);
-    timings.push_back({std::string(spec.name()), shared.seconds, shared.evaluations});
-  }
-  for (const ToleranceCase& c : study.cases)
-    for (std::size_t k = 0; k < study.methods.size(); ++k) {
-      const MethodSpec& spec = study.methods[k];
-      t = Clock::now();
-      MethodOutput out = spec.method->run(context, c, spec.options);
-      const double own = since(t);
-      timings[k].seconds += own;
-      timings[k].evaluations += out.evaluations;
-      const double per_row =
-          (shared_cost(spec.method->needs, nominal_cost, sens_cost, refs_cost).seconds + own) /
-          static_cast<double>(ns * nm);
-      for (MomentRow& row : out.rows) {
-        row.seconds = per_row;
-        r.rows.push_back(std::move(row));
-      }
-    }
-  r.timings = std::move(timings);
+  run_methods(study, context, shared, r);
   r.seconds = since(start);
   return r;
 }

@@ -1,4 +1,5 @@
 // Study and model file reading: one valid round trip, then every rejected input.
+#include <algorithm>
 #include <boost/json.hpp>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -10,6 +11,7 @@
 
 #include "scratch.hpp"
 #include "spinvar/errors.hpp"
+#include "spinvar/method.hpp"
 #include "spinvar/study.hpp"
 
 namespace {
@@ -161,11 +163,13 @@ TEST_CASE("a valid study reads back with every field expanded", "[study]") {
   CHECK(st.cases[1].correlations.empty());
 
   REQUIRE(st.methods.size() == 3);
-  CHECK(st.methods[0].kind == MethodKind::first_order);
-  CHECK(st.methods[1].kind == MethodKind::analytic);
-  CHECK(st.methods[2].kind == MethodKind::monte_carlo);
-  CHECK(st.methods[2].samples == 500);
-  CHECK(st.methods[2].seed == 7);
+  CHECK(st.methods[0].name() == "first_order");
+  CHECK(st.methods[1].name() == "analytic");
+  CHECK(st.methods[2].name() == "monte_carlo");
+  CHECK(st.methods[2].options_as<SamplingOptions>().samples == 500);
+  CHECK(st.methods[2].options_as<SamplingOptions>().seed == 7);
+  CHECK(!st.methods[0].options.has_value());
+  CHECK(!st.paper);
 
   CHECK(st.source.at("study").as_string() == "dp_basic");
   CHECK(st.source.at("speeds").as_object().at("count").to_number<int>() == 6);
@@ -188,11 +192,11 @@ TEST_CASE("speed values, method defaults and a study without a model", "[study]"
   CHECK(st.modes == std::vector<int>{3, 1});
   CHECK(st.cases[0].tolerances[0].half_width == Approx(0.03 * 3.0));
   REQUIRE(st.methods.size() == 3);
-  CHECK(st.methods[0].kind == MethodKind::monte_carlo);
-  CHECK(st.methods[0].samples == 3000);
-  CHECK(st.methods[0].seed == 1);
-  CHECK(st.methods[1].kind == MethodKind::first_order);
-  CHECK(st.methods[2].kind == MethodKind::analytic);
+  CHECK(st.methods[0].name() == "monte_carlo");
+  CHECK(st.methods[0].options_as<SamplingOptions>().samples == 3000);
+  CHECK(st.methods[0].options_as<SamplingOptions>().seed == 1);
+  CHECK(st.methods[1].name() == "first_order");
+  CHECK(st.methods[2].name() == "analytic");
 }
 
 TEST_CASE("fully correlated, zero and large-seed inputs are accepted", "[study]") {
@@ -208,13 +212,42 @@ TEST_CASE("fully correlated, zero and large-seed inputs are accepted", "[study]"
   CHECK(st.cases[0].correlations[1].a == 2);  // positions follow the tolerances' order
   CHECK(st.cases[0].correlations[1].b == 1);
   CHECK(st.cases[0].tolerances[0].half_width == 0.0);
-  CHECK(st.methods[0].seed == 18446744073709551615ull);
+  CHECK(st.methods[0].options_as<SamplingOptions>().seed == 18446744073709551615ull);
 }
 
-TEST_CASE("method names", "[study]") {
-  CHECK(method_name(MethodKind::first_order) == "first_order");
-  CHECK(method_name(MethodKind::analytic) == "analytic");
-  CHECK(method_name(MethodKind::monte_carlo) == "monte_carlo");
+TEST_CASE("the method table: names, lookup, needs and defaults", "[study]") {
+  std::vector<std::string> names;
+  for (const Method* m : methods()) {
+    REQUIRE(m != nullptr);
+    CHECK(m->run != nullptr);
+    CHECK(!m->label.empty());
+    CHECK(!m->plot_style.empty());
+    CHECK(find_method(m->name) == m);
+    CHECK(std::find(names.begin(), names.end(), m->name) == names.end());  // names are unique
+    names.emplace_back(m->name);
+  }
+  CHECK(names == std::vector<std::string>{"first_order", "analytic", "monte_carlo"});
+  CHECK(find_method("taylor") == nullptr);
+  CHECK(find_method("") == nullptr);
+  CHECK(find_method("first_order")->needs.sensitivities);
+  CHECK(find_method("analytic")->needs.closed_form);
+  CHECK(!find_method("monte_carlo")->needs.sensitivities);
+  CHECK(method_label("monte_carlo") == "Monte Carlo");
+  CHECK(method_label("first_order") == "first order");
+  CHECK(method_label("setup") == "setup");  // a name outside the table is its own label
+
+  const MethodSpec mc = method_spec("monte_carlo");
+  CHECK(mc.name() == "monte_carlo");
+  CHECK(mc.options_as<SamplingOptions>().samples == 3000);
+  CHECK(mc.options_as<SamplingOptions>().seed == 1);
+  CHECK(method_spec("monte_carlo", SamplingOptions{10, 4}).options_as<SamplingOptions>().seed == 4);
+  CHECK(!method_spec("first_order").options.has_value());
+  CHECK_THROWS_WITH(method_spec("montecarlo"),
+                    Catch::Contains("unknown method 'montecarlo'") &&
+                        Catch::Contains("first_order, analytic, monte_carlo") &&
+                        Catch::Contains("did you mean 'monte_carlo'?"));
+  CHECK(unknown_method_message("x") ==
+        "unknown method 'x' (expected one of: first_order, analytic, monte_carlo)");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -596,7 +629,11 @@ TEST_CASE("bad method lists are reported", "[study]") {
       {R"([{"monte_carlo": {"seed": 0.5}}])", "methods[0].monte_carlo.seed", "got 0.5"},
       {R"([{"monte_carlo": 3000}])", "methods[0].monte_carlo", "expected an object, got number"},
       {R"([{"first_order": {"samples": 10}}])", "methods[0].first_order.samples",
-       "takes no options"},
+       "takes no options; these methods take options: monte_carlo"},
+      {R"([{"analytic": {"seed": 1}}])", "methods[0].analytic.seed", "'analytic' takes no options"},
+      {R"([{"monte_carlo": {"sample": 10}}])", "methods[0].monte_carlo.sample",
+       "did you mean 'samples'?"},
+      {R"([5])", "methods[0]", "expected a method name or"},
       {R"([{"first_order": {}, "analytic": {}}])", "methods[0]", "got 2 keys"},
       {R"([{}])", "methods[0]", "got 0 keys"},
       {R"([{"newton": {}}])", "methods[0].newton", "unknown method 'newton'"},
@@ -605,6 +642,67 @@ TEST_CASE("bad method lists are reported", "[study]") {
     DYNAMIC_SECTION(b.methods) {
       json::object study = valid_study();
       study["methods"] = json::parse(b.methods);
+      require_study_error(study, b.path, b.word);
+    }
+  }
+}
+
+TEST_CASE("the paper's timings are read from 'paper'", "[study]") {
+  json::object study = valid_study();
+  study["paper"] = json::parse(
+      R"({"table": "Table 1", "first_order_seconds": 3.297, "monte_carlo_seconds": 3286,
+          "ratio": 997})");
+  Scratch s;
+  s.write("model.json", valid_model_text);
+  Study st = load(s.write_json("study.json", study));
+  REQUIRE(st.paper);
+  CHECK(st.paper->table == "Table 1");
+  CHECK(st.paper->first_order_seconds == 3.297);
+  CHECK(st.paper->monte_carlo_seconds == 3286.0);
+  CHECK(st.paper->ratio == 997.0);
+
+  // Without a published ratio it is the quotient of the two times.
+  study["paper"].as_object().erase("ratio");
+  st = load(s.write_json("study.json", study));
+  REQUIRE(st.paper);
+  CHECK(st.paper->ratio == Approx(3286.0 / 3.297));
+}
+
+TEST_CASE("bad paper timings are reported", "[study]") {
+  struct Bad {
+    const char* paper;
+    const char* path;
+    const char* word;
+  };
+  const Bad bad[] = {
+      {R"("Table 1")", "paper", "expected an object, got string 'Table 1'"},
+      {R"({"first_order_seconds": 1, "monte_carlo_seconds": 2})", "paper", "missing field 'table'"},
+      {R"({"table": "T", "monte_carlo_seconds": 2})", "paper",
+       "missing field 'first_order_seconds'"},
+      {R"({"table": "T", "first_order_seconds": 1})", "paper",
+       "missing field 'monte_carlo_seconds'"},
+      {R"({"table": "", "first_order_seconds": 1, "monte_carlo_seconds": 2})", "paper.table",
+       "non-empty string"},
+      {R"({"table": 1, "first_order_seconds": 1, "monte_carlo_seconds": 2})", "paper.table",
+       "expected a string, got number 1"},
+      {R"({"table": "T", "first_order_seconds": 0, "monte_carlo_seconds": 2})",
+       "paper.first_order_seconds", "expected a positive number of seconds, got 0"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": -2})",
+       "paper.monte_carlo_seconds", "expected a positive number of seconds, got -2"},
+      {R"({"table": "T", "first_order_seconds": "1", "monte_carlo_seconds": 2})",
+       "paper.first_order_seconds", "expected a number, got string '1'"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": 2, "ratio": 3})",
+       "paper.ratio",
+       "expected monte_carlo_seconds / first_order_seconds (2) to within 1 %, got 3"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": 2, "ratio": null})",
+       "paper.ratio", "expected a number, got null"},
+      {R"({"table": "T", "first_order_seconds": 1, "monte_carlo_seconds": 2, "seconds": 3})",
+       "paper.seconds", "unknown key 'seconds'"},
+  };
+  for (const Bad& b : bad) {
+    DYNAMIC_SECTION(b.paper) {
+      json::object study = valid_study();
+      study["paper"] = json::parse(b.paper);
       require_study_error(study, b.path, b.word);
     }
   }

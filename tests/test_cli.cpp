@@ -696,17 +696,19 @@ TEST_CASE("cli: run writes the same results with one and with two threads", "[cl
   REQUIRE(r2.status == 0);
   CHECK_THAT(r2.err, Catch::Contains("spinvar: "));  // progress lines without --quiet
 
-  // The files: three text files and the plots, the same in both folders, nothing else.
+  // The files: four text files and the plots, the same in both folders, nothing else.
   const auto files1 = listing(out1);
   const auto files2 = listing(out2);
   CHECK(files1 == files2);
-  for (const char* f : {"small.csv", "small_nominal.csv", "small.json"})
+  for (const char* f : {"small.csv", "small_nominal.csv", "small.json", "small_contributions.csv"})
     CHECK(files1.count(f) == 1);
+  CHECK(read_file(out1 / "small_contributions.csv") == read_file(out2 / "small_contributions.csv"));
   std::size_t pngs = 0;
   for (const auto& f : files1) {
     INFO(f);
     const bool png = fs::path(f).extension() == ".png";
-    CHECK((png || f == "small.csv" || f == "small_nominal.csv" || f == "small.json"));
+    CHECK((png || f == "small.csv" || f == "small_nominal.csv" || f == "small.json" ||
+           f == "small_contributions.csv"));
     if (!png) continue;
     ++pngs;
     const std::string bytes = read_file(out1 / f);

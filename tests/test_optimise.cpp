@@ -131,7 +131,7 @@ std::pair<double, double> omega_derivs(const std::vector<double>& p, std::size_t
 }  // namespace
 
 TEST_CASE("allocation: every constrained algorithm family finds the Lagrange optimum",
-          "[optimise]") {
+          "[optimise][slow]") {
   const double speed = 5.0, s = 0.004;
   for (const std::string alg : {"LD_SLSQP", "LD_MMA", "LD_CCSAQ", "LN_COBYLA", "GN_ISRES"}) {
     INFO(alg);
@@ -497,7 +497,7 @@ TEST_CASE("a design study end to end: optimum feasible and confirmed by Monte Ca
   CHECK(r.result.optimum.objective < r.result.start.objective);
   // Contributions: shares at each speed sum to 1.
   std::map<std::pair<std::string, double>, double> sums;
-  for (const auto& c : r.contributions) sums[{c.design, c.speed}] += c.share;
+  for (const auto& c : r.contributions) sums[{c.case_name, c.speed}] += c.share;
   REQUIRE_FALSE(sums.empty());
   for (const auto& [k, v] : sums) CHECK(std::abs(v - 1.0) < 1e-12);
 }

@@ -3,7 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <map>
 #include <sstream>
+
+#include "spinvar/csv.hpp"
+#include "spinvar/gnuplot.hpp"
+#include "spinvar/json_writer.hpp"
+#include "spinvar/number_text.hpp"
+#include "spinvar/report_contributions.hpp"
+#include "spinvar/staging.hpp"
 
 namespace spinvar {
 namespace {
@@ -217,12 +225,145 @@ void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
 }  // namespace spinvar
 
 namespace spinvar {
+namespace {
+
+std::string history_csv(const DesignStudyResult& r) {
+  std::vector<std::string> head{"start",         "evaluation", "objective",
+                                "max_violation", "feasible",   "best_feasible"};
+  for (const auto& v : r.variable_names)
+    head.push_back(r.kind == DesignKind::allocate ? "T_" + v : v);
+  std::string out = csv_row(head);
+  for (const HistoryRow& h : r.result.history) {
+    std::vector<std::string> row{std::to_string(h.start + 1), std::to_string(h.evaluation),
+                                 number_text(h.objective),    number_text(h.max_violation),
+                                 h.feasible ? "1" : "0",      number_text(h.best)};
+    for (double x : h.design) row.push_back(number_text(x));
+    out += csv_row(row);
+  }
+  return out;
+}
+
+std::string profile_csv(const DesignStudyResult& r) {
+  std::string out =
+      csv_row({"design", "speed", "mode", "status", "frequency", "damping_ratio", "std"});
+  for (const auto& [name, prof] :
+       {std::pair{"start", &r.profile_start}, std::pair{"optimum", &r.profile_optimum}})
+    for (const ProfilePoint& p : *prof)
+      out += csv_row({name, number_text(p.speed), std::to_string(r.profile_mode + 1),
+                      std::string(to_string(p.status)), number_text(p.frequency),
+                      number_text(p.damping_ratio), number_text(p.std)});
+  return out;
+}
+
+// Speed intervals to shade: the operating band of a peak constraint, else the speeds the
+// objective and the constraints name.
+std::vector<std::pair<double, double>> bands(const DesignProblem& pr) {
+  std::vector<std::pair<double, double>> out;
+  for (const ConstraintSpec& c : pr.constraints)
+    if (c.quantity == QuantityKind::peak_std_speed) out.push_back({c.band_lo, c.band_hi});
+  if (!out.empty()) return out;
+  const std::vector<double> v = named_speeds(pr, false);
+  if (v.size() >= 2) out.push_back({v.front(), v.back()});
+  return out;
+}
+
+std::string data_block(const std::string& name, const std::vector<std::vector<double>>& rows) {
+  std::string s = "$" + name + " << EOD\n";
+  for (const auto& row : rows) {
+    bool ok = true;
+    for (double x : row) ok = ok && std::isfinite(x);
+    if (!ok) {
+      s += "\n";  // a gap
+      continue;
+    }
+    for (std::size_t i = 0; i < row.size(); ++i) s += (i ? " " : "") + number_text(row[i]);
+    s += "\n";
+  }
+  return s + "EOD\n";
+}
+
+// std of the profile mode against speed before and after, the band shaded, std bounds drawn.
+std::string std_script(const DesignStudyResult& r, const std::filesystem::path& out) {
+  std::string s = gnuplot::png_terminal();
+  auto rows = [](const std::vector<ProfilePoint>& prof) {
+    std::vector<std::vector<double>> v;
+    for (const ProfilePoint& p : prof)
+      v.push_back(
+          {p.speed, p.status == Status::ok ? p.std : std::numeric_limits<double>::quiet_NaN()});
+    return v;
+  };
+  s += data_block("start", rows(r.profile_start)) + data_block("optimum", rows(r.profile_optimum));
+  s += "reset\nset output " + gnuplot::quote_path(out) + "\n";
+  s += "set title " +
+       gnuplot::quote_text(r.study + ": first-order std of the damped frequency, mode " +
+                           std::to_string(r.profile_mode + 1) +
+                           " (gaps: flagged or no oscillation)") +
+       "\n";
+  s += "set xlabel 'speed (rad/s)'\nset ylabel 'std (rad/s)'\nset grid\nset key top left\n"
+       "set yrange [0:*]\n";
+  int obj = 1;
+  for (const auto& [a, b] : bands(r.problem))
+    s += "set object " + std::to_string(obj++) + " rect from " + number_text(a) + ", graph 0 to " +
+         number_text(b) + ", graph 1 behind fc rgb '#dde8f5' fs solid 1.0 noborder\n";
+  std::string extra;
+  for (const ConstraintSpec& c : r.problem.constraints)
+    if (c.quantity == QuantityKind::std && c.max)
+      extra += ", " + number_text(*c.max) + " with lines dt 2 lc rgb '#aa0000' title " +
+               gnuplot::quote_text("std bound " + number_text(*c.max));
+  s += "plot $start using 1:2 with lines lw 2 lc rgb '" + std::string(gnuplot::colour(0)) +
+       "' title 'start design', $optimum using 1:2 with lines lw 2 lc rgb '" +
+       std::string(gnuplot::colour(1)) + "' title 'optimum'" + extra + "\nunset output\n";
+  return s;
+}
+
+gnuplot::Plot history_plot(const DesignStudyResult& r, const std::filesystem::path& file) {
+  gnuplot::Plot p(file, r.study + ": objective per evaluation (" + r.algorithm + ")",
+                  std::string(to_string(r.problem.objective.kind)));
+  p.xlabel = "evaluation";
+  std::map<int, std::vector<std::pair<double, double>>> best, seen;
+  for (const HistoryRow& h : r.result.history) {
+    best[h.start].push_back({static_cast<double>(h.evaluation), h.best});
+    seen[h.start].push_back({static_cast<double>(h.evaluation),
+                             h.feasible ? h.objective : std::numeric_limits<double>::quiet_NaN()});
+  }
+  for (const auto& [k, pts] : best) {
+    const std::string c = gnuplot::colour(static_cast<std::size_t>(k));
+    p.series.push_back(
+        {"start " + std::to_string(k + 1) + ", best feasible", "with lines lw 2", c, pts});
+    p.series.push_back({"", "with points pt 7 ps 0.4", c, seen[k]});
+  }
+  p.log_y = r.problem.objective.kind == ObjectiveKind::change;
+  p.note = "points: feasible evaluations";
+  return p;
+}
+
+}  // namespace
+
 std::vector<std::filesystem::path> write_design_report(const DesignStudyResult& r,
                                                        const std::filesystem::path& dir,
-                                                       const ReportOptions&) {
-  std::filesystem::create_directories(dir);
-  const auto path = dir / (r.study + ".json");
-  write_file_atomically(path, boost::json::serialize(design_summary_json(r)));
-  return {path};
+                                                       const ReportOptions& options) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
+  Staging staging;
+  staging.stage_text(dir / (r.study + ".json"), json_text(design_summary_json(r)));
+  staging.stage_text(dir / (r.study + "_history.csv"), history_csv(r));
+  staging.stage_text(dir / (r.study + "_contributions.csv"), contributions_csv(r.contributions));
+  staging.stage_text(dir / (r.study + "_profile.csv"), profile_csv(r));
+  if (options.plots) {
+    const std::filesystem::path std_png = dir / (r.study + "_std.png");
+    const std::filesystem::path shares_png = dir / (r.study + "_contributions.png");
+    gnuplot::stage_pngs(
+        staging, {std_png, shares_png},
+        [&](const std::vector<std::filesystem::path>& tmp) {
+          return std_script(r, tmp[0]) + shares_script(r.contributions, {"start", "optimum"},
+                                                       r.profile_mode + 1, r.study, tmp[1]);
+        },
+        options.gnuplot);
+    gnuplot::stage_plots(staging, {history_plot(r, dir / (r.study + "_history.png"))},
+                         options.gnuplot);
+  }
+  return staging.commit();
 }
+
 }  // namespace spinvar

@@ -48,8 +48,9 @@ void add_contributions(DesignStudyResult& r, const std::string& design,
     if (pt.gradient.size() != cov.rows()) continue;
     const std::vector<Contribution> parts = contributions(pt.gradient, cov);
     for (std::size_t i = 0; i < parts.size(); ++i)
-      r.contributions.push_back({design, pt.speed, r.profile_mode, c.tolerances[i].parameter,
-                                 parts[i].sensitivity, parts[i].std_part, parts[i].share});
+      r.contributions.push_back({design, pt.speed, r.profile_mode + 1,
+                                 r.parameter_names[c.tolerances[i].parameter], parts[i].sensitivity,
+                                 parts[i].std_part, parts[i].share});
   }
 }
 
@@ -81,7 +82,6 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
   // Profiles and contributions, before and after.
   r.profile_mode = profile_mode(r.problem);
   const std::vector<double> speeds = profile_speeds(r.problem);
-  const std::vector<double> named = named_speeds(r.problem, true);
   Workspace ws;
   const DesignEvaluation& s = r.result.start;
   const DesignEvaluation& o = r.result.optimum;
@@ -90,8 +90,8 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
   r.profile_optimum =
       first_order_profile(model, ws, o.parameters, o.tolerances, r.profile_mode, speeds,
                           r.problem.equilibrium, r.problem.continuation_step);
-  add_contributions(r, "start", r.profile_start, s.tolerances, named);
-  add_contributions(r, "optimum", r.profile_optimum, o.tolerances, named);
+  add_contributions(r, "start", r.profile_start, s.tolerances, speeds);
+  add_contributions(r, "optimum", r.profile_optimum, o.tolerances, speeds);
 
   // Monte Carlo at the optimum: the objective's and constraints' speeds, and the peaks found.
   if (study.check.enabled) {

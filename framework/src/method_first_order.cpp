@@ -1,6 +1,7 @@
 // First order (eq. 28 with the covariance of correlated variables): the mean is the nominal
 // frequency, the variance g^T Cov g with g the multibody sensitivities of the nominal path.
 #include "method_detail.hpp"
+#include "spinvar/contributions.hpp"
 #include "spinvar/uncertainty.hpp"
 
 namespace spinvar {
@@ -29,6 +30,13 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
       }
       out.rows.push_back(detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal,
                                                  g, cov, st, zeta));
+      if (st == Status::ok) {
+        const std::vector<Contribution> parts = contributions(g, cov);
+        for (std::size_t j = 0; j < parts.size(); ++j)
+          out.contributions.push_back({c.name, x.speeds[i], mode + 1,
+                                       x.model.parameters()[c.tolerances[j].parameter].name,
+                                       parts[j].sensitivity, parts[j].std_part, parts[j].share});
+      }
     }
   return out;
 }

@@ -1,11 +1,13 @@
 // write_report: the study's files, staged and committed together.
 #include "spinvar/report.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <system_error>
 
 #include "report_detail.hpp"
 #include "spinvar/gnuplot.hpp"
+#include "spinvar/report_contributions.hpp"
 #include "spinvar/staging.hpp"
 
 namespace spinvar {
@@ -37,7 +39,23 @@ std::vector<fs::path> write_report(const StudyResult& r, const fs::path& dir,
   staging.stage_text(dir / (r.study + ".csv"), detail::moments_csv(r));
   staging.stage_text(dir / (r.study + "_nominal.csv"), detail::nominal_csv(r));
   staging.stage_text(dir / (r.study + ".json"), detail::report_json(r, l, stats));
-  if (options.plots) gnuplot::stage_plots(staging, detail::build_plots(r, l, dir), options.gnuplot);
+  if (!r.contributions.empty())
+    staging.stage_text(dir / (r.study + "_contributions.csv"), contributions_csv(r.contributions));
+  if (options.plots) {
+    gnuplot::stage_plots(staging, detail::build_plots(r, l, dir), options.gnuplot);
+    for (int mode : r.modes) {
+      const bool any = std::any_of(r.contributions.begin(), r.contributions.end(),
+                                   [&](const ContributionRow& c) { return c.mode == mode; });
+      if (!any) continue;
+      const fs::path png = dir / (r.study + "_contributions_mode" + std::to_string(mode) + ".png");
+      gnuplot::stage_pngs(
+          staging, {png},
+          [&](const std::vector<fs::path>& tmp) {
+            return shares_script(r.contributions, r.cases, mode, r.study, tmp[0]);
+          },
+          options.gnuplot);
+    }
+  }
   return staging.commit();
 }
 

@@ -187,6 +187,8 @@ void run_methods(const Study& study, const MethodContext& context,
         row.seconds = per_row;
         r.rows.push_back(std::move(row));
       }
+      r.contributions.insert(r.contributions.end(), out.contributions.begin(),
+                             out.contributions.end());
     }
 }
 

@@ -6,6 +6,7 @@
 
 #include "spinvar/design_study.hpp"
 #include "spinvar/optimise.hpp"
+#include "spinvar/results.hpp"
 
 namespace spinvar {
 
@@ -31,14 +32,6 @@ struct MonteCarloCheckResult {
   double seconds = 0.0;
 };
 
-struct ContributionRow {
-  std::string design;  // "start" or "optimum"
-  double speed = 0.0;
-  int mode = 0;  // 0-based
-  std::size_t parameter = 0;
-  double sensitivity = 0.0, std_part = 0.0, share = 0.0;
-};
-
 struct DesignStudyResult {
   std::string study, plugin;
   DesignKind kind = DesignKind::optimise;
@@ -50,7 +43,7 @@ struct DesignStudyResult {
   DesignResult result;
   int profile_mode = 0;  // 0-based
   std::vector<ProfilePoint> profile_start, profile_optimum;
-  std::vector<ContributionRow> contributions;
+  std::vector<ContributionRow> contributions;  // case "start" or "optimum"
   MonteCarloCheckResult check;
   double seconds = 0.0;
   boost::json::object settings;

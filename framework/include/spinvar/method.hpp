@@ -41,6 +41,7 @@ struct MethodNeeds {
 struct MethodOutput {
   std::vector<MomentRow> rows;
   long evaluations = 0;  // model evaluations of its own, beyond the shared nominal-path steps
+  std::vector<ContributionRow> contributions;  // first order: each variable's share per row
 };
 
 // Options of the sampling methods: {"samples": n, "seed": s}.

@@ -25,6 +25,15 @@ struct MomentRow {
   Status status = Status::ok;
 };
 
+// One toleranced variable's part of a first-order variance (see contributions.hpp).
+struct ContributionRow {
+  std::string case_name;  // the tolerance case (a design study: "start" or "optimum")
+  double speed = 0.0;
+  int mode = 1;  // 1-based
+  std::string parameter;
+  double sensitivity = 0.0, std_part = 0.0, share = 0.0;
+};
+
 // The nominal design at one speed: equilibrium and modal result.
 struct NominalRow {
   double speed = 0.0;
@@ -55,11 +64,12 @@ struct StudyResult {
   std::string study;
   std::string plugin;
   std::vector<std::string> output_names;
-  std::vector<int> modes;            // the reported mode numbers, 1-based
-  std::vector<std::string> cases;    // case names in study order
-  std::vector<std::string> methods;  // method names in study order
-  std::vector<NominalRow> nominal;   // one per speed
-  std::vector<MomentRow> rows;       // case-major, then method, speed, mode
+  std::vector<int> modes;                      // the reported mode numbers, 1-based
+  std::vector<std::string> cases;              // case names in study order
+  std::vector<std::string> methods;            // method names in study order
+  std::vector<NominalRow> nominal;             // one per speed
+  std::vector<MomentRow> rows;                 // case-major, then method, speed, mode
+  std::vector<ContributionRow> contributions;  // first-order rows that have a variance
   std::vector<MethodTiming> timings;
   int threads = 1;
   double seconds = 0.0;

@@ -767,3 +767,60 @@ TEST_CASE("cli: run writes the same results with one and with two threads", "[cl
   }
   CHECK(without_seconds(j1.at("summary")) == without_seconds(j2.at("summary")));
 }
+
+namespace spinvar::test {
+namespace {
+
+TEST_CASE("cli: a design study writes its report; a bad one writes nothing", "[cli]") {
+  const Scratch dir;
+  const fs::path model = fs::path(SPINVAR_SOURCE_DIR) / "models" / "double_pendulum.json";
+  json::object study = json::parse(R"({
+    "study": "alloc", "kind": "allocate", "plugin": "double_pendulum",
+    "case": {"name": "a", "tolerances": {"L1": {"relative": 0.05}, "L2": {"relative": 0.05}}},
+    "allocate": {"L1": {"min": 0.001, "max": 0.2}, "L2": {"min": 0.001, "max": 0.2, "weight": 2}},
+    "constraints": [{"quantity": "std", "mode": 1, "speeds": {"values": [4, 5]}, "max": 0.01}],
+    "optimiser": {"algorithm": "LD_SLSQP", "starts": 2},
+    "continuation_step": 1.0,
+    "check": {"monte_carlo": {"samples": 400, "seed": 3}}})")
+                           .as_object();
+  study["model"] = model.string();
+  const fs::path file = dir.write_json("alloc.json", study);
+  const fs::path out = dir.dir() / "out";
+  const Run r = run_spinvar({"run", file.string(), "--out", out.string(), "--quiet"});
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto files = listing(out);
+  for (const char* f :
+       {"alloc.json", "alloc_history.csv", "alloc_contributions.csv", "alloc_profile.csv",
+        "alloc_std.png", "alloc_history.png", "alloc_contributions.png"})
+    CHECK(files.count(f) == 1);
+  const json::object o = json::parse(read_file(out / "alloc.json")).as_object();
+  CHECK(o.at("kind").as_string() == "allocate");
+  CHECK(o.at("optimum").at("feasible").as_bool());
+  CHECK(o.at("monte_carlo_check").at("agrees").as_bool());
+  CHECK(o.at("confirmed").as_bool());
+  // The nominals stay; the tolerances moved, the weighted one wider (cost w / T).
+  CHECK(o.at("optimum").at("design").at("L1").to_number<double>() == 1.0);
+  const double t1 = o.at("optimum").at("tolerances").at("L1").to_number<double>();
+  const double t2 = o.at("optimum").at("tolerances").at("L2").to_number<double>();
+  CHECK(t1 != 0.05);
+  CHECK(t2 > 0.0);
+  for (const auto& c : o.at("optimum").at("constraints").as_array()) {
+    CHECK(c.at("satisfied").as_bool());
+    CHECK(c.at("value").to_number<double>() <= 0.01 * (1 + 1e-6));
+  }
+  CHECK_THAT(r.out, Catch::Contains("confirmed by Monte Carlo"));
+  CHECK(read_file(out / "alloc_history.csv").rfind("start,evaluation,objective", 0) == 0);
+
+  // Unknown algorithm: exit 2, the message names file and field, nothing written.
+  study["optimiser"].as_object()["algorithm"] = "LD_SLSPQ";
+  const fs::path bad = dir.write_json("bad.json", study);
+  const fs::path out2 = dir.dir() / "out2";
+  const Run b = run_spinvar({"run", bad.string(), "--out", out2.string(), "--quiet"});
+  CHECK(b.status == 2);
+  CHECK_THAT(b.err, Catch::Contains("bad.json: optimiser.algorithm: unknown algorithm"));
+  CHECK_FALSE(fs::exists(out2));
+}
+
+}  // namespace
+}  // namespace spinvar::test

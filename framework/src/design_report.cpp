@@ -29,7 +29,7 @@ std::string text(double x, int digits = 6) {
 
 json::object design_json(const DesignStudyResult& r, const DesignEvaluation& e) {
   json::object o;
-  json::object design, tolerances;
+  json::object design, tolerances, half_widths;
   const DesignProblem& pr = r.problem;
   for (const DesignVariable& v : pr.variables) {
     const std::string& name = r.parameter_names[v.parameter];
@@ -37,13 +37,13 @@ json::object design_json(const DesignStudyResult& r, const DesignEvaluation& e) 
   }
   for (std::size_t i = 0; i < e.tolerances.tolerances.size(); ++i) {
     const Tolerance& t = e.tolerances.tolerances[i];
-    json::object to;
-    if (t.relative > 0) to["relative"] = num(t.relative);
-    to["absolute"] = num(t.half_width);
-    tolerances[r.tolerance_names[i]] = to;
+    // Relative tolerances (what allocate chooses); null for an absolute one.
+    tolerances[r.tolerance_names[i]] = t.relative > 0 ? num(t.relative) : json::value(nullptr);
+    half_widths[r.tolerance_names[i]] = num(t.half_width);
   }
   o["design"] = design;
   o["tolerances"] = tolerances;
+  o["half_widths"] = half_widths;
   o["objective"] = num(e.objective);
   o["feasible"] = e.feasible;
   o["status"] = std::string(to_string(e.status));

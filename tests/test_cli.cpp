@@ -56,9 +56,11 @@ struct Run {
 };
 
 // Runs spinvar with the given arguments; stdout and stderr go to files in a scratch folder.
-Run run_spinvar(const std::vector<std::string>& args) {
+// `env` (say "PATH=/x") goes before the program.
+Run run_spinvar(const std::vector<std::string>& args, const std::string& env = "") {
   const Scratch capture;
   std::ostringstream cmd;
+  if (!env.empty()) cmd << "env " << env << ' ';
   cmd << quote(kProgram.string());
   for (const auto& a : args) cmd << ' ' << quote(a);
   cmd << " >" << quote((capture.dir() / "stdout").string()) << " 2>"
@@ -820,6 +822,31 @@ TEST_CASE("cli: a design study writes its report; a bad one writes nothing", "[c
   CHECK(b.status == 2);
   CHECK_THAT(b.err, Catch::Contains("bad.json: optimiser.algorithm: unknown algorithm"));
   CHECK_FALSE(fs::exists(out2));
+}
+
+}  // namespace
+}  // namespace spinvar::test
+
+namespace spinvar::test {
+namespace {
+
+TEST_CASE("cli: without gnuplot the results are written and the exit status says so", "[cli]") {
+  const Scratch dir;
+  json::object study = json::parse(R"({"study": "nogp", "plugin": "double_pendulum",
+    "speeds": {"values": [1, 2]}, "modes": [1],
+    "cases": [{"name": "a", "tolerances": {"L1": {"relative": 0.03}}}],
+    "methods": ["first_order"]})")
+                           .as_object();
+  const fs::path file = dir.write_json("nogp.json", study);
+  const fs::path out = dir.dir() / "out";
+  const Run r = run_spinvar({"run", file.string(), "--out", out.string(), "--quiet"},
+                            "PATH=" + quote((dir.dir() / "empty").string()));
+  CHECK(r.status == 4);
+  CHECK_THAT(r.err, Catch::Contains("warning: results written, but the plots were not drawn"));
+  CHECK_THAT(r.err, Catch::Contains("gnuplot"));
+  CHECK(listing(out) == std::set<std::string>{"nogp.csv", "nogp_nominal.csv", "nogp.json",
+                                              "nogp_contributions.csv"});
+  CHECK_THAT(r.out, Catch::Contains("max std"));  // the summary still printed
 }
 
 }  // namespace

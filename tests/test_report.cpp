@@ -13,9 +13,11 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "spinvar/report.hpp"
+#include "spinvar/staging.hpp"
 
 namespace fs = std::filesystem;
 namespace json = boost::json;
@@ -196,6 +198,33 @@ StudyResult synthetic(std::vector<std::string> methods = {"first_order", "analyt
                                             : 2.0,
                          m == "monte_carlo" ? 3000L * 303 : 7L * 303});
   return r;
+}
+
+TEST_CASE("report: two writers of one folder never mix their files", "[report]") {
+  TempDir dir;
+  StudyResult a = synthetic(), b = synthetic();
+  for (auto& row : a.rows) row.mean = 1.25;
+  for (auto& row : b.rows) row.mean = 2.5;
+  a.seconds = 1.0;
+  b.seconds = 2.0;
+  std::atomic<bool> mixed{false};
+  auto writer = [&](const StudyResult& r) {
+    for (int i = 0; i < 40; ++i) write_report(r, dir.path, {.plots = false});
+  };
+  std::thread t1(writer, std::cref(a)), t2(writer, std::cref(b));
+  // Read the set while they write: under the folder's lock, CSV and JSON come from one run.
+  for (int i = 0; i < 200 && !mixed; ++i) {
+    const DirectoryLock lock(dir.path);
+    if (!fs::exists(dir.path / "dp_test.csv") || !fs::exists(dir.path / "dp_test.json")) continue;
+    const bool csv_a = slurp(dir.path / "dp_test.csv").find(",1.25,") != std::string::npos;
+    const double secs =
+        json::parse(slurp(dir.path / "dp_test.json")).at("seconds").to_number<double>();
+    if (csv_a != (secs == 1.0)) mixed = true;
+  }
+  t1.join();
+  t2.join();
+  CHECK_FALSE(mixed);
+  for (const auto& f : listing(dir.path)) CHECK(f.find(".tmp-") == std::string::npos);
 }
 
 }  // namespace
@@ -423,7 +452,7 @@ TEST_CASE("report: an empty result still gives the CSVs and JSON but no plots", 
   CHECK(o.at("summary").as_array().empty());
 }
 
-TEST_CASE("report: failures throw and leave nothing behind", "[report]") {
+TEST_CASE("report: failures throw and leave nothing partial behind", "[report]") {
   TempDir dir;
   const StudyResult r = synthetic();
 
@@ -439,34 +468,38 @@ TEST_CASE("report: failures throw and leave nothing behind", "[report]") {
     CHECK(listing(dir.path) == std::set<std::string>{"plain"});
   }
 
-  SECTION("gnuplot missing") {
+  const std::set<std::string> results{"dp_test.csv", "dp_test_nominal.csv", "dp_test.json"};
+  SECTION("gnuplot missing: the results are written first and stay") {
     try {
       write_report(r, dir.path, {.gnuplot = "spinvar-no-such-gnuplot"});
       FAIL("no exception");
     } catch (const std::runtime_error& e) {
       CHECK(std::string(e.what()).find("gnuplot") != std::string::npos);
     }
-    CHECK(listing(dir.path).empty());
+    CHECK(listing(dir.path) == results);
   }
 
-  SECTION("gnuplot fails and an older report stays as it was") {
+  SECTION("gnuplot fails: new results, the older run's plots removed, a warning") {
     StudyResult old = synthetic();
     old.study = "dp_test";
-    write_report(old, dir.path, {.plots = false});
-    const std::string before = slurp(dir.path / "dp_test.csv");
+    write_report(old, dir.path);
+    REQUIRE(listing(dir.path).size() > results.size());
     StudyResult changed = r;
     changed.rows[0].mean = 12345.0;
-    CHECK_THROWS_WITH(write_report(changed, dir.path, {.gnuplot = "false"}),
-                      Catch::Contains("gnuplot"));
-    CHECK(listing(dir.path) ==
-          std::set<std::string>{"dp_test.csv", "dp_test_nominal.csv", "dp_test.json"});
-    CHECK(slurp(dir.path / "dp_test.csv") == before);
+    std::vector<std::string> warnings;
+    const auto files =
+        write_report(changed, dir.path, {.gnuplot = "false", .plot_warnings = &warnings});
+    REQUIRE(warnings.size() == 1);
+    CHECK_THAT(warnings[0], Catch::Contains("gnuplot"));
+    CHECK(names_of(files) == results);
+    CHECK(listing(dir.path) == results);
+    CHECK(slurp(dir.path / "dp_test.csv").find("12345") != std::string::npos);
   }
 
   SECTION("gnuplot succeeds but writes no PNG") {
     CHECK_THROWS_WITH(write_report(r, dir.path, {.gnuplot = "true"}),
                       Catch::Contains("gnuplot") && Catch::Contains("did not write"));
-    CHECK(listing(dir.path).empty());
+    CHECK(listing(dir.path) == results);
   }
 
   SECTION("an output name taken by a directory") {

@@ -345,25 +345,30 @@ std::vector<std::filesystem::path> write_design_report(const DesignStudyResult& 
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
+  const DirectoryLock lock(dir);
   Staging staging;
   staging.stage_text(dir / (r.study + ".json"), json_text(design_summary_json(r)));
   staging.stage_text(dir / (r.study + "_history.csv"), history_csv(r));
   staging.stage_text(dir / (r.study + "_contributions.csv"), contributions_csv(r.contributions));
   staging.stage_text(dir / (r.study + "_profile.csv"), profile_csv(r));
-  if (options.plots) {
-    const std::filesystem::path std_png = dir / (r.study + "_std.png");
-    const std::filesystem::path shares_png = dir / (r.study + "_contributions.png");
-    gnuplot::stage_pngs(
-        staging, {std_png, shares_png},
-        [&](const std::vector<std::filesystem::path>& tmp) {
-          return std_script(r, tmp[0]) + shares_script(r.contributions, {"start", "optimum"},
-                                                       r.profile_mode + 1, r.study, tmp[1]);
-        },
-        options.gnuplot);
-    gnuplot::stage_plots(staging, {history_plot(r, dir / (r.study + "_history.png"))},
-                         options.gnuplot);
-  }
-  return staging.commit();
+  std::vector<std::filesystem::path> written = staging.commit();
+  if (!options.plots) return written;
+  const std::filesystem::path std_png = dir / (r.study + "_std.png");
+  const std::filesystem::path shares_png = dir / (r.study + "_contributions.png");
+  const std::filesystem::path history_png = dir / (r.study + "_history.png");
+  commit_plots(
+      [&](Staging& s) {
+        gnuplot::stage_pngs(
+            s, {std_png, shares_png},
+            [&](const std::vector<std::filesystem::path>& tmp) {
+              return std_script(r, tmp[0]) + shares_script(r.contributions, {"start", "optimum"},
+                                                           r.profile_mode + 1, r.study, tmp[1]);
+            },
+            options.gnuplot);
+        gnuplot::stage_plots(s, {history_plot(r, history_png)}, options.gnuplot);
+      },
+      {std_png, shares_png, history_png}, options, written);
+  return written;
 }
 
 }  // namespace spinvar

@@ -271,6 +271,18 @@ int cmd_check(const std::vector<std::string>& args) {
   return g.ok ? 0 : 1;
 }
 
+// The files written, and the plots that could not be drawn: exit status 4 then (the results
+// are all there, some plots are not).
+int report_written(const std::vector<std::filesystem::path>& files,
+                   const std::vector<std::string>& warnings) {
+  std::cout << "\nwrote:";
+  for (const auto& f : files) std::cout << " " << f.string();
+  std::cout << "\n";
+  for (const auto& w : warnings)
+    std::cerr << "spinvar: warning: results written, but the plots were not drawn: " << w << "\n";
+  return warnings.empty() ? 0 : 4;
+}
+
 int cmd_run(const std::vector<std::string>& args) {
   po::options_description opts(
       "spinvar run STUDY.json [--out DIR] [--threads N]: run a study (schema in "
@@ -308,14 +320,13 @@ int cmd_run(const std::vector<std::string>& args) {
     } catch (const std::invalid_argument& e) {
       throw InputError(file, "", e.what());
     }
+    std::vector<std::string> warnings;
     ReportOptions rep;
     rep.plots = !vm.count("no-plots");
+    rep.plot_warnings = &warnings;
     const auto files = write_design_report(result, vm["out"].as<std::string>(), rep);
     print_design_summary(result, std::cout);
-    std::cout << "\nwrote:";
-    for (const auto& f : files) std::cout << " " << f.string();
-    std::cout << "\n";
-    return 0;
+    return report_written(files, warnings);
   }
   const Study study = load_study(file, parameters_of);
   RunOptions ro;
@@ -323,14 +334,13 @@ int cmd_run(const std::vector<std::string>& args) {
   if (!vm.count("quiet"))
     ro.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
   const StudyResult result = run_study(*model, study, ro);
+  std::vector<std::string> warnings;
   ReportOptions rep;
   rep.plots = !vm.count("no-plots");
+  rep.plot_warnings = &warnings;
   const auto files = write_report(result, vm["out"].as<std::string>(), rep);
   print_summary(result, std::cout);
-  std::cout << "\nwrote:";
-  for (const auto& f : files) std::cout << " " << f.string();
-  std::cout << "\n";
-  return 0;
+  return report_written(files, warnings);
 }
 
 }  // namespace

@@ -23,6 +23,21 @@ void check_study_name(const std::string& name) {
 
 }  // namespace
 
+void commit_plots(const std::function<void(Staging&)>& stage, const std::vector<fs::path>& finals,
+                  const ReportOptions& options, std::vector<fs::path>& written) {
+  try {
+    Staging plots;
+    stage(plots);
+    const std::vector<fs::path> done = plots.commit();
+    written.insert(written.end(), done.begin(), done.end());
+  } catch (const std::runtime_error& e) {
+    std::error_code ec;
+    for (const fs::path& f : finals) fs::remove(f, ec);  // an older run's, beside new results
+    if (!options.plot_warnings) throw;
+    options.plot_warnings->push_back(e.what());
+  }
+}
+
 std::vector<fs::path> write_report(const StudyResult& r, const fs::path& dir,
                                    const ReportOptions& options) {
   check_study_name(r.study);
@@ -35,28 +50,42 @@ std::vector<fs::path> write_report(const StudyResult& r, const fs::path& dir,
   // Results first, then the plots: all of them appear on commit, or none.
   const detail::Layout l = detail::layout_of(r);
   const auto stats = detail::summarise(r, l);
+  // Results first and on their own, then the plots: a plot that fails loses no result.
+  const DirectoryLock lock(dir);
   Staging staging;
   staging.stage_text(dir / (r.study + ".csv"), detail::moments_csv(r));
   staging.stage_text(dir / (r.study + "_nominal.csv"), detail::nominal_csv(r));
   staging.stage_text(dir / (r.study + ".json"), detail::report_json(r, l, stats));
   if (!r.contributions.empty())
     staging.stage_text(dir / (r.study + "_contributions.csv"), contributions_csv(r.contributions));
-  if (options.plots) {
-    gnuplot::stage_plots(staging, detail::build_plots(r, l, dir), options.gnuplot);
-    for (int mode : r.modes) {
-      const bool any = std::any_of(r.contributions.begin(), r.contributions.end(),
-                                   [&](const ContributionRow& c) { return c.mode == mode; });
-      if (!any) continue;
-      const fs::path png = dir / (r.study + "_contributions_mode" + std::to_string(mode) + ".png");
-      gnuplot::stage_pngs(
-          staging, {png},
-          [&](const std::vector<fs::path>& tmp) {
-            return shares_script(r.contributions, r.cases, mode, r.study, tmp[0]);
-          },
-          options.gnuplot);
+  std::vector<fs::path> written = staging.commit();
+  if (!options.plots) return written;
+  const std::vector<gnuplot::Plot> plots = detail::build_plots(r, l, dir);
+  std::vector<fs::path> finals;
+  for (const auto& p : plots) finals.push_back(p.file);
+  std::vector<int> share_modes;
+  for (int mode : r.modes)
+    if (std::any_of(r.contributions.begin(), r.contributions.end(),
+                    [&](const ContributionRow& c) { return c.mode == mode; })) {
+      share_modes.push_back(mode);
+      finals.push_back(dir / (r.study + "_contributions_mode" + std::to_string(mode) + ".png"));
     }
-  }
-  return staging.commit();
+  commit_plots(
+      [&](Staging& s) {
+        gnuplot::stage_plots(s, plots, options.gnuplot);
+        for (std::size_t i = 0; i < share_modes.size(); ++i) {
+          const fs::path png = finals[plots.size() + i];
+          const int mode = share_modes[i];
+          gnuplot::stage_pngs(
+              s, {png},
+              [&](const std::vector<fs::path>& tmp) {
+                return shares_script(r.contributions, r.cases, mode, r.study, tmp[0]);
+              },
+              options.gnuplot);
+        }
+      },
+      finals, options, written);
+  return written;
 }
 
 }  // namespace spinvar

@@ -1,6 +1,7 @@
 #include "spinvar/staging.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -149,6 +150,23 @@ void write_file_atomically(const fs::path& path, std::string_view contents) {
   Staging staging;
   staging.stage_text(path, contents);
   staging.commit();
+}
+
+DirectoryLock::DirectoryLock(const fs::path& dir) {
+  // The folder itself is locked (flock works on a directory's descriptor), so nothing is left
+  // behind in it.
+  fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd_ < 0) throw std::runtime_error("cannot lock " + dir.string() + ": " + errno_text(errno));
+  while (::flock(fd_, LOCK_EX) != 0) {
+    if (errno == EINTR) continue;
+    const int err = errno;
+    ::close(fd_);
+    throw std::runtime_error("cannot lock " + dir.string() + ": " + errno_text(err));
+  }
+}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
 }
 
 }  // namespace spinvar

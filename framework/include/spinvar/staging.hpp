@@ -60,6 +60,20 @@ class Staging {
   mode_t mode_;
 };
 
+// An exclusive lock on DIR (flock on the folder's own descriptor), held by a report writer from its
+// first commit to its last, so that two runs writing the same folder at once do not interleave
+// their sets of files. Blocks until the lock is free; throws std::runtime_error naming the folder.
+class DirectoryLock {
+ public:
+  explicit DirectoryLock(const std::filesystem::path& dir);
+  ~DirectoryLock();
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // Writes to a temporary file beside `path`, fsyncs and closes it, then renames it over `path`.
 // The parent directory must exist. Throws std::runtime_error naming `path`; on failure the old
 // file (if any) is untouched and no temporary remains.

@@ -13,25 +13,12 @@
 
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
+#include "splitmix.hpp"
 
 namespace spinvar {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// SplitMix64: tiny, portable, and good enough to seed one stream per sample.
-struct SplitMix {
-  std::uint64_t state;
-  std::uint64_t next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform() {  // in (0, 1)
-    return (static_cast<double>(next() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-  }
-};
 
 }  // namespace
 
@@ -39,21 +26,10 @@ void MonteCarloOptions::validate() const {
   if (samples < 2) throw std::invalid_argument("Monte Carlo needs at least 2 samples");
 }
 
-void draw_sample(std::span<const double> nominal, const ToleranceCase& c, const Eigen::MatrixXd& L,
-                 std::uint64_t seed, std::uint64_t index, std::vector<double>& values) {
+void apply_marginals(std::span<const double> nominal, const ToleranceCase& c,
+                     const Eigen::VectorXd& z, std::vector<double>& values) {
   values.assign(nominal.begin(), nominal.end());
-  SplitMix mix{seed};
-  SplitMix rng{mix.next() ^ (index * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull)};
   const auto k = static_cast<Eigen::Index>(c.tolerances.size());
-  Eigen::VectorXd xi(k);
-  for (Eigen::Index i = 0; i < k; i += 2) {
-    // Box-Muller: two independent normals per pair of uniforms.
-    const double r = std::sqrt(-2.0 * std::log(rng.uniform()));
-    const double a = 2.0 * std::numbers::pi * rng.uniform();
-    xi(i) = r * std::cos(a);
-    if (i + 1 < k) xi(i + 1) = r * std::sin(a);
-  }
-  const Eigen::VectorXd z = L * xi;
   for (Eigen::Index i = 0; i < k; ++i) {
     const Tolerance& t = c.tolerances[static_cast<std::size_t>(i)];
     double delta;
@@ -65,6 +41,22 @@ void draw_sample(std::span<const double> nominal, const ToleranceCase& c, const 
     }
     values[t.parameter] += delta;
   }
+}
+
+void draw_sample(std::span<const double> nominal, const ToleranceCase& c, const Eigen::MatrixXd& L,
+                 std::uint64_t seed, std::uint64_t index, std::vector<double>& values) {
+  detail::SplitMix mix{seed};
+  detail::SplitMix rng{mix.next() ^ (index * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull)};
+  const auto k = static_cast<Eigen::Index>(c.tolerances.size());
+  Eigen::VectorXd xi(k);
+  for (Eigen::Index i = 0; i < k; i += 2) {
+    // Box-Muller: two independent normals per pair of uniforms.
+    const double r = std::sqrt(-2.0 * std::log(rng.uniform()));
+    const double a = 2.0 * std::numbers::pi * rng.uniform();
+    xi(i) = r * std::cos(a);
+    if (i + 1 < k) xi(i + 1) = r * std::sin(a);
+  }
+  apply_marginals(nominal, c, L * xi, values);
 }
 
 MonteCarloPoint summarise(std::span<const double> x, std::span<const double> zeta) {
@@ -135,44 +127,65 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
   return true;
 }
 
+void SampleValues::point(std::size_t i, std::size_t m, std::vector<double>& x,
+                         std::vector<double>& z) const {
+  x.resize(samples);
+  z.resize(samples);
+  for (std::size_t s = 0; s < samples; ++s) {
+    x[s] = frequency[(s * speeds + i) * modes + m];
+    z[s] = damping[(s * speeds + i) * modes + m];
+  }
+}
+
+SampleValues evaluate_samples(const Model& model, std::size_t n, const DrawDesign& draw,
+                              std::span<const double> speeds, std::span<const int> modes,
+                              const EquilibriumOptions& eq,
+                              const std::function<void(std::size_t, std::size_t)>& progress) {
+  SampleValues v;
+  v.samples = n;
+  v.speeds = speeds.size();
+  v.modes = modes.size();
+  const std::size_t block = v.speeds * v.modes;
+  v.frequency.assign(n * block, kNaN);
+  v.damping.assign(n * block, kNaN);
+  tbb::enumerable_thread_specific<Workspace> workspaces;
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4), [&](const auto& range) {
+    Workspace& ws = workspaces.local();
+    std::vector<double> p;
+    for (std::size_t s = range.begin(); s != range.end(); ++s) {
+      draw(s, p);
+      evaluate_sample(model, ws, p, speeds, modes, eq,
+                      std::span<double>(v.frequency).subspan(s * block, block),
+                      std::span<double>(v.damping).subspan(s * block, block));
+      const std::size_t k = ++done;
+      if (progress && (k % 100 == 0 || k == n)) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(k, n);
+      }
+    }
+  });
+  return v;
+}
+
 MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal,
                              std::span<const double> speeds, std::span<const int> modes,
                              const ToleranceCase& c, const MonteCarloOptions& opt,
                              const EquilibriumOptions& eq) {
   opt.validate();
-  const std::size_t ns = speeds.size(), nm = modes.size(), N = opt.samples;
   const Eigen::MatrixXd L = correlation_factor(c);
-  // freq[(s * ns + i) * nm + m]: stored by index so that the reduction order is fixed.
-  std::vector<double> freq(N * ns * nm, kNaN), zeta(N * ns * nm, kNaN);
-  tbb::enumerable_thread_specific<Workspace> workspaces;
-  std::atomic<std::size_t> done{0};
-  std::mutex progress_mutex;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, 4), [&](const auto& range) {
-    Workspace& ws = workspaces.local();
-    std::vector<double> p;
-    for (std::size_t s = range.begin(); s != range.end(); ++s) {
-      draw_sample(nominal, c, L, opt.seed, s, p);
-      const std::size_t block = ns * nm;
-      evaluate_sample(model, ws, p, speeds, modes, eq,
-                      std::span<double>(freq).subspan(s * block, block),
-                      std::span<double>(zeta).subspan(s * block, block));
-      const std::size_t k = ++done;
-      if (opt.progress && (k % 100 == 0 || k == N)) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        opt.progress(k, N);
-      }
-    }
-  });
+  const SampleValues v = evaluate_samples(
+      model, opt.samples,
+      [&](std::size_t s, std::vector<double>& p) { draw_sample(nominal, c, L, opt.seed, s, p); },
+      speeds, modes, eq, opt.progress);
   MonteCarloResult r;
-  r.samples = N;
-  r.points.assign(ns, std::vector<MonteCarloPoint>(nm));
-  std::vector<double> x(N), z(N);
-  for (std::size_t i = 0; i < ns; ++i)
-    for (std::size_t m = 0; m < nm; ++m) {
-      for (std::size_t s = 0; s < N; ++s) {
-        x[s] = freq[(s * ns + i) * nm + m];
-        z[s] = zeta[(s * ns + i) * nm + m];
-      }
+  r.samples = opt.samples;
+  r.points.assign(speeds.size(), std::vector<MonteCarloPoint>(modes.size()));
+  std::vector<double> x, z;
+  for (std::size_t i = 0; i < speeds.size(); ++i)
+    for (std::size_t m = 0; m < modes.size(); ++m) {
+      v.point(i, m, x, z);
       r.points[i][m] = summarise(x, z);
     }
   return r;

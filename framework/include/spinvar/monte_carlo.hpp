@@ -41,6 +41,12 @@ void draw_sample(std::span<const double> nominal, const ToleranceCase& c,
                  const Eigen::MatrixXd& correlation_factor, std::uint64_t seed, std::uint64_t index,
                  std::vector<double>& values);
 
+// Adds to a copy of the nominal parameters the toleranced variables' deviations for correlated
+// standard normals z (one per tolerance of c): sigma z for a normal variable, T (2 Phi(z) - 1)
+// for a uniform one (the Gaussian copula). draw_sample and the other designs share it.
+void apply_marginals(std::span<const double> nominal, const ToleranceCase& c,
+                     const Eigen::VectorXd& z, std::vector<double>& values);
+
 // One sample: checks p against the parameter ranges (false if outside, e.g. a negative length),
 // follows the equilibrium along `speeds`, tracks the modes, and writes the frequency and damping
 // ratio of mode modes[m] at speed i into [i * modes.size() + m]. Entries where the mode does not
@@ -49,6 +55,26 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
                      std::span<const double> speeds, std::span<const int> modes,
                      const EquilibriumOptions& eq, std::span<double> frequency,
                      std::span<double> damping);
+
+// What n sampled designs gave: the frequency and damping ratio of each reported mode at each
+// speed, sample-major: entry [(s * speeds + i) * modes + m], NaN where the mode does not
+// oscillate or the design has no stable equilibrium (or lies outside the parameter ranges).
+struct SampleValues {
+  std::size_t samples = 0, speeds = 0, modes = 0;
+  std::vector<double> frequency, damping;
+  // The samples' values at speed i and mode m, in sample order.
+  void point(std::size_t i, std::size_t m, std::vector<double>& x, std::vector<double>& z) const;
+};
+
+// Draws design `index` into `values` (a full parameter vector); called from any thread.
+using DrawDesign = std::function<void(std::size_t index, std::vector<double>& values)>;
+
+// Evaluates n designs in parallel (one workspace per thread, results stored by index) along the
+// speeds with evaluate_sample. `progress` as in MonteCarloOptions; may be empty.
+SampleValues evaluate_samples(const Model& model, std::size_t n, const DrawDesign& draw,
+                              std::span<const double> speeds, std::span<const int> modes,
+                              const EquilibriumOptions& eq,
+                              const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 // `modes` are 0-based indices into the tracked modes (ascending natural frequency at the
 // first speed).

@@ -226,7 +226,8 @@ TEST_CASE("the method table: names, lookup, needs and defaults", "[study]") {
     CHECK(std::find(names.begin(), names.end(), m->name) == names.end());  // names are unique
     names.emplace_back(m->name);
   }
-  CHECK(names == std::vector<std::string>{"first_order", "analytic", "monte_carlo"});
+  CHECK(names == std::vector<std::string>{"first_order", "analytic", "monte_carlo",
+                                          "quasi_monte_carlo", "latin_hypercube"});
   CHECK(find_method("taylor") == nullptr);
   CHECK(find_method("") == nullptr);
   CHECK(find_method("first_order")->needs.sensitivities);
@@ -244,10 +245,11 @@ TEST_CASE("the method table: names, lookup, needs and defaults", "[study]") {
   CHECK(!method_spec("first_order").options.has_value());
   CHECK_THROWS_WITH(method_spec("montecarlo"),
                     Catch::Contains("unknown method 'montecarlo'") &&
-                        Catch::Contains("first_order, analytic, monte_carlo") &&
+                        Catch::Contains("first_order, analytic, monte_carlo,") &&
                         Catch::Contains("did you mean 'monte_carlo'?"));
   CHECK(unknown_method_message("x") ==
-        "unknown method 'x' (expected one of: first_order, analytic, monte_carlo)");
+        "unknown method 'x' (expected one of: first_order, analytic, monte_carlo, "
+        "quasi_monte_carlo, latin_hypercube)");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -629,7 +631,23 @@ TEST_CASE("bad method lists are reported", "[study]") {
       {R"([{"monte_carlo": {"seed": 0.5}}])", "methods[0].monte_carlo.seed", "got 0.5"},
       {R"([{"monte_carlo": 3000}])", "methods[0].monte_carlo", "expected an object, got number"},
       {R"([{"first_order": {"samples": 10}}])", "methods[0].first_order.samples",
-       "takes no options; these methods take options: monte_carlo"},
+       "takes no options; these methods take options: monte_carlo, quasi_monte_carlo, "
+       "latin_hypercube"},
+      {R"([{"quasi_monte_carlo": {"samples": 15}}])", "methods[0].quasi_monte_carlo.samples",
+       "expected an integer >= 16 (2 per scrambling)"},
+      {R"([{"quasi_monte_carlo": {"samples": 100, "scramblings": 51}}])",
+       "methods[0].quasi_monte_carlo.samples", "expected an integer >= 102"},
+      {R"([{"quasi_monte_carlo": {"scramblings": 1}}])", "methods[0].quasi_monte_carlo.scramblings",
+       "expected an integer from 2 to 1000000, got 1"},
+      {R"([{"quasi_monte_carlo": {"seed": -2}}])", "methods[0].quasi_monte_carlo.seed",
+       "non-negative integer"},
+      {R"([{"quasi_monte_carlo": {"points": 8}}])", "methods[0].quasi_monte_carlo.points",
+       "unknown key 'points' (expected one of: samples, seed, scramblings)"},
+      {R"([{"latin_hypercube": {"samples": 1}}])", "methods[0].latin_hypercube.samples",
+       "expected an integer >= 2, got 1"},
+      {R"(["latin_hypercube", "latin_hypercube"])", "methods[1]",
+       "'latin_hypercube' is listed twice"},
+      {R"(["quasimontecarlo"])", "methods[0]", "did you mean 'quasi_monte_carlo'?"},
       {R"([{"analytic": {"seed": 1}}])", "methods[0].analytic.seed", "'analytic' takes no options"},
       {R"([{"monte_carlo": {"sample": 10}}])", "methods[0].monte_carlo.sample",
        "did you mean 'samples'?"},
@@ -645,6 +663,26 @@ TEST_CASE("bad method lists are reported", "[study]") {
       require_study_error(study, b.path, b.word);
     }
   }
+}
+
+TEST_CASE("sampling methods read their options", "[study]") {
+  json::object study = valid_study();
+  study["methods"] = json::parse(R"(["quasi_monte_carlo",
+      {"latin_hypercube": {"samples": 300, "seed": 9}},
+      {"monte_carlo": {"samples": 20}}])");
+  Scratch s;
+  s.write("model.json", valid_model_text);
+  Study st = load(s.write_json("study.json", study));
+  REQUIRE(st.methods.size() == 3);
+  CHECK(st.methods[0].name() == "quasi_monte_carlo");
+  CHECK(st.methods[0].options.has_value());
+  CHECK(st.methods[1].options_as<SamplingOptions>().samples == 300);
+  CHECK(st.methods[1].options_as<SamplingOptions>().seed == 9);
+  CHECK(st.methods[2].options_as<SamplingOptions>().seed == 1);
+  study["methods"] =
+      json::parse(R"([{"quasi_monte_carlo": {"samples": 64, "seed": 3, "scramblings": 32}}])");
+  st = load(s.write_json("study.json", study));
+  CHECK(st.methods[0].name() == "quasi_monte_carlo");
 }
 
 TEST_CASE("the paper's timings are read from 'paper'", "[study]") {

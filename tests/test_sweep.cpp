@@ -152,3 +152,46 @@ TEST_CASE("a spec without a method is refused", "[sweep]") {
   Study s = small_study({MethodSpec{}});
   CHECK_THROWS_AS(run_study(pendulum_model(), s), std::invalid_argument);
 }
+
+TEST_CASE("quasi Monte Carlo and Latin hypercube agree with Monte Carlo on the pendulum",
+          "[sweep]") {
+  Study s = small_study({method_spec("monte_carlo", SamplingOptions{2000, 5}),
+                         method_spec("quasi_monte_carlo"),
+                         method_spec("latin_hypercube", SamplingOptions{1000, 2})});
+  s.speeds = {0.0, 0.5, 1.0, 1.5, 2.0};  // away from the bifurcation at 2.679 rad/s
+  s.cases.resize(1);
+  RunOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const StudyResult r = run_study(pendulum_model(), s, two);
+  const std::size_t per = s.speeds.size() * 2;
+  REQUIRE(r.rows.size() == 3 * per);
+  for (std::size_t i = 0; i < per; ++i) {
+    const MomentRow& mc = r.rows[i];
+    const MomentRow& qmc = r.rows[per + i];
+    const MomentRow& lhs = r.rows[2 * per + i];
+    REQUIRE(qmc.method == "quasi_monte_carlo");
+    REQUIRE(lhs.method == "latin_hypercube");
+    REQUIRE(mc.status == Status::ok);
+    CHECK(qmc.status == Status::ok);
+    CHECK(lhs.status == Status::ok);
+    CHECK(qmc.evaluations == 4096);
+    CHECK(lhs.evaluations == 1000);
+    INFO("speed " << mc.speed << " mode " << mc.mode << ": mc " << mc.mean << " +- " << mc.mean_se
+                  << ", qmc " << qmc.mean << " +- " << qmc.mean_se);
+    CHECK(std::abs(qmc.mean - mc.mean) < 4 * std::hypot(mc.mean_se, qmc.mean_se));
+    CHECK(std::abs(lhs.mean - mc.mean) < 4 * std::hypot(mc.mean_se, lhs.mean_se));
+    CHECK(std::abs(qmc.std - mc.std) < 4 * std::hypot(mc.std_se, qmc.std_se));
+    CHECK(std::abs(lhs.std - mc.std) < 4 * std::hypot(mc.std_se, lhs.std_se));
+    CHECK(qmc.mean_se < 0.2 * mc.mean_se);  // with twice the samples, far more than sqrt(2)
+  }
+  // The same numbers on one thread.
+  const StudyResult a = run_study(pendulum_model(), s, one);
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    CHECK(a.rows[i].mean == r.rows[i].mean);
+    CHECK(a.rows[i].std == r.rows[i].std);
+    CHECK(a.rows[i].mean_se == r.rows[i].mean_se);
+  }
+  REQUIRE(r.timings.size() == 3);
+  CHECK(r.timings[1].evaluations == 4096 * 5);
+}

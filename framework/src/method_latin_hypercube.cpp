@@ -1,0 +1,44 @@
+// Latin hypercube sampling: one sample in each of n strata of every variable (sampling.hpp).
+// The standard errors are plain Monte Carlo's s / sqrt(n); for the mean they are an upper bound
+// (the variance of a Latin hypercube mean is at most n / (n - 1) times that of n independent
+// samples, Owen 1997).
+#include <limits>
+
+#include "method_sampling.hpp"
+#include "study_detail.hpp"
+
+namespace spinvar {
+namespace {
+
+std::any read_latin_hypercube(const detail::Reader& r, const boost::json::object& o,
+                              const std::string& path) {
+  SamplingOptions s;
+  r.check_keys(o, path, {"samples", "seed"});
+  if (const boost::json::value* v = o.if_contains("samples"))
+    s.samples = static_cast<std::size_t>(r.integer(
+        *v, path + ".samples", 2, std::numeric_limits<std::int64_t>::max(), "an integer >= 2"));
+  if (const boost::json::value* v = o.if_contains("seed")) s.seed = r.seed(*v, path + ".seed");
+  return s;
+}
+
+MethodOutput run_latin_hypercube(const MethodContext& x, const ToleranceCase& c,
+                                 const std::any& options) {
+  const auto& s = std::any_cast<const SamplingOptions&>(options);
+  const std::vector<double> points = latin_hypercube_points(s.samples, c.tolerances.size(), s.seed);
+  return detail::run_design(
+      x, c, "latin_hypercube", "latin hypercube", points,
+      [](std::span<const double> f, std::span<const double> z) { return summarise(f, z); });
+}
+
+}  // namespace
+
+extern constinit const Method latin_hypercube_method{
+    .name = "latin_hypercube",
+    .label = "Latin hypercube",
+    .plot_style = "with points pt 4 ps 0.9",
+    .needs = {},
+    .read_options = read_latin_hypercube,
+    .run = run_latin_hypercube,
+};
+
+}  // namespace spinvar

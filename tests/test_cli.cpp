@@ -851,3 +851,33 @@ TEST_CASE("cli: without gnuplot the results are written and the exit status says
 
 }  // namespace
 }  // namespace spinvar::test
+
+namespace spinvar::test {
+namespace {
+
+TEST_CASE("cli: modal prints only what each status allows", "[cli]") {
+  // Overdamped: real roots, no damped frequency, no frequency sensitivities.
+  const Run od = run_spinvar({"modal", "governor", "--speed", "12", "--set", "c=5000"});
+  REQUIRE(od.status == 0);
+  CHECK_THAT(od.out, Catch::Contains("[overdamped]: real roots"));
+  CHECK_THAT(od.out, !Catch::Contains("d frequency / d"));
+  const Run odj = run_spinvar({"modal", "governor", "--speed", "12", "--set", "c=5000", "--json"});
+  const json::object o = json::parse(odj.out).as_object();
+  const json::object& m = o.at("modes").as_array()[0].as_object();
+  CHECK(m.at("frequency").is_null());
+  CHECK(m.at("sensitivity").is_null());
+  CHECK(m.at("eigenvalues").as_array().size() == 2);
+  // No equilibrium (links too short to reach the collar): no equilibrium values, no modes.
+  const Run ne = run_spinvar({"modal", "governor", "--speed", "5", "--set", "link_length=0.01"});
+  CHECK(ne.status == 3);
+  CHECK_THAT(ne.out, Catch::Contains("no equilibrium found: no modes"));
+  CHECK_THAT(ne.out, !Catch::Contains("phi1 ="));
+  const Run nej =
+      run_spinvar({"modal", "governor", "--speed", "5", "--set", "link_length=0.01", "--json"});
+  const json::object n = json::parse(nej.out).as_object();
+  CHECK(n.at("equilibrium").is_null());
+  CHECK(n.at("modes").as_array().empty());
+}
+
+}  // namespace
+}  // namespace spinvar::test

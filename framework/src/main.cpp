@@ -182,42 +182,62 @@ int cmd_modal(const std::vector<std::string>& args) {
   if (eq.status != Status::no_equilibrium)
     model.plugin().outputs(p, std::span<const double>(eq.q.data(), eq.q.size()), out);
 
+  // Only what is valid for each status: no equilibrium, no modes; a mode that does not
+  // oscillate has no damped frequency and no frequency sensitivities; sensitivities only where
+  // they were computed.
+  const bool found = eq.status != Status::no_equilibrium;
+  const bool analysed = found && modal.status == Status::ok;
+  const bool have_sens = analysed && sens.status == Status::ok;
+  auto oscillates = [](const Mode& m) {
+    return m.status == Status::ok || m.status == Status::near_bifurcation;
+  };
   if (vm.count("json")) {
     json::object o;
     o["speed"] = speed;
     o["status"] = std::string(to_string(eq.status));
-    json::object e;
-    for (std::size_t i = 0; i < out.size(); ++i)
-      e[model.output_names()[i]] =
-          eq.status == Status::no_equilibrium ? json::value(nullptr) : number(out[i]);
-    o["equilibrium"] = e;
+    if (found) {
+      json::object e;
+      for (std::size_t i = 0; i < out.size(); ++i) e[model.output_names()[i]] = number(out[i]);
+      o["equilibrium"] = e;
+      o["stable"] = eq.stable;
+    } else {
+      o["equilibrium"] = nullptr;
+    }
+    if (found && !analysed) o["modal_status"] = std::string(to_string(modal.status));
     json::array ms;
-    for (std::size_t j = 0; j < modal.modes.size(); ++j) {
+    for (std::size_t j = 0; analysed && j < modal.modes.size(); ++j) {
       const Mode& m = modal.modes[j];
       json::object mo;
       mo["status"] = std::string(to_string(m.status));
       mo["eigenvalue"] = json::array{number(m.eigenvalue.real()), number(m.eigenvalue.imag())};
+      const bool osc = oscillates(m);
       if (m.status == Status::overdamped)
         mo["eigenvalues"] = json::array{number(m.eigenvalue.real()), number(m.partner.real())};
-      const bool oscillates = m.status == Status::ok || m.status == Status::near_bifurcation;
-      mo["frequency"] = oscillates ? number(m.frequency) : json::value(nullptr);
-      mo["natural_frequency"] = number(m.natural_frequency);
-      mo["damping_ratio"] = number(m.damping_ratio);
+      mo["frequency"] = osc ? number(m.frequency) : json::value(nullptr);
+      mo["natural_frequency"] = osc ? number(m.natural_frequency) : json::value(nullptr);
+      mo["damping_ratio"] =
+          m.status == Status::unstable ? json::value(nullptr) : number(m.damping_ratio);
       // d frequency / d b (the damped natural frequency), and beside it the sensitivities of
-      // the undamped natural frequency |lambda| and of the damping ratio.
+      // the undamped natural frequency |lambda| and of the damping ratio: for oscillating
+      // modes only.
       const auto row = static_cast<Eigen::Index>(j);
-      const bool have = sens.dfrequency.rows() > row;
-      json::object s, sn, sz;
-      for (std::size_t k = 0; k < vars.size(); ++k) {
-        const auto col = static_cast<Eigen::Index>(k);
-        const std::string& name = model.parameters()[vars[k]].name;
-        s[name] = oscillates && have ? number(sens.dfrequency(row, col)) : json::value(nullptr);
-        sn[name] = have ? number(sens.dnatural(row, col)) : json::value(nullptr);
-        sz[name] = have ? number(sens.ddamping(row, col)) : json::value(nullptr);
+      if (osc && have_sens && sens.dfrequency.rows() > row) {
+        json::object s, sn, sz;
+        for (std::size_t k = 0; k < vars.size(); ++k) {
+          const auto col = static_cast<Eigen::Index>(k);
+          const std::string& name = model.parameters()[vars[k]].name;
+          s[name] = number(sens.dfrequency(row, col));
+          sn[name] = number(sens.dnatural(row, col));
+          sz[name] = number(sens.ddamping(row, col));
+        }
+        mo["sensitivity"] = s;
+        mo["natural_frequency_sensitivity"] = sn;
+        mo["damping_ratio_sensitivity"] = sz;
+      } else {
+        mo["sensitivity"] = nullptr;
+        mo["natural_frequency_sensitivity"] = nullptr;
+        mo["damping_ratio_sensitivity"] = nullptr;
       }
-      mo["sensitivity"] = s;
-      mo["natural_frequency_sensitivity"] = sn;
-      mo["damping_ratio_sensitivity"] = sz;
       ms.push_back(mo);
     }
     o["modes"] = ms;
@@ -225,20 +245,42 @@ int cmd_modal(const std::vector<std::string>& args) {
   } else {
     std::cout << std::setprecision(10) << model.name() << " at " << speed
               << " rad/s: " << to_string(eq.status)
-              << (eq.switched_branch ? " (after a branch switch)" : "") << "\nequilibrium:";
+              << (eq.switched_branch ? " (after a branch switch)" : "") << "\n";
+    if (!found) {
+      std::cout << "no equilibrium found: no modes\n";
+      return 3;
+    }
+    std::cout << "equilibrium (" << (eq.stable ? "stable" : "not stable") << "):";
     for (std::size_t i = 0; i < out.size(); ++i)
       std::cout << " " << model.output_names()[i] << " = " << out[i];
     std::cout << "\n";
-    for (std::size_t j = 0; j < modal.modes.size(); ++j) {
+    if (!analysed) std::cout << "modal analysis: " << to_string(modal.status) << "\n";
+    for (std::size_t j = 0; analysed && j < modal.modes.size(); ++j) {
       const Mode& m = modal.modes[j];
-      std::cout << "mode " << j + 1 << " [" << to_string(m.status)
-                << "]: lambda = " << m.eigenvalue.real()
-                << (m.eigenvalue.imag() < 0 ? " - " : " + ") << std::abs(m.eigenvalue.imag())
-                << "i, frequency " << m.frequency << " rad/s, damping ratio " << m.damping_ratio
-                << "\n  d frequency / d:";
+      std::cout << "mode " << j + 1 << " [" << to_string(m.status) << "]: ";
+      if (m.status == Status::overdamped) {
+        std::cout << "real roots " << m.eigenvalue.real() << " and " << m.partner.real()
+                  << ", damping ratio " << m.damping_ratio
+                  << "; no damped frequency, so no frequency sensitivities\n";
+        continue;
+      }
+      std::cout << "lambda = " << m.eigenvalue.real() << (m.eigenvalue.imag() < 0 ? " - " : " + ")
+                << std::abs(m.eigenvalue.imag()) << "i";
+      if (!oscillates(m)) {
+        std::cout << "\n";
+        continue;
+      }
+      std::cout << ", frequency " << m.frequency << " rad/s, damping ratio " << m.damping_ratio
+                << "\n";
+      const auto row = static_cast<Eigen::Index>(j);
+      if (!have_sens || sens.dfrequency.rows() <= row) {
+        std::cout << "  sensitivities: " << to_string(sens.status) << "\n";
+        continue;
+      }
+      std::cout << "  d frequency / d:";
       for (std::size_t k = 0; k < vars.size(); ++k)
         std::cout << " " << model.parameters()[vars[k]].name << " = "
-                  << sens.dfrequency(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k));
+                  << sens.dfrequency(row, static_cast<Eigen::Index>(k));
       std::cout << "\n";
     }
   }

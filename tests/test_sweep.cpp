@@ -195,3 +195,33 @@ TEST_CASE("quasi Monte Carlo and Latin hypercube agree with Monte Carlo on the p
   REQUIRE(r.timings.size() == 3);
   CHECK(r.timings[1].evaluations == 4096 * 5);
 }
+
+namespace spinvar::test {
+
+TEST_CASE("timings per case: each method with the shared steps it needs, wall and CPU", "[sweep]") {
+  const Study s = small_study(
+      {method_spec("first_order"), method_spec("monte_carlo", SamplingOptions{200, 3})});
+  const StudyResult r = run_study(pendulum_model(), s, {.threads = 2});
+  REQUIRE(r.case_timings.size() == 4);  // 2 cases x 2 methods, case-major
+  double sum_mc_wall = 0.0;
+  for (std::size_t i = 0; i < r.case_timings.size(); ++i) {
+    const CaseTiming& t = r.case_timings[i];
+    CHECK(t.case_name == s.cases[i / 2].name);
+    CHECK(t.method == (i % 2 == 0 ? "first_order" : "monte_carlo"));
+    CHECK(t.wall_seconds > 0);
+    CHECK(t.cpu_seconds >= 0);
+    // CPU time over at most two threads cannot exceed twice the wall time (plus clock grain).
+    CHECK(t.cpu_seconds <= 2 * t.wall_seconds + 0.02);
+    if (t.method == "monte_carlo") {
+      CHECK(t.evaluations == 200 * 31);
+      sum_mc_wall += t.wall_seconds;
+    } else {
+      CHECK(t.evaluations == 31);  // the shared sensitivity pass, charged to each case
+    }
+  }
+  // The study's per-method wall time is the per-case runs plus the shared steps once.
+  for (const MethodTiming& m : r.timings)
+    if (m.method == "monte_carlo") CHECK(m.seconds == Approx(sum_mc_wall).epsilon(1e-9));
+}
+
+}  // namespace spinvar::test

@@ -1,5 +1,7 @@
 // The study's JSON summary: settings, timings and their ratios, per case, method and mode the
 // largest and mean standard deviation.
+#include <algorithm>
+
 #include "report_detail.hpp"
 #include "spinvar/json_writer.hpp"
 #include "spinvar/method.hpp"
@@ -19,14 +21,34 @@ std::string report_json(const StudyResult& r, const Layout& l, const std::vector
   json::array timings;
   json::object ratios;
   for (const auto& t : r.timings) {
-    timings.push_back(json::object{
-        {"method", t.method}, {"seconds", json_number(t.seconds)}, {"evaluations", t.evaluations}});
+    timings.push_back(json::object{{"method", t.method},
+                                   {"seconds", json_number(t.seconds)},
+                                   {"cpu_seconds", json_number(t.cpu_seconds)},
+                                   {"evaluations", t.evaluations}});
     if (t.method == baseline_method || !find_timing(r, baseline_method)) continue;
     auto ratio = ratio_to_baseline(r, t);
     ratios[t.method + "/" + std::string(baseline_method)] =
         ratio ? json_number(*ratio) : json::value(nullptr);
   }
   o["timings"] = std::move(timings);
+  // Per case, like with like: each method with the shared steps it needs, wall and CPU time,
+  // and the CPU-time ratio to first order on the same case (the paper's ratio is per example).
+  json::array per_case;
+  for (const CaseTiming& t : r.case_timings) {
+    const auto base = std::find_if(
+        r.case_timings.begin(), r.case_timings.end(),
+        [&](const auto& b) { return b.case_name == t.case_name && b.method == baseline_method; });
+    const bool has_ratio = base != r.case_timings.end() && base->cpu_seconds > 0;
+    per_case.push_back(json::object{
+        {"case", t.case_name},
+        {"method", t.method},
+        {"wall_seconds", json_number(t.wall_seconds)},
+        {"cpu_seconds", json_number(t.cpu_seconds)},
+        {"evaluations", t.evaluations},
+        {"cpu_ratio_to_first_order",
+         has_ratio ? json_number(t.cpu_seconds / base->cpu_seconds) : json::value(nullptr)}});
+  }
+  o["case_timings"] = std::move(per_case);
   o["ratios"] = std::move(ratios);
   if (const auto& p = r.paper)
     o["paper_ratio"] = json::object{{"monte_carlo/first_order", p->ratio},

@@ -42,8 +42,31 @@ void print_summary(const StudyResult& r, std::ostream& os) {
       t.push_back({m.method, table_number(m.seconds), std::to_string(m.evaluations),
                    m.method == base ? "1" : (ratio ? table_number(*ratio) : "-"), paper_text});
     }
-    os << "\ntiming\n";
+    os << "\ntiming (wall time over the study)\n";
     print_table(os, t, {false, true, true, true, true});
+  }
+  if (!r.case_timings.empty()) {
+    // Like with like: per case, each method with the shared steps it needs, CPU time over all
+    // threads; the paper's ratio is CPU time per example.
+    const auto& paper = r.paper;
+    const std::string base(baseline_method);
+    std::vector<std::vector<std::string>> t = {{"case", "method", "wall s", "CPU s", "evaluations",
+                                                "CPU ratio to " + base, "paper (CPU)"}};
+    for (const CaseTiming& c : r.case_timings) {
+      const CaseTiming* b = nullptr;
+      for (const CaseTiming& x : r.case_timings)
+        if (x.case_name == c.case_name && x.method == base) b = &x;
+      std::string ratio = "-";
+      if (c.method == base)
+        ratio = "1";
+      else if (b && b->cpu_seconds > 0)
+        ratio = table_number(c.cpu_seconds / b->cpu_seconds);
+      t.push_back({c.case_name, c.method, table_number(c.wall_seconds), table_number(c.cpu_seconds),
+                   std::to_string(c.evaluations), ratio,
+                   paper && c.method == "monte_carlo" ? table_number(paper->ratio) : "-"});
+    }
+    os << "\ntiming per case (" << r.threads << (r.threads == 1 ? " thread" : " threads") << ")\n";
+    print_table(os, t, {false, false, true, true, true, true, true});
   }
 }
 

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <ctime>
 #include <limits>
 
 #include "spinvar/errors.hpp"
@@ -22,10 +23,18 @@ double since(Clock::time_point t) {
 }
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Time and model evaluations of one shared step of the nominal path.
+// CPU time of the whole process (every thread), seconds.
+double cpu_now() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Wall time, CPU time and model evaluations of one shared step of the nominal path.
 struct StepCost {
   double seconds = 0.0;
   long evaluations = 0;
+  double cpu = 0.0;
 };
 
 // What the checks found: the modes as 0-based indices and what the methods need together.
@@ -112,6 +121,7 @@ std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
 // Sensitivities to every variable toleranced in some case, once for all cases.
 StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& path) {
   const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
   for (const auto& c : study.cases)
     for (const auto& tol : c.tolerances) path.variables.push_back(tol.parameter);
   std::sort(path.variables.begin(), path.variables.end());
@@ -125,27 +135,30 @@ StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& 
         sensitivities(model, tls.local(), study.parameters, study.speeds[i], path.equilibria[i],
                       path.linearisations[i], path.modal[i], path.variables);
   });
-  return {since(t), static_cast<long>(ns)};
+  return {since(t), static_cast<long>(ns), cpu_now() - c0};
 }
 
 // The plugin's closed form at every speed.
 StepCost add_references(const Model& model, const Study& study, NominalPath& path) {
   const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
   const std::size_t ns = study.speeds.size();
   path.references.resize(ns);
   tbb::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
     path.references[i] = model.plugin().reference(study.parameters, study.speeds[i]);
   });
-  return {since(t), static_cast<long>(ns)};
+  return {since(t), static_cast<long>(ns), cpu_now() - c0};
 }
 
 // The shared steps' cost charged to a method: each step it needs, once for the study.
 StepCost shared_cost(const MethodNeeds& needs, const StepCost& nominal, const StepCost& sens,
                      const StepCost& refs) {
   StepCost c;
-  if (needs.nominal_path || needs.sensitivities) c.seconds += nominal.seconds;
-  if (needs.sensitivities) c.seconds += sens.seconds, c.evaluations += sens.evaluations;
-  if (needs.closed_form) c.seconds += refs.seconds, c.evaluations += refs.evaluations;
+  if (needs.nominal_path || needs.sensitivities) c.seconds += nominal.seconds, c.cpu += nominal.cpu;
+  if (needs.sensitivities)
+    c.seconds += sens.seconds, c.evaluations += sens.evaluations, c.cpu += sens.cpu;
+  if (needs.closed_form)
+    c.seconds += refs.seconds, c.evaluations += refs.evaluations, c.cpu += refs.cpu;
   return c;
 }
 
@@ -171,17 +184,21 @@ void run_methods(const Study& study, const MethodContext& context,
                  const std::vector<StepCost>& shared, StudyResult& r) {
   const std::size_t rows_per_case = context.speeds.size() * context.modes.size();
   for (std::size_t k = 0; k < study.methods.size(); ++k)
-    r.timings.push_back(
-        {std::string(study.methods[k].name()), shared[k].seconds, shared[k].evaluations});
+    r.timings.push_back({std::string(study.methods[k].name()), shared[k].seconds,
+                         shared[k].evaluations, shared[k].cpu});
   for (const ToleranceCase& c : study.cases)
     for (std::size_t k = 0; k < study.methods.size(); ++k) {
       const MethodSpec& spec = study.methods[k];
       const Clock::time_point t = Clock::now();
+      const double c0 = cpu_now();
       MethodOutput out = spec.method->run(context, c, spec.options);
-      const double own = since(t);
+      const double own = since(t), own_cpu = cpu_now() - c0;
       assert(out.rows.size() == rows_per_case);
       r.timings[k].seconds += own;
+      r.timings[k].cpu_seconds += own_cpu;
       r.timings[k].evaluations += out.evaluations;
+      r.case_timings.push_back({c.name, std::string(spec.name()), shared[k].seconds + own,
+                                shared[k].cpu + own_cpu, shared[k].evaluations + out.evaluations});
       const double per_row = (shared[k].seconds + own) / static_cast<double>(rows_per_case);
       for (MomentRow& row : out.rows) {
         row.seconds = per_row;
@@ -209,8 +226,9 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   // The nominal path is always followed: the nominal CSV reports it. The other shared steps
   // only when a method needs them.
   const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
   NominalPath path = follow_nominal(model, study, opt);
-  const StepCost nominal_cost{since(t), 0};
+  const StepCost nominal_cost{since(t), 0, cpu_now() - c0};
   r.nominal = nominal_rows(model, study, path, plan.modes);
   StepCost sens_cost, refs_cost;
   if (plan.needs.sensitivities) {

@@ -49,6 +49,16 @@ struct MethodTiming {
   std::string method;
   double seconds = 0.0;  // wall time of the method over the whole study
   long evaluations = 0;
+  double cpu_seconds = 0.0;  // CPU time of the process (all threads) over the same spans
+};
+
+// One method on one case: what a study of that case alone would cost, the shared steps of the
+// nominal path the method needs included (so first order and Monte Carlo compare like with
+// like, as the paper's per-example CPU-time ratio does).
+struct CaseTiming {
+  std::string case_name, method;
+  double wall_seconds = 0.0, cpu_seconds = 0.0;
+  long evaluations = 0;
 };
 
 // A published timing to compare the run with (a study's optional "paper" field): first order
@@ -71,6 +81,7 @@ struct StudyResult {
   std::vector<MomentRow> rows;                 // case-major, then method, speed, mode
   std::vector<ContributionRow> contributions;  // first-order rows that have a variance
   std::vector<MethodTiming> timings;
+  std::vector<CaseTiming> case_timings;  // case-major, then method
   int threads = 1;
   double seconds = 0.0;
   boost::json::object settings;      // the validated study as it ran

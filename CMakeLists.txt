@@ -11,6 +11,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(SPINVAR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPINVAR_TSAN "Build with ThreadSanitizer (for the parallel tests)" OFF)
 option(SPINVAR_BUILD_TESTS "Build the tests" ON)
 option(SPINVAR_BUILD_BENCHMARKS "Build the benchmark program" ON)
 
@@ -19,6 +20,11 @@ if(SPINVAR_SANITIZE)
   # -O1 keeps the autodiff kernels fast enough; asserts (Eigen's size checks) stay on in Debug.
   add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(SPINVAR_TSAN)
+  add_compile_options(-O1 -fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -678,7 +678,7 @@ TEST_CASE("cli: run rejects a missing study file and bad --threads", "[cli]") {
 // ---------------------------------------------------------------------------------------------
 // run: a valid study
 
-TEST_CASE("cli: run writes the same results with one and with two threads", "[cli]") {
+TEST_CASE("cli: run writes the same results with one and with two threads", "[cli][parallel]") {
   const Scratch s;
   s.write("double_pendulum.json", read_file(kModelFile));
   const fs::path study = s.write("study.json", json::serialize(valid_study(200)));

@@ -94,7 +94,7 @@ TEST_CASE("Monte Carlo agrees with first order within its own error away from th
   }
 }
 
-TEST_CASE("Monte Carlo gives identical numbers on 1 and 2 threads", "[monte_carlo]") {
+TEST_CASE("Monte Carlo gives identical numbers on 1 and 2 threads", "[monte_carlo][parallel]") {
   const Model& model = pendulum_model();
   const auto p = model.parameters().nominal();
   const std::vector<double> speeds{0.0, 2.0, 2.7, 3.5, 6.0};

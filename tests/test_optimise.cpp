@@ -318,7 +318,7 @@ TEST_CASE("gradients of every objective and constraint against differences of th
 }
 
 TEST_CASE("an allocation optimum holds when re-evaluated by the closed form, for 1 and 2 threads",
-          "[optimise]") {
+          "[optimise][parallel]") {
   Allocation a = allocation_problem(4.0, 0.01, "LD_SLSQP");
   a.problem.constraints[0].speeds = {3.5, 4.0, 4.5, 5.0, 6.0};
   a.problem.optimiser.starts = 3;

@@ -200,7 +200,7 @@ StudyResult synthetic(std::vector<std::string> methods = {"first_order", "analyt
   return r;
 }
 
-TEST_CASE("report: two writers of one folder never mix their files", "[report]") {
+TEST_CASE("report: two writers of one folder never mix their files", "[report][parallel]") {
   TempDir dir;
   StudyResult a = synthetic(), b = synthetic();
   for (auto& row : a.rows) row.mean = 1.25;

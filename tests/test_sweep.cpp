@@ -56,7 +56,7 @@ TEST_CASE("first order through the multibody formulation equals the analytic met
   CHECK(r.timings.size() == 2);
 }
 
-TEST_CASE("a study gives the same rows on 1 and 2 threads", "[sweep]") {
+TEST_CASE("a study gives the same rows on 1 and 2 threads", "[sweep][parallel]") {
   Study s = small_study(
       {method_spec("first_order"), method_spec("monte_carlo", SamplingOptions{100, 3})});
   RunOptions one, two;

@@ -201,7 +201,9 @@ namespace spinvar::test {
 TEST_CASE("timings per case: each method with the shared steps it needs, wall and CPU", "[sweep]") {
   const Study s = small_study(
       {method_spec("first_order"), method_spec("monte_carlo", SamplingOptions{200, 3})});
-  const StudyResult r = run_study(pendulum_model(), s, {.threads = 2});
+  RunOptions two;
+  two.threads = 2;
+  const StudyResult r = run_study(pendulum_model(), s, two);
   REQUIRE(r.case_timings.size() == 4);  // 2 cases x 2 methods, case-major
   double sum_mc_wall = 0.0;
   for (std::size_t i = 0; i < r.case_timings.size(); ++i) {

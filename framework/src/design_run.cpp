@@ -1,5 +1,8 @@
 #include "spinvar/design_run.hpp"
 
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -60,6 +63,10 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
                                    const DesignRunOptions& options) {
   const Clock::time_point t0 = Clock::now();
   check_design_study(study, model);
+  // The Monte Carlo check as well as the starts keep to the thread count asked for.
+  const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(threads));
   DesignStudyResult r;
   r.study = study.name;
   r.plugin = model.name();

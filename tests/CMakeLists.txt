@@ -7,6 +7,11 @@ target_compile_definitions(spinvar_tests PRIVATE
   SPINVAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   SPINVAR_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(spinvar_tests spinvar)
+# A shared library without the plugin factory, for the loader's error path.
+add_library(spinvar_test_nofactory MODULE nofactory.cpp)
+add_dependencies(spinvar_tests spinvar_test_nofactory)
+target_compile_definitions(spinvar_tests PRIVATE
+  SPINVAR_NOFACTORY_LIBRARY="$<TARGET_FILE:spinvar_test_nofactory>")
 
 # One ctest entry per test file, so that ctest -j spreads them over the cores.
 # The sanitizer build leaves out the test cases tagged [slow] (long Monte Carlo runs).

@@ -23,7 +23,6 @@ using namespace spinvar;
 namespace fs = std::filesystem;
 
 const fs::path kPluginDir = fs::path(SPINVAR_BINARY_DIR) / "plugins";
-const fs::path kCoreLibrary = fs::path(SPINVAR_BINARY_DIR) / "libspinvar_core.so";
 
 using Scratch = spinvar::test::Scratch;
 
@@ -222,10 +221,12 @@ TEST_CASE("plugin: a file that is not a shared library gives an InputError namin
 }
 
 TEST_CASE("plugin: a shared library without the factory symbol is rejected by name", "[plugin]") {
-  REQUIRE(fs::exists(kCoreLibrary));
+  // Not a copy of the framework library: loaded twice, its globals would clash (ASan's ODR check).
+  const fs::path built = SPINVAR_NOFACTORY_LIBRARY;
+  REQUIRE(fs::exists(built));
   Scratch s;
   const fs::path lib = s.dir() / "nofactory.so";
-  fs::copy_file(kCoreLibrary, lib);
+  fs::copy_file(built, lib);
   const PluginRegistry reg({s.dir()});
   REQUIRE(reg.list().size() == 1);
 

@@ -40,7 +40,11 @@ set(SPINVAR_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/plugins)
 file(GLOB SPINVAR_CORE_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
 list(REMOVE_ITEM SPINVAR_CORE_SOURCES ${CMAKE_SOURCE_DIR}/framework/src/main.cpp)
 add_library(spinvar_core SHARED ${SPINVAR_CORE_SOURCES})
-target_include_directories(spinvar_core PUBLIC framework/include)
+add_library(spinvar::framework ALIAS spinvar_core)
+set_target_properties(spinvar_core PROPERTIES EXPORT_NAME framework)
+target_compile_features(spinvar_core PUBLIC cxx_std_20)
+target_include_directories(spinvar_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/framework/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(spinvar_core PUBLIC Eigen3::Eigen Boost::json Boost::filesystem
                       TBB::tbb NLopt::nlopt ${CMAKE_DL_LIBS})
 # Single-threaded kernels: no threaded BLAS or OpenMP inside TBB tasks.
@@ -48,15 +52,10 @@ target_compile_definitions(spinvar_core PUBLIC EIGEN_DONT_PARALLELIZE BOOST_DLL_
 
 add_executable(spinvar framework/src/main.cpp)
 target_link_libraries(spinvar PRIVATE spinvar_core Boost::program_options)
+set_target_properties(spinvar PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
 
 # A model plugin: a MODULE library in the build's plugins/ folder, loaded at run time.
-function(spinvar_add_plugin name)
-  add_library(spinvar_plugin_${name} MODULE ${ARGN})
-  target_link_libraries(spinvar_plugin_${name} PRIVATE spinvar_core)
-  set_target_properties(spinvar_plugin_${name} PROPERTIES
-    OUTPUT_NAME ${name} PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${SPINVAR_PLUGIN_OUTPUT_DIR})
-  add_dependencies(spinvar spinvar_plugin_${name})
-endfunction()
+include(cmake/SpinvarPlugin.cmake)
 
 file(GLOB SPINVAR_PLUGIN_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS plugins/*)
 foreach(dir ${SPINVAR_PLUGIN_DIRS})
@@ -64,6 +63,21 @@ foreach(dir ${SPINVAR_PLUGIN_DIRS})
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# Installation: the plugin development kit (headers, library, CMake package), the command, the
+# shipped plugins (by spinvar_add_plugin), the model and study files.
+include(CMakePackageConfigHelpers)
+install(TARGETS spinvar_core EXPORT spinvarTargets LIBRARY DESTINATION lib)
+install(TARGETS spinvar RUNTIME DESTINATION bin)
+install(DIRECTORY framework/include/ DESTINATION include)
+install(EXPORT spinvarTargets NAMESPACE spinvar:: DESTINATION lib/cmake/spinvar)
+configure_package_config_file(cmake/spinvarConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/spinvarConfig.cmake INSTALL_DESTINATION lib/cmake/spinvar)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/spinvarConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/spinvarConfig.cmake ${CMAKE_BINARY_DIR}/spinvarConfigVersion.cmake
+  cmake/SpinvarPlugin.cmake DESTINATION lib/cmake/spinvar)
+install(DIRECTORY models studies DESTINATION share/spinvar)
 
 if(SPINVAR_BUILD_TESTS)
   enable_testing()

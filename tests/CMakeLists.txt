@@ -2,10 +2,28 @@ find_path(CATCH2_INCLUDE_DIR catch2/catch.hpp REQUIRED)
 file(GLOB SPINVAR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(spinvar_tests main.cpp ${SPINVAR_TEST_SOURCES})
 target_include_directories(spinvar_tests PRIVATE ${CATCH2_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(spinvar_tests PRIVATE spinvar_core double_pendulum_closed_form governor_closed_form)
+target_link_libraries(spinvar_tests PRIVATE spinvar_core double_pendulum_closed_form governor_closed_form
+                      rotating_chain_closed_form)
+
+# Broken plugins for the registry's tests, outside the build's plugins/ folder.
+set(SPINVAR_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test_plugins)
+foreach(case IN ITEMS 1 2 3 4)
+  set(name bad_plugin_${case})
+  if(case EQUAL 3)
+    set(name broken_check)
+  endif()
+  add_library(test_plugin_${case} MODULE plugins/bad_plugins.cpp)
+  target_link_libraries(test_plugin_${case} PRIVATE spinvar_core)
+  target_compile_definitions(test_plugin_${case} PRIVATE SPINVAR_BAD_PLUGIN=${case}
+    SPINVAR_PLUGIN_NAME="${name}" SPINVAR_LENGTH_UNIT="$<IF:$<EQUAL:${case},3>,,m>")
+  set_target_properties(test_plugin_${case} PROPERTIES OUTPUT_NAME ${name} PREFIX "" SUFFIX ".so"
+    LIBRARY_OUTPUT_DIRECTORY ${SPINVAR_TEST_PLUGIN_DIR})
+  add_dependencies(spinvar_tests test_plugin_${case})
+endforeach()
 target_compile_definitions(spinvar_tests PRIVATE
   SPINVAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  SPINVAR_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  SPINVAR_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  SPINVAR_TEST_PLUGIN_DIR="${SPINVAR_TEST_PLUGIN_DIR}")
 add_dependencies(spinvar_tests spinvar)
 
 # One ctest entry per test file, so that ctest -j spreads them over the cores.
@@ -19,6 +37,17 @@ foreach(src ${SPINVAR_TEST_SOURCES})
   add_test(NAME ${tag} COMMAND spinvar_tests "[${tag}]${SPINVAR_TEST_FILTER}")
   set_tests_properties(${tag} PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=")
 endforeach()
+
+# The plugin development kit from outside: install into a scratch prefix, build the guide's
+# example (plugins/rotating_chain) against it, load it with the installed spinvar, run a study.
+# Release only: the sanitizer build would need the outside plugin sanitized too.
+if(NOT SPINVAR_SANITIZE)
+  add_test(NAME out_of_tree COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DBINARY_DIR=${CMAKE_BINARY_DIR}
+    -DSCRATCH=${CMAKE_BINARY_DIR}/out_of_tree -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree.cmake)
+  set_tests_properties(out_of_tree PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=" TIMEOUT 900)
+endif()
 
 if(SPINVAR_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)

@@ -11,6 +11,7 @@
 #include "../plugins/double_pendulum/closed_form.hpp"
 #include "spinvar/model.hpp"
 #include "spinvar/plugin.hpp"
+#include "spinvar/plugin_api.hpp"
 
 namespace spinvar::test {
 
@@ -45,51 +46,45 @@ inline double rel_err(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 // A collar of mass m on a rod that turns about the vertical at the drive speed; a spring
 // (stiffness k, free length r0) and a damper c tie it to the axis. Closed form:
 // x* = k r0 / (k - m W^2), and m x'' + c x' + (k - m W^2) x = 0 about it.
-class Slider final : public MechanismPlugin<Slider> {
+class Slider final : public ModelPlugin {
  public:
   std::string name() const override { return "slider"; }
   std::string description() const override { return "collar on a spinning rod"; }
-  std::vector<Parameter> parameters() const override {
-    return {{"m", "kg", "collar mass", 2.0, 1e-6, 1e6, true},
-            {"k", "N/m", "spring stiffness", 800.0, 0.0, 1e9, true},
-            {"c", "N s/m", "damping", 10.0, 0.0, 1e9, true},
-            {"r0", "m", "free length", 0.3, 1e-6, 1e3, true}};
-  }
-  std::vector<std::string> output_names() const override { return {"x"}; }
-  void outputs(std::span<const double>, std::span<const double> q,
-               std::span<double> out) const override {
-    out[0] = q[0];
-  }
-  void initial_coordinates(std::span<const double> p, std::span<double> q) const override {
-    q[0] = p[3];
-  }
-  template <class S>
-  void make(std::span<const S> p, Mechanism<S>& m) const {
-    m.gravity = Vec3<S>(S(0), S(-9.80665), S(0));
-    Body<S> rod;
+  void build(ModelBuilder& b) const override {
+    const Value m = b.parameter({"m", "kg", "collar mass", 2.0, 1e-6, 1e6});
+    const Value k = b.parameter({"k", "N/m", "spring stiffness", 800.0, 0.0, 1e9});
+    const Value c = b.parameter({"c", "N s/m", "damping", 10.0, 0.0, 1e9});
+    const Value r0 = b.parameter({"r0", "m", "free length", 0.3, 1e-6, 1e3});
+    b.output("x");
+    Mechanism<Value>& mech = b.mechanism();
+    mech.gravity = Vec3<Value>(0.0, -9.80665, 0.0);
+    Body<Value> rod;
     rod.name = "rod";
-    rod.joint_axis = Vec3<S>::UnitY();
+    rod.joint_axis = Vec3<Value>::UnitY();
     rod.driven = true;
-    rod.mass = S(5);
-    rod.inertia = Mat3<S>::Identity();
-    m.bodies.push_back(rod);
-    Body<S> collar;
+    rod.mass = 5.0;
+    rod.inertia = Mat3<Value>::Identity();
+    mech.bodies.push_back(rod);
+    Body<Value> collar;
     collar.name = "collar";
     collar.parent = 0;
     collar.joint = JointType::prismatic;
-    collar.joint_axis = Vec3<S>::UnitX();
-    collar.mass = p[0];
-    collar.inertia = Mat3<S>::Identity() * S(0.01);
-    collar.inertia(1, 1) = S(0.02);
-    m.bodies.push_back(collar);
-    SpringDamper<S> f;
+    collar.joint_axis = Vec3<Value>::UnitX();
+    collar.mass = m;
+    collar.inertia = Mat3<Value>::Identity() * 0.01;
+    collar.inertia(1, 1) = 0.02;
+    mech.bodies.push_back(collar);
+    SpringDamper<Value> f;
     f.name = "spring";
     f.body_a = 0;
     f.body_b = 1;
-    f.stiffness = p[1];
-    f.damping = p[2];
-    f.free_length = p[3];
-    m.forces.push_back(f);
+    f.stiffness = k;
+    f.damping = c;
+    f.free_length = r0;
+    mech.forces.push_back(f);
+  }
+  void initial_coordinates(const ParameterValues& p, std::span<double> q) const override {
+    q[0] = p["r0"];
   }
 };
 

@@ -1,5 +1,4 @@
-// The public gradient check: passes on the real plugins, catches a plugin whose autodiff build
-// disagrees with its double build.
+// The public gradient check: passes on the real plugins, reports the worst entry when it fails.
 #include <catch2/catch.hpp>
 
 #include "spinvar/gradient_check.hpp"
@@ -7,31 +6,6 @@
 
 using namespace spinvar;
 using namespace spinvar::test;
-
-namespace {
-// The slider, but its stiffness goes through a double on the way (value_of), which drops its
-// derivative: the kind of slip the check exists to catch.
-class InconsistentSlider final : public MechanismPlugin<InconsistentSlider> {
- public:
-  std::string name() const override { return "inconsistent"; }
-  std::string description() const override { return "broken on purpose"; }
-  std::vector<Parameter> parameters() const override { return Slider().parameters(); }
-  std::vector<std::string> output_names() const override { return {"x"}; }
-  void outputs(std::span<const double>, std::span<const double> q,
-               std::span<double> out) const override {
-    out[0] = q[0];
-  }
-  void initial_coordinates(std::span<const double> p, std::span<double> q) const override {
-    q[0] = p[3];
-  }
-  template <class S>
-  void make(std::span<const S> p, Mechanism<S>& m) const {
-    std::vector<S> copy(p.begin(), p.end());
-    copy[1] = S(value_of(p[1]));
-    Slider().make<S>(std::span<const S>(copy), m);
-  }
-};
-}  // namespace
 
 TEST_CASE("gradient check passes on the double pendulum and the slider", "[gradient_check]") {
   const Model& dp = pendulum_model();
@@ -47,11 +21,14 @@ TEST_CASE("gradient check passes on the double pendulum and the slider", "[gradi
   CHECK(g.ok);
 }
 
-TEST_CASE("gradient check flags a plugin whose autodiff build differs", "[gradient_check]") {
-  const Model broken(std::make_shared<InconsistentSlider>());
-  const GradientCheck g = check_gradients(broken, broken.parameters().nominal(), 8.0);
+// A plugin can no longer build its double and autodiff mechanisms differently (it describes one
+// symbolic mechanism, replayed for every scalar), so the check's failure path is exercised with a
+// tolerance no difference quotient can meet.
+TEST_CASE("gradient check reports a failure with the worst entry", "[gradient_check]") {
+  const GradientCheck g =
+      check_gradients(slider_model(), slider_model().parameters().nominal(), 8.0, 1e-15);
   CHECK(g.status == Status::ok);
   CHECK_FALSE(g.ok);
-  CHECK(g.max_error > 1e-4);
+  CHECK(g.max_error > 1e-15);
   CHECK(!g.worst.empty());
 }

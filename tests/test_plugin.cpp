@@ -134,24 +134,25 @@ TEST_CASE("plugin: a loaded plugin outlives the registry that loaded it", "[plug
   }
   REQUIRE(plugin);
   CHECK(plugin->name() == "double_pendulum");
-  CHECK(plugin->parameters().size() == 5);
-  CHECK(plugin->output_names() == std::vector<std::string>{"theta1", "theta2"});
 
   // Virtual calls into the library's code still work: build, outputs and the reference.
+  const Model built(plugin);
+  CHECK(built.parameters().size() == 5);
+  CHECK(built.output_names() == std::vector<std::string>{"theta1", "theta2"});
   const std::vector<double> p = {3.0, 3.0, 1.0, 1.0, 9.80665};
   Mechanism<double> m;
-  plugin->build(p, m);
+  build_mechanism(built, p, m);
   CHECK(m.bodies.size() == 3);
   const Topology topo = analyse_topology(m);
   CHECK(topo.coordinates() == 2);
 
   const std::vector<double> q = {0.25, 0.5};
   std::vector<double> out(2);
-  plugin->outputs(p, q, out);
+  built.outputs(p, q, out);
   CHECK(out[0] == 0.25);
   CHECK(out[1] == 0.75);
 
-  const ReferencePoint ref = plugin->reference(p, 5.0);
+  const ReferencePoint ref = built.reference(p, 5.0);
   const double_pendulum::Point cf = double_pendulum::solve({3.0, 3.0, 1.0, 1.0, 9.80665}, 5.0);
   REQUIRE(ref.outputs.size() == 2);
   REQUIRE(ref.modes.size() == 2);
@@ -289,4 +290,47 @@ TEST_CASE("plugin: SPINVAR_PLUGIN_PATH entries come first in the default search 
     REQUIRE(path.size() == 1);
     CHECK(same_file(path[0], kPluginDir));
   }
+}
+
+namespace {
+const fs::path kTestPluginDir = fs::path(SPINVAR_TEST_PLUGIN_DIR);
+}
+
+TEST_CASE("plugin: another plugin API version is refused before the factory runs", "[plugin]") {
+  const PluginRegistry reg({kTestPluginDir});
+  const std::string m = input_error_of([&] { (void)reg.load("bad_plugin_1"); });
+  CHECK_THAT(m, Catch::Contains((kTestPluginDir / "bad_plugin_1.so").string()));
+  CHECK_THAT(m, Catch::Contains("API version " + std::to_string(kPluginApiVersion + 1)));
+  CHECK_THAT(m, Catch::Contains("rebuild"));
+  const std::string old = input_error_of([&] { (void)reg.load("bad_plugin_4"); });
+  CHECK_THAT(old, Catch::Contains("bad_plugin_4.so"));
+  CHECK_THAT(old, Catch::Contains("spinvar_plugin_api_version"));
+}
+
+TEST_CASE("plugin: a plugin that throws while building names the file and the reason", "[plugin]") {
+  const PluginRegistry reg({kTestPluginDir});
+  const std::string m = input_error_of([&] { (void)reg.load("bad_plugin_2"); });
+  CHECK_THAT(m, Catch::Contains("bad_plugin_2.so"));
+  CHECK_THAT(m, Catch::Contains("cannot read my configuration"));
+}
+
+TEST_CASE("plugin: broken plugins beside good ones do not stop the good ones", "[plugin]") {
+  Scratch s;
+  for (const char* f : {"bad_plugin_1.so", "bad_plugin_2.so", "bad_plugin_4.so"})
+    fs::copy_file(kTestPluginDir / f, s.dir() / f);
+  s.write("junk.so", "not a library");
+  fs::copy_file(kPluginDir / "double_pendulum.so", s.dir() / "double_pendulum.so");
+  const PluginRegistry reg({s.dir()});
+  CHECK(reg.list().size() == 5);
+  int failed = 0;
+  for (const auto& e : reg.list()) {
+    try {
+      (void)reg.load_file(e.file);
+    } catch (const InputError& err) {
+      ++failed;
+      CHECK_THAT(err.what(), Catch::Contains(e.file.string()));
+    }
+  }
+  CHECK(failed == 4);
+  CHECK(reg.load("double_pendulum")->name() == "double_pendulum");
 }

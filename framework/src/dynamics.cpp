@@ -156,6 +156,20 @@ void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, s
         p == kGround ? b.joint_axis : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
     out[c] = b.joint == JointType::revolute ? axis.dot(k.N[i]) : axis.dot(k.F[i]);
   }
+  // Joint spring-dampers act on their coordinate directly.
+  for (const JointSpring<S>& f : m.joint_springs) {
+    const auto c = static_cast<std::size_t>(t.body_coordinate[static_cast<std::size_t>(f.body)]);
+    out[c] -= f.stiffness * (q[c] - f.free_position) + f.damping * qd[c];
+  }
+}
+
+void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<const double> q,
+                    std::span<double> out, KinematicScratch<double>& k) {
+  kinematics(m, t, 0.0, q, q, q, false, k);
+  for (std::size_t i = 0; i < m.forces.size(); ++i) {
+    const SpringDamper<double>& f = m.forces[i];
+    out[i] = (point_world(k, f.body_b, f.point_b) - point_world(k, f.body_a, f.point_a)).norm();
+  }
 }
 
 template <class S>
@@ -180,5 +194,7 @@ void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<con
 SPINVAR_DYNAMICS_INSTANTIATE(double)
 SPINVAR_DYNAMICS_INSTANTIATE(AD1)
 SPINVAR_DYNAMICS_INSTANTIATE(AD2)
+SPINVAR_DYNAMICS_INSTANTIATE(AD1X)
+SPINVAR_DYNAMICS_INSTANTIATE(AD2X)
 
 }  // namespace spinvar

@@ -300,7 +300,7 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
   std::vector<Equilibrium> path;
   path.reserve(speeds.size());
   Eigen::VectorXd start(static_cast<Eigen::Index>(model.coordinates()));
-  model.plugin().initial_coordinates(p, std::span<double>(start.data(), start.size()));
+  model.initial_coordinates(p, std::span<double>(start.data(), start.size()));
   for (std::size_t i = 0; i < speeds.size(); ++i) {
     Eigen::VectorXd guess = start;
     const Equilibrium* prev = i >= 1 && path[i - 1].status == Status::ok ? &path[i - 1] : nullptr;

@@ -14,6 +14,7 @@
 #include "spinvar/gradient_check.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
+#include "spinvar/model_check.hpp"
 #include "spinvar/plugin.hpp"
 #include "spinvar/report.hpp"
 #include "spinvar/sensitivity.hpp"
@@ -34,7 +35,8 @@ constexpr const char* kUsage =
     "  describe PLUGIN         parameters, units and design variables of a plugin\n"
     "  modal PLUGIN --speed W  equilibrium, eigenvalues, frequencies and sensitivities\n"
     "  run STUDY.json          run a study: CSV, JSON and PNG plots in --out\n"
-    "  check PLUGIN --speed W  autodiff sensitivities against differences of the pipeline\n"
+    "  check PLUGIN [--speed W] checks for plugin authors: parameters, assembly, mass matrix,\n"
+    "                          equilibrium, sensitivities against central differences\n"
     "\n"
     "'spinvar <command> --help' describes a command. Plugins are searched in\n"
     "$SPINVAR_PLUGIN_PATH (':'-separated), then in the plugins/ folder beside this program.\n";
@@ -69,6 +71,68 @@ double read_speed(const po::variables_map& vm) {
   return speed;
 }
 
+// NAME=VALUE of --set or --option.
+std::pair<std::string, double> name_value(const std::string& kv, const std::string& flag) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("", flag, "expected NAME=VALUE, got '" + kv + "'");
+  double value = 0;
+  std::size_t used = 0;
+  try {
+    value = std::stod(kv.substr(eq + 1), &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != kv.size() - eq - 1)
+    throw InputError("", flag + " " + kv.substr(0, eq),
+                     "expected a number, got '" + kv.substr(eq + 1) + "'");
+  return {kv.substr(0, eq), value};
+}
+
+void add_model_options(po::options_description& opts) {
+  opts.add_options()("model", po::value<std::string>(), "model file (options, parameter values)")(
+      "option", po::value<std::vector<std::string>>()->composing(),
+      "set a structural option NAME=N (after the model file's)")(
+      "set", po::value<std::vector<std::string>>()->composing(), "override a parameter NAME=VALUE");
+}
+
+// The model a command works on: the plugin with the model file's and --option's options, and
+// the parameter values from the plugin's nominals, the model file and --set.
+struct Chosen {
+  std::unique_ptr<Model> model;
+  std::vector<double> values;
+};
+Chosen choose_model(const PluginRegistry& reg, const std::string& plugin,
+                    const po::variables_map& vm) {
+  OptionValues options;
+  std::string file;
+  if (vm.count("model")) {
+    file = vm["model"].as<std::string>();
+    options = load_model_options(file);
+  }
+  if (vm.count("option"))
+    for (const std::string& kv : vm["option"].as<std::vector<std::string>>()) {
+      const auto [name, value] = name_value(kv, "--option");
+      if (value != std::floor(value) || std::abs(value) > 1e9)
+        throw InputError("", "--option " + name, "expected an integer, got '" + kv + "'");
+      options[name] = static_cast<int>(value);
+    }
+  Chosen c;
+  try {
+    c.model = std::make_unique<Model>(reg.load(plugin), options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(file, file.empty() ? "--option" : "options", e.what());
+  }
+  c.values = c.model->parameters().nominal();
+  if (!file.empty()) c.values = load_model_file(file, plugin, c.model->parameters());
+  if (vm.count("set"))
+    for (const std::string& kv : vm["set"].as<std::vector<std::string>>()) {
+      const auto [name, value] = name_value(kv, "--set");
+      set_parameter(c.values, c.model->parameters(), name, value, "", "--set");
+    }
+  return c;
+}
+
 int cmd_plugins(const std::vector<std::string>& args) {
   po::options_description opts("spinvar plugins: list the model plugins on the plugin path");
   opts.add_options()("help,h", "show this help");
@@ -99,6 +163,7 @@ int cmd_describe(const std::vector<std::string>& args) {
   po::options_description opts("spinvar describe PLUGIN: parameters, units, design variables");
   opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
                                                  "plugin name");
+  add_model_options(opts);
   po::positional_options_description pos;
   pos.add("plugin", 1);
   const auto vm = parse(args, opts, pos);
@@ -107,8 +172,17 @@ int cmd_describe(const std::vector<std::string>& args) {
     return 0;
   }
   const PluginRegistry reg;
-  const Model model(reg.load(vm["plugin"].as<std::string>()));
+  const Chosen chosen = choose_model(reg, vm["plugin"].as<std::string>(), vm);
+  const Model& model = *chosen.model;
   std::cout << model.name() << ": " << model.plugin().description() << "\n\n";
+  if (!model.plugin().options().empty()) {
+    std::cout << "options:\n";
+    for (const OptionSpec& o : model.plugin().options())
+      std::cout << "  " << std::left << std::setw(14) << o.name << std::setw(6)
+                << model.options().at(o.name) << "[" << o.lower << ", " << o.upper << "]  "
+                << o.description << "\n";
+    std::cout << "\n";
+  }
   std::cout << std::left << std::setw(16) << "parameter" << std::setw(10) << "unit" << std::setw(12)
             << "nominal" << std::setw(24) << "range" << std::setw(8) << "design"
             << "description\n";
@@ -136,9 +210,8 @@ int cmd_modal(const std::vector<std::string>& args) {
   opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
                                                  "plugin name")(
       "speed", po::value<double>()->required(), "driving speed, rad/s")(
-      "model", po::value<std::string>(), "model file (parameter values)")(
-      "set", po::value<std::vector<std::string>>()->composing(), "override a parameter NAME=VALUE")(
       "json", "print JSON instead of text");
+  add_model_options(opts);
   po::positional_options_description pos;
   pos.add("plugin", 1);
   const auto vm = parse(args, opts, pos);
@@ -147,29 +220,10 @@ int cmd_modal(const std::vector<std::string>& args) {
     return 0;
   }
   const PluginRegistry reg;
-  const std::string plugin = vm["plugin"].as<std::string>();
-  const Model model(reg.load(plugin));
+  const Chosen chosen = choose_model(reg, vm["plugin"].as<std::string>(), vm);
+  const Model& model = *chosen.model;
   const double speed = read_speed(vm);
-  std::vector<double> p = model.parameters().nominal();
-  if (vm.count("model"))
-    p = load_model_file(vm["model"].as<std::string>(), plugin, model.parameters());
-  if (vm.count("set"))
-    for (const std::string& kv : vm["set"].as<std::vector<std::string>>()) {
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos || eq == 0)
-        throw InputError("", "--set", "expected NAME=VALUE, got '" + kv + "'");
-      double value = 0;
-      std::size_t used = 0;
-      try {
-        value = std::stod(kv.substr(eq + 1), &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || used != kv.size() - eq - 1)
-        throw InputError("", "--set " + kv.substr(0, eq),
-                         "expected a number, got '" + kv.substr(eq + 1) + "'");
-      set_parameter(p, model.parameters(), kv.substr(0, eq), value, "", "--set");
-    }
+  const std::vector<double>& p = chosen.values;
 
   // The stable branch a spinning-up machine reaches.
   Workspace ws;
@@ -180,7 +234,7 @@ int cmd_modal(const std::vector<std::string>& args) {
   const Sensitivity sens = sensitivities(model, ws, p, speed, eq, lin, modal, vars);
   std::vector<double> out(model.output_names().size());
   if (eq.status != Status::no_equilibrium)
-    model.plugin().outputs(p, std::span<const double>(eq.q.data(), eq.q.size()), out);
+    model.outputs(p, std::span<const double>(eq.q.data(), eq.q.size()), out);
 
   // Only what is valid for each status: no equilibrium, no modes; a mode that does not
   // oscillate has no damped frequency and no frequency sensitivities; sensitivities only where
@@ -289,12 +343,15 @@ int cmd_modal(const std::vector<std::string>& args) {
 
 int cmd_check(const std::vector<std::string>& args) {
   po::options_description opts(
-      "spinvar check PLUGIN --speed W [--tolerance T]: the plugin's autodiff frequency and\n"
-      "damping-ratio sensitivities against central differences of the whole pipeline");
+      "spinvar check PLUGIN [--speed W] [--model FILE] [--option N=V]... [--set N=V]...\n"
+      "Checks for plugin authors: parameters have units and bounds, the mechanism assembles,\n"
+      "the mass matrix is symmetric positive definite, the equilibrium at W is found, and the\n"
+      "autodiff sensitivities agree with central differences of the whole pipeline");
   opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
                                                  "plugin name")(
-      "speed", po::value<double>()->required(), "driving speed, rad/s")(
+      "speed", po::value<double>()->default_value(1.0), "driving speed, rad/s")(
       "tolerance", po::value<double>()->default_value(1e-6), "largest relative error accepted");
+  add_model_options(opts);
   po::positional_options_description pos;
   pos.add("plugin", 1);
   const auto vm = parse(args, opts, pos);
@@ -303,14 +360,13 @@ int cmd_check(const std::vector<std::string>& args) {
     return 0;
   }
   const PluginRegistry reg;
-  const Model model(reg.load(vm["plugin"].as<std::string>()));
+  const Chosen chosen = choose_model(reg, vm["plugin"].as<std::string>(), vm);
   const double speed = read_speed(vm);
-  const GradientCheck g =
-      check_gradients(model, model.parameters().nominal(), speed, vm["tolerance"].as<double>());
-  std::cout << g.report << "status " << to_string(g.status) << ", largest relative error "
-            << g.max_error << (g.worst.empty() ? "" : " (" + g.worst + ")") << ": "
-            << (g.ok ? "ok" : "FAILED") << "\n";
-  return g.ok ? 0 : 1;
+  const ModelCheck c =
+      check_model(*chosen.model, chosen.values, speed, vm["tolerance"].as<double>());
+  std::cout << chosen.model->name() << ":\n"
+            << c.report() << (c.ok ? "all checks passed" : "FAILED") << "\n";
+  return c.ok ? 0 : 1;
 }
 
 // The files written, and the plots that could not be drawn: exit status 4 then (the results
@@ -345,8 +401,8 @@ int cmd_run(const std::vector<std::string>& args) {
   if (threads < 0) throw InputError("", "--threads", "expected a non-negative integer");
   const PluginRegistry reg;
   std::shared_ptr<const Model> model;
-  const ParametersOf parameters_of = [&](const std::string& name) {
-    model = std::make_shared<const Model>(reg.load(name));
+  const ParametersOf parameters_of = [&](const std::string& name, const OptionValues& options) {
+    model = std::make_shared<const Model>(reg.load(name), options);
     return model->parameters();
   };
   const std::string file = vm["study"].as<std::string>();

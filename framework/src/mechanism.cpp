@@ -1,6 +1,7 @@
 #include "spinvar/mechanism.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace spinvar {
@@ -36,15 +37,34 @@ Topology analyse_topology(const Mechanism<double>& m) {
     if ((b.inertia - b.inertia.transpose()).norm() > 1e-12 * (1.0 + b.inertia.norm()))
       throw std::invalid_argument(label + ": inertia tensor must be symmetric");
     Eigen::SelfAdjointEigenSolver<Mat3<double>> es(b.inertia);
-    if (es.eigenvalues().minCoeff() < -1e-12 * (1.0 + b.inertia.norm()))
-      throw std::invalid_argument(label + ": inertia tensor must be positive semi-definite");
+    const Vec3<double> moments = es.eigenvalues();
+    const double slack = 1e-12 * (1.0 + b.inertia.norm());
+    if (moments.minCoeff() < -slack) {
+      std::ostringstream got;
+      got << moments.minCoeff();
+      throw std::invalid_argument(label + ": inertia tensor must be positive semi-definite (a " +
+                                  "principal moment is " + got.str() + " kg m^2)");
+    }
+    if (moments(2) > moments(0) + moments(1) + slack)
+      throw std::invalid_argument(label +
+                                  ": inertia tensor is not physically possible (its largest "
+                                  "principal moment exceeds the sum of the other two)");
     if (b.joint != JointType::fixed && std::abs(b.joint_axis.norm() - 1.0) > 1e-12)
       throw std::invalid_argument(label + ": joint axis must be a unit vector");
     if (b.driven) {
       if (b.joint != JointType::revolute)
         throw std::invalid_argument(label + ": the driven joint must be revolute");
       if (t.driven_body >= 0) throw std::invalid_argument(label + ": only one joint may be driven");
+      if (i != 0 || b.parent != kGround)
+        throw std::invalid_argument(label +
+                                    ": the driven joint must be the root's (body 0, on the "
+                                    "ground); the whole mechanism turns with it");
       t.driven_body = static_cast<int>(i);
+    } else if (b.parent == kGround) {
+      throw std::invalid_argument(label +
+                                  ": only the driven root body may sit on the ground; attach it "
+                                  "to body 0 '" +
+                                  m.bodies[0].name + "' or a body below it");
     } else if (b.joint != JointType::fixed) {
       t.body_coordinate[i] = static_cast<int>(t.coordinate_body.size());
       t.coordinate_body.push_back(static_cast<int>(i));
@@ -52,6 +72,21 @@ Topology analyse_topology(const Mechanism<double>& m) {
     }
   }
   if (t.driven_body < 0) throw std::invalid_argument("mechanism has no driven joint");
+  {
+    // The formulation works in the frame turning with the driven joint: gravity must be along
+    // its axis, or the state there is not autonomous (no constant equilibrium exists).
+    const Body<double>& d = m.bodies[static_cast<std::size_t>(t.driven_body)];
+    if (!m.gravity.allFinite()) throw std::invalid_argument("gravity must be finite");
+    const double across = m.gravity.cross(d.joint_axis).norm();
+    if (across > 1e-9 * m.gravity.norm()) {
+      std::ostringstream g;
+      g << "(" << m.gravity(0) << ", " << m.gravity(1) << ", " << m.gravity(2) << ")";
+      throw std::invalid_argument("gravity " + g.str() +
+                                  " is not along the axis of the driven joint of " +
+                                  body_label(d, static_cast<std::size_t>(t.driven_body)) +
+                                  "; the turning frame would not be autonomous");
+    }
+  }
   for (const auto& f : m.forces) {
     check_point(f.body_a, nb, "force '" + f.name + "'");
     check_point(f.body_b, nb, "force '" + f.name + "'");
@@ -61,6 +96,22 @@ Topology analyse_topology(const Mechanism<double>& m) {
                                   "': stiffness, damping and free length must be finite, "
                                   "damping and free length non-negative");
   }
+  for (const auto& f : m.joint_springs) {
+    const std::string label = "joint spring '" + f.name + "'";
+    if (f.body < 0 || static_cast<std::size_t>(f.body) >= nb)
+      throw std::invalid_argument(label + ": body index " + std::to_string(f.body) +
+                                  " out of range");
+    if (t.body_coordinate[static_cast<std::size_t>(f.body)] < 0)
+      throw std::invalid_argument(
+          label + ": " +
+          body_label(m.bodies[static_cast<std::size_t>(f.body)], static_cast<std::size_t>(f.body)) +
+          " has no free joint coordinate (driven or fixed)");
+    if (!std::isfinite(f.stiffness) || !std::isfinite(f.damping) ||
+        !std::isfinite(f.free_position) || f.damping < 0.0)
+      throw std::invalid_argument(label +
+                                  ": stiffness, damping and free position must be finite, "
+                                  "damping non-negative");
+  }
   for (const auto& c : m.cut_joints) {
     check_point(c.body_a, nb, "cut joint '" + c.name + "'");
     check_point(c.body_b, nb, "cut joint '" + c.name + "'");
@@ -69,10 +120,6 @@ Topology analyse_topology(const Mechanism<double>& m) {
     t.constraints += constraint_count(c.type);
   }
   if (t.coordinate_body.empty()) throw std::invalid_argument("mechanism has no free coordinate");
-  if (static_cast<int>(t.coordinates()) > kMaxCoordinates)
-    throw std::invalid_argument("mechanism has " + std::to_string(t.coordinates()) +
-                                " coordinates; at most " + std::to_string(kMaxCoordinates) +
-                                " are supported");
   if (t.constraints >= static_cast<int>(t.coordinates()))
     throw std::invalid_argument("mechanism has no degree of freedom left after its cut joints");
   return t;

@@ -12,6 +12,7 @@ namespace fs = std::filesystem;
 
 namespace {
 constexpr const char* kFactory = "spinvar_create_plugin";
+constexpr const char* kVersion = "spinvar_plugin_api_version";
 
 // Members are destroyed in reverse order: the plugin object before the code that defines it.
 struct Loaded {
@@ -37,7 +38,12 @@ std::vector<fs::path> PluginRegistry::default_search_path() {
       start = end + 1;
     }
   }
-  out.push_back(fs::path(boost::dll::program_location().parent_path().string()) / "plugins");
+  const fs::path bin(boost::dll::program_location().parent_path().string());
+  out.push_back(bin / "plugins");  // the build tree
+  // An installed spinvar: <prefix>/bin/spinvar and <prefix>/lib/spinvar/plugins.
+  const fs::path installed = bin.parent_path() / "lib" / "spinvar" / "plugins";
+  std::error_code ec;
+  if (fs::is_directory(installed, ec)) out.push_back(installed);
   return out;
 }
 
@@ -70,10 +76,41 @@ std::shared_ptr<const ModelPlugin> PluginRegistry::load_file(const fs::path& fil
   if (!loaded->library->has(kFactory))
     throw InputError(file.string(), "",
                      std::string("not a spinvar plugin: no symbol '") + kFactory + "'");
+  // The version first: a plugin built against another API must not be called into.
+  if (!loaded->library->has(kVersion))
+    throw InputError(file.string(), "",
+                     std::string("plugin has no '") + kVersion +
+                         "' symbol (built against a spinvar before plugin API versions); "
+                         "rebuild it against this spinvar (plugin API version " +
+                         std::to_string(kPluginApiVersion) + ")");
+  const int version = loaded->library->get_alias<int()>(kVersion)();
+  if (version != kPluginApiVersion)
+    throw InputError(file.string(), "",
+                     "plugin was built against plugin API version " + std::to_string(version) +
+                         ", this spinvar has version " + std::to_string(kPluginApiVersion) +
+                         "; rebuild the plugin against this spinvar");
   auto& factory = loaded->library->get_alias<std::shared_ptr<ModelPlugin>()>(kFactory);
-  loaded->plugin = factory();
+  try {
+    loaded->plugin = factory();
+  } catch (const std::exception& e) {
+    throw InputError(file.string(), "", std::string("plugin factory threw: ") + e.what());
+  } catch (...) {
+    throw InputError(file.string(), "", "plugin factory threw a non-standard exception");
+  }
   if (!loaded->plugin) throw InputError(file.string(), "", "plugin factory returned nothing");
-  return std::shared_ptr<const ModelPlugin>(loaded, loaded->plugin.get());
+  std::shared_ptr<const ModelPlugin> plugin(loaded, loaded->plugin.get());
+  // Its build phase at the default options, so that a plugin that throws while registering its
+  // parameters or mechanism is reported here, by file, and not half-way through a study.
+  try {
+    (void)plugin->name();
+    const Model probe(plugin);
+  } catch (const std::exception& e) {
+    throw InputError(file.string(), "",
+                     std::string("plugin fails to build its model: ") + e.what());
+  } catch (...) {
+    throw InputError(file.string(), "", "plugin threw a non-standard exception while building");
+  }
+  return plugin;
 }
 
 std::shared_ptr<const ModelPlugin> PluginRegistry::load(const std::string& name) const {

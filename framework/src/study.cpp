@@ -645,7 +645,7 @@ std::vector<double> load_model_file(const std::filesystem::path& file, const std
                                     const ParameterSet& params) {
   const Reader r(file.string());
   const json::object doc = parse_object_file(file);
-  r.check_keys(doc, "", {"plugin", "description", "parameters"});
+  r.check_keys(doc, "", {"plugin", "description", "options", "parameters"});
   const std::string p = r.nonempty_string(r.required(doc, "", "plugin"), "plugin");
   if (p != plugin)
     r.fail("plugin",
@@ -659,6 +659,23 @@ std::vector<double> load_model_file(const std::filesystem::path& file, const std
     set_parameter(values, params, kv.key(), r.number(kv.value(), path), r.file(), path);
   }
   return values;
+}
+
+OptionValues load_model_options(const std::filesystem::path& file) {
+  const Reader r(file.string());
+  const json::object doc = parse_object_file(file);
+  OptionValues out;
+  const json::value* o = doc.if_contains("options");
+  if (!o) return out;
+  for (const auto& kv : r.object(*o, "options")) {
+    const std::string path = join_path("options", kv.key());
+    const json::value& v = kv.value();
+    const bool integral = v.is_int64() || v.is_uint64() ||
+                          (v.is_double() && std::floor(v.get_double()) == v.get_double());
+    if (!integral || std::abs(v.to_number<double>()) > 1e9) r.expected(path, "an integer", v, true);
+    out[std::string(kv.key())] = static_cast<int>(v.to_number<double>());
+  }
+  return out;
 }
 
 namespace detail {
@@ -676,19 +693,30 @@ StudyHeader read_header(const Reader& r, const json::object& doc, const fs::path
     h.description = r.string(*d, "description");
 
   h.plugin = r.nonempty_string(r.required(doc, "", "plugin"), "plugin");
+  // The model file's options fix the plugin's parameter list: read them first.
+  // (A missing model file is reported after the plugin, in schema order.)
+  const json::value* model_field = doc.if_contains("model");
+  bool model_found = false;
+  if (model_field) {
+    const std::string rel = r.nonempty_string(*model_field, "model");
+    h.model = file.parent_path() / rel;
+    std::error_code ec;
+    model_found = fs::is_regular_file(h.model, ec);
+    if (model_found) h.options = load_model_options(h.model);
+  }
   try {
-    h.params = parameters_of(h.plugin);
+    h.params = parameters_of(h.plugin, h.options);
   } catch (const InputError& e) {
     if (e.file() == r.file() && !e.json_path().empty()) throw;
     throw InputError(r.file(), "plugin", e.what());
+  } catch (const std::invalid_argument& e) {
+    throw InputError(h.model.string(), "options", e.what());
   }
 
   h.values = h.params.nominal();
-  if (const json::value* m = doc.if_contains("model")) {
-    const std::string rel = r.nonempty_string(*m, "model");
-    h.model = file.parent_path() / rel;
+  if (model_field) {
     std::error_code ec;
-    if (!fs::is_regular_file(h.model, ec))
+    if (!model_found)
       r.fail("model", "model file " + in_quotes(h.model.string(), std::string::npos) +
                           (fs::exists(h.model, ec) ? " is not a regular file" : " not found") +
                           " (the path is relative to the study's folder)");
@@ -725,6 +753,7 @@ Study load_study(const std::filesystem::path& file, const ParametersOf& paramete
   s.description = std::move(h.description);
   s.plugin = std::move(h.plugin);
   s.model = std::move(h.model);
+  s.options = std::move(h.options);
   s.parameters = std::move(h.values);
   const ParameterSet& params = h.params;
 

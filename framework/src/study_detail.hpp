@@ -165,6 +165,7 @@ bool valid_study_name(const std::string& s);
 struct StudyHeader {
   std::string name, description, plugin;
   std::filesystem::path model;
+  OptionValues options;
   ParameterSet params;
   std::vector<double> values;
 };

@@ -102,8 +102,7 @@ std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
     row.status = e.status;
     row.stable = e.stable;
     if (e.status != Status::no_equilibrium) {
-      model.plugin().outputs(study.parameters, std::span<const double>(e.q.data(), e.q.size()),
-                             out);
+      model.outputs(study.parameters, std::span<const double>(e.q.data(), e.q.size()), out);
       row.outputs = out;
     }
     for (int m : modes) {
@@ -145,7 +144,7 @@ StepCost add_references(const Model& model, const Study& study, NominalPath& pat
   const std::size_t ns = study.speeds.size();
   path.references.resize(ns);
   tbb::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
-    path.references[i] = model.plugin().reference(study.parameters, study.speeds[i]);
+    path.references[i] = model.reference(study.parameters, study.speeds[i]);
   });
   return {since(t), static_cast<long>(ns), cpu_now() - c0};
 }

@@ -1,5 +1,9 @@
 #include "spinvar/tangent.hpp"
 
+#include <algorithm>
+#include <type_traits>
+
+#include "instantiate.hpp"
 #include "spinvar/dynamics.hpp"
 
 namespace spinvar {
@@ -26,16 +30,13 @@ double der_at(const Der& d, Eigen::Index i) {
 // Every input carries a full-length (zero) derivative vector. Eigen 3.4's AutoDiffScalar cannot
 // resize an expression whose operands all have empty derivatives (make_coherent on an
 // expression), so a sum like k (l - l0) + c * rate with c and rate constant silently drops the
-// derivatives of the first term.
+// derivatives of the first term. The mechanism's constants get them as it is instantiated.
 template <class S>
-S constant(double v, int seeds);
-template <>
-double constant<double>(double v, int) {
-  return v;
-}
-template <>
-AD1 constant<AD1>(double v, int seeds) {
-  return AD1(v, Derivatives::Zero(seeds));
+S constant(double v, int seeds) {
+  if constexpr (std::is_same_v<S, double>)
+    return v;
+  else
+    return S(v, S::DerType::Zero(seeds));
 }
 
 template <class S>
@@ -43,45 +44,43 @@ void set_constants(std::vector<S>& out, std::span<const double> v, int seeds = 0
   for (std::size_t j = 0; j < v.size(); ++j) out[j] = constant<S>(v[j], seeds);
 }
 
-using Derivatives2 = Eigen::Matrix<Dual, Eigen::Dynamic, 1, 0, kMaxDerivatives, 1>;
-AD2 constant2(double v, double slope, int seeds) {
-  return AD2(Dual(v, D1(slope)), Derivatives2::Constant(seeds, Dual(0.0)));
+// A nested scalar: value v with slope `slope` along the outer direction, no inner seeds.
+template <class S2>
+S2 constant2(double v, double slope, int seeds) {
+  return S2(Dual(v, D1(slope)), S2::DerType::Constant(seeds, Dual(0.0)));
 }
 
-// The same for the literals a plugin writes into its mechanism (S(12), Identity(), ...): a
-// product of two empty-derivative scalars next to a full one is exactly what Eigen cannot mend.
-void coerce(AD1& x, int seeds) {
-  if (x.derivatives().size() == 0) x.derivatives() = Derivatives::Zero(seeds);
-}
-void coerce(AD2& x, int seeds) {
-  if (x.derivatives().size() == 0) x.derivatives() = Derivatives2::Constant(seeds, Dual(0.0));
-}
-template <class S, int R, int C>
-void coerce(Eigen::Matrix<S, R, C>& m, int seeds) {
-  for (Eigen::Index i = 0; i < m.size(); ++i) coerce(m.data()[i], seeds);
-}
 template <class S>
-void coerce(Mechanism<S>& m, int seeds) {
-  coerce(m.gravity, seeds);
-  for (Body<S>& b : m.bodies) {
-    coerce(b.joint_point, seeds);
-    coerce(b.joint_axis, seeds);
-    coerce(b.mass, seeds);
-    coerce(b.com, seeds);
-    coerce(b.inertia, seeds);
+void build(const Model& model, ScalarWorkspace<S>& w, int seeds) {
+  if constexpr (std::is_same_v<S, double>) {
+    (void)seeds;
+    detail::instantiate<S>(
+        model, std::span<const S>(w.params), w.nodes, [](double x) { return x; }, w.mechanism);
+  } else if constexpr (std::is_same_v<S, AD2> || std::is_same_v<S, AD2X>) {
+    detail::instantiate<S>(
+        model, std::span<const S>(w.params), w.nodes,
+        [seeds](double x) { return constant2<S>(x, 0.0, seeds); }, w.mechanism);
+  } else {
+    detail::instantiate<S>(
+        model, std::span<const S>(w.params), w.nodes,
+        [seeds](double x) { return constant<S>(x, seeds); }, w.mechanism);
   }
-  for (SpringDamper<S>& f : m.forces) {
-    coerce(f.point_a, seeds);
-    coerce(f.point_b, seeds);
-    coerce(f.stiffness, seeds);
-    coerce(f.free_length, seeds);
-    coerce(f.damping, seeds);
-  }
-  for (CutJoint<S>& c : m.cut_joints) {
-    coerce(c.point_a, seeds);
-    coerce(c.point_b, seeds);
-    coerce(c.length, seeds);
-  }
+  w.built_model = 0;  // seeded parameters: not reusable
+}
+
+// The mechanism at constant parameters p (no parameter seeds), built only if the workspace does
+// not hold it already.
+template <class S>
+void build_at(const Model& model, ScalarWorkspace<S>& w, std::span<const double> p, int seeds) {
+  if (w.built_model == model.id() && w.built_seeds == seeds &&
+      std::equal(p.begin(), p.end(), w.built_params.begin(), w.built_params.end()))
+    return;
+  w.params.resize(p.size());
+  set_constants(w.params, p, seeds);
+  build(model, w, seeds);
+  w.built_model = model.id();
+  w.built_seeds = seeds;
+  w.built_params.assign(p.begin(), p.end());
 }
 
 std::size_t constraints_of(const Model& model) {
@@ -92,6 +91,8 @@ std::span<const double> span_of(const Eigen::VectorXd& v) {
   return std::span<const double>(v.data(), static_cast<std::size_t>(v.size()));
 }
 
+bool small(const Model& model) { return model.coordinates() <= kSmallCoordinates; }
+
 }  // namespace
 
 void evaluate_residual(const Model& model, Workspace& ws, std::span<const double> params,
@@ -100,7 +101,7 @@ void evaluate_residual(const Model& model, Workspace& ws, std::span<const double
   const std::size_t n = model.coordinates();
   auto& w = ws.d;
   prepare(w, n, static_cast<std::size_t>(lambda.size()));
-  model.plugin().build(params, w.mechanism);
+  build_at(model, w, params, 0);
   set_constants(w.q, span_of(q));
   std::fill(w.qd.begin(), w.qd.end(), 0.0);
   std::fill(w.qdd.begin(), w.qdd.end(), 0.0);
@@ -115,24 +116,23 @@ void evaluate_constraints(const Model& model, Workspace& ws, std::span<const dou
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   auto& w = ws.d;
   prepare(w, n, m);
-  model.plugin().build(params, w.mechanism);
+  build_at(model, w, params, 0);
   set_constants(w.q, span_of(q));
   constraint_residual<double>(w.mechanism, model.topology(), w.q, w.constraint, w.kin);
   Phi = Eigen::Map<const Eigen::VectorXd>(w.constraint.data(), static_cast<Eigen::Index>(m));
 }
 
-void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
-                      double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                      bool full, Tangent& out) {
+namespace {
+
+template <class AD1>
+void tangent(const Model& model, ScalarWorkspace<AD1>& w, std::span<const double> params,
+             double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda, bool full,
+             Tangent& out) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
   const int seeds = static_cast<int>(full ? 3 * n : n);
-  auto& w = ws.a1;
   prepare(w, n, m);
-  w.params.resize(params.size());
-  set_constants(w.params, params, seeds);
-  model.plugin().build(std::span<const AD1>(w.params), w.mechanism);
-  coerce(w.mechanism, seeds);
+  build_at(model, w, params, seeds);
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);
     w.q[i] = AD1(q(k), seeds, k);
@@ -170,25 +170,38 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
   }
 }
 
-void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,
-                                 double speed, const Eigen::VectorXd& q,
-                                 const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
-                                 Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
+}  // namespace
+
+void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
+                      double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                      bool full, Tangent& out) {
+  if (small(model))
+    tangent(model, ws.a1, params, speed, q, lambda, full, out);
+  else
+    tangent(model, ws.x1, params, speed, q, lambda, full, out);
+}
+
+namespace {
+
+template <class AD1>
+void parameter_jacobian(const Model& model, ScalarWorkspace<AD1>& w, std::size_t chunk,
+                        std::span<const double> params, double speed, const Eigen::VectorXd& q,
+                        const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
+                        Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
-  auto& w = ws.a1;
   prepare(w, n, m);
   w.params.resize(params.size());
   Fb.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(vars.size()));
   Phib.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(vars.size()));
-  // Chunks of at most kMaxDerivatives seeds.
-  for (std::size_t start = 0; start < vars.size(); start += kMaxDerivatives) {
-    const std::size_t count = std::min<std::size_t>(kMaxDerivatives, vars.size() - start);
+  // Chunks of at most `chunk` seeds.
+  for (std::size_t start = 0; start < vars.size(); start += chunk) {
+    const std::size_t count = std::min<std::size_t>(chunk, vars.size() - start);
     const int seeds = static_cast<int>(count);
     set_constants(w.params, params, seeds);
+    // Added, not assigned: a variable listed twice gets both seeds (both columns).
     for (std::size_t s = 0; s < count; ++s)
-      w.params[vars[start + s]] = AD1(params[vars[start + s]], seeds, static_cast<int>(s));
-    model.plugin().build(std::span<const AD1>(w.params), w.mechanism);
-    coerce(w.mechanism, seeds);
+      w.params[vars[start + s]].derivatives()(static_cast<Eigen::Index>(s)) += 1.0;
+    build(model, w, seeds);
     set_constants(w.q, span_of(q), seeds);
     std::fill(w.qd.begin(), w.qd.end(), constant<AD1>(0.0, seeds));
     std::fill(w.qdd.begin(), w.qdd.end(), constant<AD1>(0.0, seeds));
@@ -208,20 +221,34 @@ void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<co
   }
 }
 
-void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<const double> params,
+}  // namespace
+
+void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,
                                  double speed, const Eigen::VectorXd& q,
-                                 const Eigen::VectorXd& lambda, const Eigen::VectorXd& dq,
-                                 const Eigen::VectorXd& dlambda, std::size_t var, Tangent& out) {
+                                 const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
+                                 Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
+  if (small(model))
+    parameter_jacobian(model, ws.a1, kMaxDerivatives, params, speed, q, lambda, vars, Fb, Phib);
+  else
+    parameter_jacobian(model, ws.x1, std::max<std::size_t>(vars.size(), 1), params, speed, q,
+                       lambda, vars, Fb, Phib);
+}
+
+namespace {
+
+template <class AD2>
+void tangent_derivative(const Model& model, ScalarWorkspace<AD2>& w, std::span<const double> params,
+                        double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                        const Eigen::VectorXd& dq, const Eigen::VectorXd& dlambda, std::size_t var,
+                        Tangent& out) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
   const int seeds = static_cast<int>(3 * n);
-  auto& w = ws.a2;
   prepare(w, n, m);
   w.params.resize(params.size());
   for (std::size_t j = 0; j < params.size(); ++j)
-    w.params[j] = constant2(params[j], j == var ? 1.0 : 0.0, seeds);
-  model.plugin().build(std::span<const AD2>(w.params), w.mechanism);
-  coerce(w.mechanism, seeds);
+    w.params[j] = constant2<AD2>(params[j], j == var ? 1.0 : 0.0, seeds);
+  build(model, w, seeds);
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);
     w.q[i] = AD2(Dual(q(k), D1(dq(k))), seeds, k);
@@ -230,7 +257,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
   }
   for (std::size_t i = 0; i < m; ++i) {
     const auto k = static_cast<Eigen::Index>(i);
-    w.lambda[i] = constant2(lambda(k), dlambda(k), seeds);
+    w.lambda[i] = constant2<AD2>(lambda(k), dlambda(k), seeds);
   }
   dynamics_residual<AD2>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
                          w.kin);
@@ -260,6 +287,18 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
     out.Phi(r) = y.value().derivatives()(0);
     for (Eigen::Index c = 0; c < ni; ++c) out.A(r, c) = slope(y, c);
   }
+}
+
+}  // namespace
+
+void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<const double> params,
+                                 double speed, const Eigen::VectorXd& q,
+                                 const Eigen::VectorXd& lambda, const Eigen::VectorXd& dq,
+                                 const Eigen::VectorXd& dlambda, std::size_t var, Tangent& out) {
+  if (small(model))
+    tangent_derivative(model, ws.a2, params, speed, q, lambda, dq, dlambda, var, out);
+  else
+    tangent_derivative(model, ws.x2, params, speed, q, lambda, dq, dlambda, var, out);
 }
 
 }  // namespace spinvar

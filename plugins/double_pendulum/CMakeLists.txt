@@ -1,4 +1,4 @@
-spinvar_add_plugin(double_pendulum plugin.cpp closed_form.cpp)
+spinvar_add_plugin(double_pendulum SOURCES plugin.cpp closed_form.cpp)
 target_include_directories(spinvar_plugin_double_pendulum PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The closed form is also linked into the tests directly, as an independent reference.
 add_library(double_pendulum_closed_form STATIC closed_form.cpp)

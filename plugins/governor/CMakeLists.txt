@@ -1,4 +1,4 @@
-spinvar_add_plugin(governor plugin.cpp closed_form.cpp)
+spinvar_add_plugin(governor SOURCES plugin.cpp closed_form.cpp)
 target_include_directories(spinvar_plugin_governor PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The closed form is also linked into the tests directly, as an independent reference.
 add_library(governor_closed_form STATIC closed_form.cpp)

@@ -1,12 +1,15 @@
 #pragma once
-// The scalars the kernels are instantiated on. Fixed maximum sizes keep autodiff off the heap.
+// The scalars the kernels are instantiated on (framework-internal: plugins never see them).
+// Two widths: mechanisms of up to kSmallCoordinates coordinates use derivative vectors of fixed
+// maximum size, kept off the heap (the fast path of the paper's models); larger ones use
+// heap-allocated derivative vectors of any length. There is no upper limit on coordinates.
 #include <Eigen/Dense>
 #include <unsupported/Eigen/AutoDiff>
 
 namespace spinvar {
 
-inline constexpr int kMaxCoordinates = 12;
-inline constexpr int kMaxDerivatives = 3 * kMaxCoordinates;
+inline constexpr int kSmallCoordinates = 12;
+inline constexpr int kMaxDerivatives = 3 * kSmallCoordinates;  // of the small width
 
 using Derivatives = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDerivatives, 1>;
 // First derivatives with respect to up to kMaxDerivatives seeds.
@@ -14,11 +17,20 @@ using AD1 = Eigen::AutoDiffScalar<Derivatives>;
 // A dual number: the derivative along one direction.
 using Dual = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
 // Jacobian entries that themselves carry a directional derivative: d/de (dG/dx).
-using AD2 = Eigen::AutoDiffScalar<Eigen::Matrix<Dual, Eigen::Dynamic, 1, 0, kMaxDerivatives, 1>>;
+using Derivatives2 = Eigen::Matrix<Dual, Eigen::Dynamic, 1, 0, kMaxDerivatives, 1>;
+using AD2 = Eigen::AutoDiffScalar<Derivatives2>;
+
+// The same for any number of seeds.
+using DerivativesX = Eigen::VectorXd;
+using AD1X = Eigen::AutoDiffScalar<DerivativesX>;
+using Derivatives2X = Eigen::Matrix<Dual, Eigen::Dynamic, 1>;
+using AD2X = Eigen::AutoDiffScalar<Derivatives2X>;
 
 inline double value_of(double x) { return x; }
 inline double value_of(const AD1& x) { return x.value(); }
 inline double value_of(const Dual& x) { return x.value(); }
 inline double value_of(const AD2& x) { return x.value().value(); }
+inline double value_of(const AD1X& x) { return x.value(); }
+inline double value_of(const AD2X& x) { return x.value().value(); }
 
 }  // namespace spinvar

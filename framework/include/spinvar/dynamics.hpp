@@ -9,10 +9,10 @@
 namespace spinvar {
 
 // out = G(q, qd, qdd) = Q* - M* qdd - Phi_q^T lambda over the non-driven coordinates: the sum of
-// applied, inertial and spring-damper forces projected on each joint (B_R^T (Q - M xdd)), with the
-// driven joint at constant `speed`. G = 0 is the equation of motion; at qd = qdd = 0 it is the
-// dynamic equilibrium (eqs. 10, 16). `lambda` holds one multiplier per cut-joint equation, or is
-// empty for an open tree; a distance multiplier is the link's tension in N.
+// applied, inertial, spring-damper and joint spring-damper forces projected on each joint (B_R^T (Q
+// - M xdd)), with the driven joint at constant `speed`. G = 0 is the equation of motion; at qd =
+// qdd = 0 it is the dynamic equilibrium (eqs. 10, 16). `lambda` holds one multiplier per cut-joint
+// equation, or is empty for an open tree; a distance multiplier is the link's tension in N.
 template <class S>
 void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, std::span<const S> q,
                        std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
@@ -24,6 +24,10 @@ template <class S>
 void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<const S> q,
                          std::span<S> out, KinematicScratch<S>& ks, bool reuse = false);
 
+// out[i] = the length of point-to-point force element i at q (out: one entry per force).
+void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<const double> q,
+                    std::span<double> out, KinematicScratch<double>& ks);
+
 #define SPINVAR_DYNAMICS_EXTERN(S)                                                          \
   extern template void dynamics_residual<S>(                                                \
       const Mechanism<S>&, const Topology&, double, std::span<const S>, std::span<const S>, \
@@ -34,6 +38,8 @@ void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<con
 SPINVAR_DYNAMICS_EXTERN(double)
 SPINVAR_DYNAMICS_EXTERN(AD1)
 SPINVAR_DYNAMICS_EXTERN(AD2)
+SPINVAR_DYNAMICS_EXTERN(AD1X)
+SPINVAR_DYNAMICS_EXTERN(AD2X)
 #undef SPINVAR_DYNAMICS_EXTERN
 
 }  // namespace spinvar

@@ -6,8 +6,6 @@
 #include <string>
 #include <vector>
 
-#include "spinvar/autodiff.hpp"
-
 namespace spinvar {
 
 template <class S>
@@ -51,6 +49,18 @@ struct SpringDamper {
   S damping = S(0);
 };
 
+// A spring and viscous damper acting on one joint coordinate: a torsional one on a revolute
+// joint (N m/rad, N m s/rad, free angle in rad) or a linear one on a prismatic joint (N/m,
+// N s/m, free length in m). Generalised force -stiffness (q - free_position) - damping qd.
+template <class S>
+struct JointSpring {
+  std::string name;
+  int body = kGround;  // the body whose inboard joint it acts on (not the driven one)
+  S stiffness = S(0);
+  S damping = S(0);
+  S free_position = S(0);
+};
+
 enum class CutJointType {
   distance  // |x_b - x_a| = length
 };
@@ -79,6 +89,7 @@ template <class S>
 struct Mechanism {
   std::vector<Body<S>> bodies;
   std::vector<SpringDamper<S>> forces;
+  std::vector<JointSpring<S>> joint_springs;
   std::vector<CutJoint<S>> cut_joints;
   Vec3<S> gravity = Vec3<S>::Zero();  // in the ground frame
 
@@ -86,6 +97,7 @@ struct Mechanism {
   void clear() {
     bodies.clear();
     forces.clear();
+    joint_springs.clear();
     cut_joints.clear();
     gravity.setZero();
   }
@@ -102,9 +114,13 @@ struct Topology {
   std::size_t dof() const { return coordinate_body.size() - static_cast<std::size_t>(constraints); }
 };
 
-// Checks the structure of a double mechanism (indices, one driven revolute joint, positive
-// masses, unit axes, symmetric non-negative inertia) and returns its layout. Throws
-// std::invalid_argument naming the body or element that is wrong.
+// Checks the structure of a double mechanism and returns its layout: indices; exactly one driven
+// revolute joint, the root body's (body 0, on the ground), with gravity along its axis (else the
+// state in the turning frame is not autonomous); every other body below it; positive finite
+// masses; unit joint axes; inertia tensors symmetric, positive semi-definite and physically
+// possible (each principal moment at most the sum of the other two); force elements with finite
+// non-negative stiffness, damping and free length; joint springs on non-driven moving joints.
+// Throws std::invalid_argument naming the body or element that is wrong.
 Topology analyse_topology(const Mechanism<double>& m);
 
 }  // namespace spinvar

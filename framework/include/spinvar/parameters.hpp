@@ -1,6 +1,8 @@
 #pragma once
 // Parameters carry units, valid ranges and defaults in one place.
 #include <cstddef>
+#include <functional>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -18,6 +20,17 @@ struct Parameter {
   double upper = 0.0;
   bool design = true;  // a design variable may carry a tolerance and has a sensitivity
 };
+
+// A structural, integer option of a plugin (the number of links of a chain, say): it fixes the
+// parameter list. Given in a model file as "options": {"name": value}.
+struct OptionSpec {
+  std::string name;
+  std::string description;
+  int nominal = 0;
+  int lower = 0;  // valid range, inclusive
+  int upper = 0;
+};
+using OptionValues = std::map<std::string, int, std::less<>>;
 
 class ParameterSet {
  public:

@@ -12,7 +12,8 @@ namespace spinvar {
 class PluginRegistry {
  public:
   // SPINVAR_PLUGIN_PATH (':'-separated) first, then the plugins/ folder beside the running
-  // program (the build's plugin folder).
+  // program (the build's plugin folder), then <prefix>/lib/spinvar/plugins if the program is
+  // an installed <prefix>/bin/spinvar.
   static std::vector<std::filesystem::path> default_search_path();
 
   explicit PluginRegistry(std::vector<std::filesystem::path> search = default_search_path());
@@ -25,7 +26,9 @@ class PluginRegistry {
   std::vector<Entry> list() const;
 
   // Loads the plugin named `name` (file <name>.so). The library stays loaded while anything
-  // made by it lives. Throws InputError naming the plugin and the folders searched.
+  // made by it lives. Throws InputError naming the plugin and the folders searched, or naming
+  // the file and the reason: not a shared library, no factory, another plugin API version,
+  // a factory or build phase that throws.
   std::shared_ptr<const ModelPlugin> load(const std::string& name) const;
   std::shared_ptr<const ModelPlugin> load_file(const std::filesystem::path& file) const;
 

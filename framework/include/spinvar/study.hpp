@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "spinvar/method.hpp"
@@ -22,6 +23,7 @@ struct Study {
   std::string description;         // optional "description"
   std::string plugin;              // "plugin"
   std::filesystem::path model;     // "model" resolved against the study's folder; empty if absent
+  OptionValues options;            // the model file's "options" (structural, fix the parameters)
   std::vector<double> parameters;  // plugin nominal, then the model file, then "set"
   std::vector<double> speeds;      // rad/s, non-negative, strictly increasing
   std::vector<int> modes;          // 1-based mode numbers
@@ -31,15 +33,42 @@ struct Study {
   boost::json::object source;        // the study as read
 };
 
-// Returns the parameters of a plugin by name; throws InputError if there is no such plugin.
-using ParametersOf = std::function<ParameterSet(const std::string& plugin)>;
+// Returns the parameters of a plugin by name, built with the given options (a model file's
+// "options"); throws InputError if there is no such plugin, std::invalid_argument for options
+// it does not declare or outside their ranges. Made from a function of the plugin name alone
+// (options ignored) or of the name and the options.
+class ParametersOf {
+ public:
+  using Full = std::function<ParameterSet(const std::string&, const OptionValues&)>;
+  ParametersOf() = default;
+  template <class F>
+  requires std::is_invocable_r_v<ParameterSet, F, const std::string&, const OptionValues&>
+  ParametersOf(F f) : f_(std::move(f)) {}  // NOLINT: implicit, like std::function
+  template <class F>
+  requires(std::is_invocable_r_v<ParameterSet, F, const std::string&> &&
+           !std::is_invocable_r_v<ParameterSet, F, const std::string&, const OptionValues&>)
+      ParametersOf(F f)  // NOLINT
+      : f_([f = std::move(f)](const std::string& plugin, const OptionValues&) {
+          return f(plugin);
+        }) {}
+  ParameterSet operator()(const std::string& plugin, const OptionValues& options = {}) const {
+    return f_(plugin, options);
+  }
+
+ private:
+  Full f_;
+};
+
+// The "options" of a model file (empty if it has none): integers by name. Throws InputError.
+OptionValues load_model_options(const std::filesystem::path& file);
 
 // Reads and validates a study. Throws InputError naming the file, the JSON path and the
 // problem (unknown key, missing field, wrong type, bad value, unknown plugin or parameter).
 Study load_study(const std::filesystem::path& file, const ParametersOf& parameters_of);
 
-// Reads a model file {"plugin": "...", "description": "...", "parameters": {name: value}} and
-// returns the plugin's nominal values overridden by the file. Throws InputError.
+// Reads a model file {"plugin": "...", "description": "...", "options": {name: integer},
+// "parameters": {name: value}} and returns the plugin's nominal values overridden by the file.
+// Throws InputError.
 std::vector<double> load_model_file(const std::filesystem::path& file, const std::string& plugin,
                                     const ParameterSet& params);
 

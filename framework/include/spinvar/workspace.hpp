@@ -1,5 +1,6 @@
 #pragma once
 // Per-thread scratch: mechanisms for each scalar, so a sweep allocates nothing per point.
+#include <cstdint>
 #include <vector>
 
 #include "spinvar/autodiff.hpp"
@@ -20,14 +21,21 @@ struct KinematicScratch {
 template <class S>
 struct ScalarWorkspace {
   Mechanism<S> mechanism;
-  std::vector<S> params, q, qd, qdd, lambda, out, constraint;
+  std::vector<S> params, nodes, q, qd, qdd, lambda, out, constraint;
   KinematicScratch<S> kin;
+  // What `mechanism` was last built for (model id, parameter values, seed count), so that
+  // repeated evaluations at the same parameters (a Newton solve) build it once.
+  std::uint64_t built_model = 0;
+  int built_seeds = -1;
+  std::vector<double> built_params;
 };
 
 struct Workspace {
   ScalarWorkspace<double> d;
-  ScalarWorkspace<AD1> a1;
+  ScalarWorkspace<AD1> a1;  // models of up to kSmallCoordinates coordinates
   ScalarWorkspace<AD2> a2;
+  ScalarWorkspace<AD1X> x1;  // larger ones
+  ScalarWorkspace<AD2X> x2;
 };
 
 }  // namespace spinvar

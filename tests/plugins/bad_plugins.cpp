@@ -52,9 +52,9 @@ class Good : public ModelPlugin {
 
 std::shared_ptr<ModelPlugin> create() { return std::make_shared<Good>(); }
 #if SPINVAR_BAD_PLUGIN == 1
-int version() { return kPluginApiVersion + 1; }  // built "against another spinvar"
+[[maybe_unused]] int version() { return kPluginApiVersion + 1; }  // built "against another spinvar"
 #else
-int version() { return kPluginApiVersion; }
+[[maybe_unused]] int version() { return kPluginApiVersion; }
 #endif
 
 }  // namespace

@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 jobs=$(nproc)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$jobs"
-ctest --test-dir build --output-on-failure -j"$jobs"
+# The fuzzer's full 100000 inputs run under the sanitizers below; a fifth of them here.
+SPINVAR_FUZZ_INPUTS="${SPINVAR_FUZZ_INPUTS:-20000}" ctest --test-dir build --output-on-failure -j"$jobs"
 if [ "${SPINVAR_SKIP_SANITIZE:-0}" != "1" ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSPINVAR_SANITIZE=ON >/dev/null
   cmake --build build-asan -j"$jobs"

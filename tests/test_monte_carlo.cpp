@@ -2,7 +2,10 @@
 // bifurcation, and identical numbers for any thread count.
 #include <tbb/global_control.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
+#include <cstring>
+#include <random>
 
 #include "spinvar/monte_carlo.hpp"
 #include "support.hpp"
@@ -131,4 +134,181 @@ TEST_CASE("a draw outside a parameter's range is a failed sample, not a crash", 
   CHECK(mc.points[0][0].failures > 0);
   CHECK(mc.points[0][0].status == Status::partial);
   CHECK(std::isfinite(mc.points[0][0].std));
+}
+
+namespace {
+
+// Two-pass central sums of the non-NaN entries: the reference for the online moments.
+struct TwoPass {
+  double n = 0, mean = 0, m2 = 0, m3 = 0, m4 = 0;
+  explicit TwoPass(const std::vector<double>& x) {
+    for (double v : x)
+      if (!std::isnan(v)) n += 1, mean += v;
+    mean /= n;
+    for (double v : x) {
+      if (std::isnan(v)) continue;
+      const double d = v - mean;
+      m2 += d * d, m3 += d * d * d, m4 += d * d * d * d;
+    }
+  }
+};
+
+void same_bits(const MonteCarloPoint& a, const MonteCarloPoint& b) {
+  CHECK(std::memcmp(&a.mean, &b.mean, sizeof(double)) == 0);
+  CHECK(std::memcmp(&a.std, &b.std, sizeof(double)) == 0);
+  CHECK(std::memcmp(&a.mean_se, &b.mean_se, sizeof(double)) == 0);
+  CHECK(std::memcmp(&a.std_se, &b.std_se, sizeof(double)) == 0);
+  CHECK(std::memcmp(&a.damping_ratio, &b.damping_ratio, sizeof(double)) == 0);
+  CHECK(a.evaluations == b.evaluations);
+  CHECK(a.failures == b.failures);
+  CHECK(a.status == b.status);
+}
+
+}  // namespace
+
+TEST_CASE("moments: online updates and pairwise merges agree with a two-pass computation",
+          "[monte_carlo]") {
+  std::mt19937_64 rng(3);
+  std::lognormal_distribution<double> skewed(0.0, 0.8);
+  // Large offset and a skewed spread: the case where naive power sums lose every digit.
+  std::vector<double> x(5000);
+  for (double& v : x) v = 1e6 + skewed(rng);
+  for (std::size_t i = 0; i < x.size(); i += 97) x[i] = std::nan("");
+  const TwoPass ref(x);
+  for (std::size_t block : {std::size_t{1}, std::size_t{7}, std::size_t{64}, x.size()}) {
+    INFO("block " << block);
+    Moments all;
+    for (std::size_t b = 0; b < x.size(); b += block) {
+      Moments part;
+      for (std::size_t i = b; i < std::min(x.size(), b + block); ++i) part.add(x[i], 0.25);
+      all.merge(part);
+    }
+    CHECK(static_cast<double>(all.n) == ref.n);
+    CHECK(all.failures == static_cast<std::int64_t>(x.size()) - all.n);
+    CHECK(all.mean == Approx(ref.mean).epsilon(1e-14));
+    CHECK(all.m2 == Approx(ref.m2).epsilon(1e-10));
+    CHECK(all.m3 == Approx(ref.m3).epsilon(1e-8));
+    CHECK(all.m4 == Approx(ref.m4).epsilon(1e-9));
+    const MonteCarloPoint p = summarise(all);
+    const double var = ref.m2 / (ref.n - 1);
+    const double var_s2 = (ref.m4 / ref.n - var * var * (ref.n - 3) / (ref.n - 1)) / ref.n;
+    CHECK(p.std == Approx(std::sqrt(var)).epsilon(1e-11));
+    CHECK(p.std_se == Approx(std::sqrt(var_s2) / (2 * std::sqrt(var))).epsilon(1e-9));
+    CHECK(p.damping_ratio == Approx(0.25).epsilon(1e-14));
+    CHECK(p.status == Status::partial);
+  }
+  // A merge with an empty set changes nothing; an empty set merged with one copies it.
+  Moments a, e;
+  a.add(1.0, 0.0), a.add(2.0, 0.0);
+  Moments b = a;
+  b.merge(e);
+  CHECK((b.n == a.n && b.mean == a.mean && b.m2 == a.m2));
+  e.merge(a);
+  CHECK((e.n == a.n && e.mean == a.mean && e.m2 == a.m2));
+}
+
+namespace {
+
+// The pendulum samples of `layout` folded from scratch, or stopped after `stop_after` blocks
+// and resumed from what was folded (through a copy, as a checkpoint would keep it).
+SampleReduction fold(const SampleLayout& layout, bool replicated, std::uint64_t stop_after,
+                     int threads) {
+  const Model& model = pendulum_model();
+  const auto p = model.parameters().nominal();
+  static const std::vector<double> speeds{0.0, 2.0, 2.7, 3.5};
+  static const std::vector<int> modes{0, 1};
+  const ToleranceCase c = lengths(0.12);
+  const Eigen::MatrixXd L = correlation_factor(c);
+  const DrawDesign draw = [&](std::size_t s, std::vector<double>& v) {
+    draw_sample(p, c, L, 11, s, v);
+  };
+  tbb::global_control g(tbb::global_control::max_allowed_parallelism,
+                        static_cast<std::size_t>(threads));
+  SampleReduction state = SampleReduction::start(speeds.size() * modes.size(), replicated);
+  if (stop_after > 0) {
+    std::atomic<bool> stop{false};
+    SamplingControl control;
+    control.stop = &stop;
+    control.folded = [&](const SampleReduction& s) {
+      if (s.blocks == stop_after) stop = true;
+    };
+    // Blocks already finished when the flag is set are still folded, in order.
+    const bool done = reduce_samples(model, layout, draw, speeds, modes, {}, state, control);
+    REQUIRE(state.blocks >= stop_after);
+    REQUIRE(done == (state.blocks == layout.blocks()));
+  }
+  SampleReduction resumed = state;
+  REQUIRE(reduce_samples(model, layout, draw, speeds, modes, {}, resumed));
+  CHECK(resumed.blocks == layout.blocks());
+  CHECK(resumed.samples == layout.samples());
+  return resumed;
+}
+
+}  // namespace
+
+TEST_CASE("reduce_samples: stopped and resumed anywhere, on any thread count, gives the same bits",
+          "[monte_carlo]") {
+  for (const bool replicated : {false, true}) {
+    INFO("replicated " << replicated);
+    SampleLayout layout;
+    layout.block = 8;
+    layout.segments =
+        replicated ? std::vector<std::size_t>{41, 40, 40} : std::vector<std::size_t>{121};
+    const SampleReduction whole = fold(layout, replicated, 0, 1);
+    for (const auto& [stop_after, threads] :
+         std::vector<std::pair<std::uint64_t, int>>{{1, 1}, {6, 2}, {layout.blocks() - 2, 2}}) {
+      INFO("stopped after " << stop_after << " blocks on " << threads << " threads");
+      const SampleReduction r = fold(layout, replicated, stop_after, threads);
+      for (std::size_t j = 0; j < whole.pooled.size(); ++j) same_bits(r.point(j), whole.point(j));
+    }
+  }
+}
+
+TEST_CASE("reduce_samples: the folded moments are those of the samples taken one by one",
+          "[monte_carlo]") {
+  // The independent reference: each sample evaluated on its own, its values kept, and the
+  // statistics computed from them in two passes.
+  const Model& model = pendulum_model();
+  const auto p = model.parameters().nominal();
+  const std::vector<double> speeds{1.0, 3.0};
+  const std::vector<int> modes{0, 1};
+  const ToleranceCase c = lengths(0.3);  // wide: some samples fail near the bifurcation
+  const Eigen::MatrixXd L = correlation_factor(c);
+  const std::vector<std::size_t> sizes{30, 30, 29};
+  const std::size_t n = 89, points = speeds.size() * modes.size();
+  std::vector<std::vector<double>> values(points, std::vector<double>(n));
+  std::vector<double> v;
+  Workspace ws;
+  for (std::size_t s = 0; s < n; ++s) {
+    draw_sample(p, c, L, 4, s, v);
+    std::vector<double> f(points, std::nan("")), z(points, std::nan(""));
+    evaluate_sample(model, ws, v, speeds, modes, {}, f, z);
+    for (std::size_t j = 0; j < points; ++j) values[j][s] = f[j];
+  }
+  SampleLayout layout;
+  layout.block = 16;  // blocks of 16, 14; 16, 14; 16, 13
+  layout.segments = sizes;
+  SampleReduction r = SampleReduction::start(points, true);
+  REQUIRE(reduce_samples(
+      model, layout, [&](std::size_t s, std::vector<double>& q) { draw_sample(p, c, L, 4, s, q); },
+      speeds, modes, {}, r));
+  for (std::size_t j = 0; j < points; ++j) {
+    const TwoPass all(values[j]);
+    const MonteCarloPoint q = r.point(j);
+    CHECK(static_cast<double>(q.evaluations) == all.n);
+    CHECK(q.mean == Approx(all.mean).epsilon(1e-13));
+    CHECK(q.std == Approx(std::sqrt(all.m2 / (all.n - 1))).epsilon(1e-11));
+    // The replicates' means, and their spread.
+    std::vector<double> means;
+    std::size_t offset = 0;
+    for (std::size_t size : sizes) {
+      const TwoPass rep(std::vector<double>(values[j].begin() + static_cast<long>(offset),
+                                            values[j].begin() + static_cast<long>(offset + size)));
+      offset += size;
+      if (rep.n >= 2) means.push_back(rep.mean);
+    }
+    const TwoPass spread(means);
+    const double k = static_cast<double>(means.size());
+    CHECK(q.mean_se == Approx(std::sqrt(spread.m2 / (k - 1) / k)).epsilon(1e-9));
+  }
 }

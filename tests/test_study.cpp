@@ -215,6 +215,18 @@ TEST_CASE("fully correlated, zero and large-seed inputs are accepted", "[study]"
   CHECK(st.methods[0].options_as<SamplingOptions>().seed == 18446744073709551615ull);
 }
 
+TEST_CASE("up to 10^8 samples are accepted by every sampling method", "[study]") {
+  json::object study = valid_study();
+  study["methods"] = json::parse(R"([{"monte_carlo": {"samples": 100000000}},
+                                     {"latin_hypercube": {"samples": 1e8}},
+                                     {"quasi_monte_carlo": {"samples": 100000000}}])");
+  Scratch s;
+  s.write("model.json", valid_model_text);
+  const Study st = load(s.write_json("study.json", study));
+  CHECK(st.methods[0].options_as<SamplingOptions>().samples == 100'000'000u);
+  CHECK(st.methods[1].options_as<SamplingOptions>().samples == 100'000'000u);
+}
+
 TEST_CASE("the method table: names, lookup, needs and defaults", "[study]") {
   std::vector<std::string> names;
   for (const Method* m : methods()) {
@@ -625,7 +637,15 @@ TEST_CASE("bad method lists are reported", "[study]") {
       {R"(["analytic", {"analytic": {}}])", "methods[1]",
        "'analytic' is listed twice (first at methods[0])"},
       {R"([{"monte_carlo": {"samples": 1}}])", "methods[0].monte_carlo.samples",
-       "expected an integer >= 2, got 1"},
+       "expected an integer from 2 to 100000000, got 1"},
+      {R"([{"monte_carlo": {"samples": 100000001}}])", "methods[0].monte_carlo.samples",
+       "expected an integer from 2 to 100000000, got 100000001"},
+      {R"([{"monte_carlo": {"samples": 1e300}}])", "methods[0].monte_carlo.samples",
+       "expected an integer from 2 to 100000000"},
+      {R"([{"latin_hypercube": {"samples": 100000001}}])", "methods[0].latin_hypercube.samples",
+       "expected an integer from 2 to 100000000, got 100000001"},
+      {R"([{"quasi_monte_carlo": {"samples": 4294967296}}])",
+       "methods[0].quasi_monte_carlo.samples", "expected an integer from 16 to 100000000"},
       {R"([{"monte_carlo": {"samples": 2.5}}])", "methods[0].monte_carlo.samples", "got 2.5"},
       {R"([{"monte_carlo": {"seed": -1}}])", "methods[0].monte_carlo.seed", "non-negative integer"},
       {R"([{"monte_carlo": {"seed": 0.5}}])", "methods[0].monte_carlo.seed", "got 0.5"},
@@ -634,9 +654,9 @@ TEST_CASE("bad method lists are reported", "[study]") {
        "takes no options; these methods take options: monte_carlo, quasi_monte_carlo, "
        "latin_hypercube"},
       {R"([{"quasi_monte_carlo": {"samples": 15}}])", "methods[0].quasi_monte_carlo.samples",
-       "expected an integer >= 16 (2 per scrambling)"},
+       "expected an integer from 16 to 100000000, got 15"},
       {R"([{"quasi_monte_carlo": {"samples": 100, "scramblings": 51}}])",
-       "methods[0].quasi_monte_carlo.samples", "expected an integer >= 102"},
+       "methods[0].quasi_monte_carlo.samples", "expected an integer from 102 to"},
       {R"([{"quasi_monte_carlo": {"scramblings": 1}}])", "methods[0].quasi_monte_carlo.scramblings",
        "expected an integer from 2 to 1000000, got 1"},
       {R"([{"quasi_monte_carlo": {"seed": -2}}])", "methods[0].quasi_monte_carlo.seed",
@@ -644,7 +664,7 @@ TEST_CASE("bad method lists are reported", "[study]") {
       {R"([{"quasi_monte_carlo": {"points": 8}}])", "methods[0].quasi_monte_carlo.points",
        "unknown key 'points' (expected one of: samples, seed, scramblings)"},
       {R"([{"latin_hypercube": {"samples": 1}}])", "methods[0].latin_hypercube.samples",
-       "expected an integer >= 2, got 1"},
+       "expected an integer from 2 to 100000000, got 1"},
       {R"(["latin_hypercube", "latin_hypercube"])", "methods[1]",
        "'latin_hypercube' is listed twice"},
       {R"(["quasimontecarlo"])", "methods[0]", "did you mean 'quasi_monte_carlo'?"},

@@ -78,6 +78,33 @@ TEST_CASE("a mode beyond the model's degrees of freedom is an input error", "[sw
   CHECK_THROWS_AS(run_study(pendulum_model(), s), InputError);
 }
 
+TEST_CASE("the memory estimate does not grow with the samples; a run above the limit is refused",
+          "[sweep]") {
+  SamplingOptions few, many;
+  few.samples = 1'000'000;
+  many.samples = 100'000'000;
+  const Model& model = pendulum_model();
+  const Study a = small_study({method_spec("first_order"), method_spec("monte_carlo", few)});
+  const Study b = small_study({method_spec("first_order"), method_spec("monte_carlo", many)});
+  const std::size_t need = estimate_memory(model, a, 2);
+  CHECK(need == estimate_memory(model, b, 2));
+  CHECK(need < std::size_t{64} << 20);  // 31 speeds: well under 64 MiB
+  CHECK(need < default_memory_limit());
+  // Refused before any work: no progress line, and the message gives the estimate.
+  RunOptions o;
+  o.memory_limit = std::size_t{1} << 20;
+  int lines = 0;
+  o.progress = [&](const std::string&) { ++lines; };
+  CHECK_THROWS_WITH(run_study(model, b, o),
+                    Catch::Contains("inline.json") && Catch::Contains("memory limit of 1 MiB") &&
+                        Catch::Contains("got an estimate of") && Catch::Contains("MiB"));
+  CHECK(lines == 0);
+  // More speeds need more: the estimate follows the study's size.
+  Study c = a;
+  for (int i = 31; i < 3100; ++i) c.speeds.push_back(0.2 * i);
+  CHECK(estimate_memory(model, c, 2) > 10 * need);
+}
+
 namespace {
 
 // A method outside the table, to check that run_study dispatches through the descriptor only:

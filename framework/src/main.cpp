@@ -1,5 +1,8 @@
 // The spinvar command: plugins, describe, modal, run.
+#include <signal.h>
+
 #include <algorithm>
+#include <atomic>
 #include <boost/json.hpp>
 #include <boost/program_options.hpp>
 #include <cmath>
@@ -7,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "spinvar/checkpoint.hpp"
 #include "spinvar/design_report.hpp"
 #include "spinvar/design_run.hpp"
 #include "spinvar/design_study.hpp"
@@ -381,6 +385,33 @@ int report_written(const std::vector<std::filesystem::path>& files,
   return warnings.empty() ? 0 : 4;
 }
 
+// SIGINT and SIGTERM during a sweep study: the first sets the flag the run checks (it stops
+// within a sample and keeps its checkpoint); the handler is then reset, so a second one kills.
+std::atomic<bool> g_stop{false};
+volatile sig_atomic_t g_signal = 0;
+
+extern "C" void on_stop_signal(int sig) {
+  g_signal = sig;
+  g_stop.store(true);
+}
+
+struct StopSignals {
+  struct sigaction old_int {
+  }, old_term{};
+  StopSignals() {
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+  }
+};
+
 int cmd_run(const std::vector<std::string>& args) {
   po::options_description opts(
       "spinvar run STUDY.json [--out DIR] [--threads N]: run a study (schema in "
@@ -389,7 +420,11 @@ int cmd_run(const std::vector<std::string>& args) {
                                                  "study file")(
       "out", po::value<std::string>()->default_value("out"), "output folder")(
       "threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")(
-      "no-plots", "skip the PNG plots")("quiet,q", "no progress lines on stderr");
+      "no-plots", "skip the PNG plots")("quiet,q", "no progress lines on stderr")(
+      "resume", "continue from the checkpoint DIR/.<study>.checkpoint of an interrupted run")(
+      "max-memory", po::value<double>(),
+      "refuse a run estimated above this many MiB "
+      "(default: half the physical memory)");
   po::positional_options_description pos;
   pos.add("study", 1);
   const auto vm = parse(args, opts, pos);
@@ -431,12 +466,38 @@ int cmd_run(const std::vector<std::string>& args) {
   ro.threads = threads;
   if (!vm.count("quiet"))
     ro.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
-  const StudyResult result = run_study(*model, study, ro);
+  if (vm.count("max-memory")) {
+    const double mib = vm["max-memory"].as<double>();
+    if (!(mib > 0 && mib < 1e12))
+      throw InputError("", "--max-memory", "expected a positive number of MiB");
+    ro.memory_limit = static_cast<std::size_t>(mib * 1024 * 1024);
+  }
+  const std::filesystem::path out = vm["out"].as<std::string>();
+  Checkpoint checkpoint = Checkpoint::open(checkpoint_path(out, study.name), study, model->plugin(),
+                                           vm.count("resume"));
+  if (ro.progress && checkpoint.resumed())
+    ro.progress("resuming from " + checkpoint.file().string() + " (" +
+                std::to_string(checkpoint.finished_count()) + " method runs finished)");
+  else if (ro.progress && vm.count("resume"))
+    ro.progress("no checkpoint " + checkpoint.file().string() + ": starting from the beginning");
+  ro.checkpoint = &checkpoint;
+  ro.stop = &g_stop;
+  StudyResult result;
+  try {
+    const StopSignals signals;
+    result = run_study(*model, study, ro);
+  } catch (const Interrupted& e) {
+    std::cerr << "spinvar: interrupted by " << (g_signal == SIGTERM ? "SIGTERM" : "SIGINT") << ": "
+              << e.what() << "; no results written; continue with 'spinvar run " << file
+              << " --out " << out.string() << " --resume'\n";
+    return 128 + (g_signal == SIGTERM ? SIGTERM : SIGINT);
+  }
   std::vector<std::string> warnings;
   ReportOptions rep;
   rep.plots = !vm.count("no-plots");
   rep.plot_warnings = &warnings;
-  const auto files = write_report(result, vm["out"].as<std::string>(), rep);
+  const auto files = write_report(result, out, rep);
+  checkpoint.remove();  // the results it led to are written
   print_summary(result, std::cout);
   return report_written(files, warnings);
 }

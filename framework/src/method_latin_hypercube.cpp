@@ -2,8 +2,6 @@
 // The standard errors are plain Monte Carlo's s / sqrt(n); for the mean they are an upper bound
 // (the variance of a Latin hypercube mean is at most n / (n - 1) times that of n independent
 // samples, Owen 1997).
-#include <limits>
-
 #include "method_sampling.hpp"
 #include "study_detail.hpp"
 
@@ -15,8 +13,7 @@ std::any read_latin_hypercube(const detail::Reader& r, const boost::json::object
   SamplingOptions s;
   r.check_keys(o, path, {"samples", "seed"});
   if (const boost::json::value* v = o.if_contains("samples"))
-    s.samples = static_cast<std::size_t>(r.integer(
-        *v, path + ".samples", 2, std::numeric_limits<std::int64_t>::max(), "an integer >= 2"));
+    s.samples = detail::read_samples(r, *v, path + ".samples");
   if (const boost::json::value* v = o.if_contains("seed")) s.seed = r.seed(*v, path + ".seed");
   return s;
 }
@@ -24,10 +21,12 @@ std::any read_latin_hypercube(const detail::Reader& r, const boost::json::object
 MethodOutput run_latin_hypercube(const MethodContext& x, const ToleranceCase& c,
                                  const std::any& options) {
   const auto& s = std::any_cast<const SamplingOptions&>(options);
-  const std::vector<double> points = latin_hypercube_points(s.samples, c.tolerances.size(), s.seed);
-  return detail::run_design(
-      x, c, "latin_hypercube", "latin hypercube", points,
-      [](std::span<const double> f, std::span<const double> z) { return summarise(f, z); });
+  SampleLayout layout;
+  layout.segments = {s.samples};
+  return detail::run_design(x, c, "latin_hypercube", "latin hypercube", layout, false,
+                            detail::unit_design(x, c, [&](std::size_t k, std::span<double> u) {
+                              latin_hypercube_point(k, s.samples, s.seed, u);
+                            }));
 }
 
 }  // namespace
@@ -39,6 +38,7 @@ extern constinit const Method latin_hypercube_method{
     .needs = {},
     .read_options = read_latin_hypercube,
     .run = run_latin_hypercube,
+    .memory = detail::plain_sampling_memory,
 };
 
 }  // namespace spinvar

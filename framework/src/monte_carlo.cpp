@@ -1,14 +1,16 @@
 #include "spinvar/monte_carlo.hpp"
 
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
 
-#include <atomic>
+#include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
-#include <mutex>
+#include <memory>
 #include <numbers>
+#include <numeric>
 #include <stdexcept>
 
 #include "spinvar/linearisation.hpp"
@@ -59,45 +61,227 @@ void draw_sample(std::span<const double> nominal, const ToleranceCase& c, const 
   apply_marginals(nominal, c, L * xi, values);
 }
 
-MonteCarloPoint summarise(std::span<const double> x, std::span<const double> zeta) {
-  MonteCarloPoint p;
-  double sum = 0.0, zsum = 0.0;
-  long n = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (std::isnan(x[i])) {
-      ++p.failures;
-      continue;
-    }
-    sum += x[i];
-    zsum += zeta[i];
-    ++n;
+void Moments::add(double x, double damping) {
+  if (std::isnan(x)) {
+    ++failures;
+    return;
   }
-  p.evaluations = n;
-  if (n < 2) {
+  // Welford's update with the third and fourth central sums (Pebay 2008, eqs. 2.1-2.3).
+  const double n1 = static_cast<double>(n);
+  ++n;
+  const double nd = static_cast<double>(n);
+  const double delta = x - mean;
+  const double dn = delta / nd;
+  const double dn2 = dn * dn;
+  const double term = delta * dn * n1;
+  mean += dn;
+  m4 += term * dn2 * (nd * nd - 3.0 * nd + 3.0) + 6.0 * dn2 * m2 - 4.0 * dn * m3;
+  m3 += term * dn * (nd - 2.0) - 3.0 * dn * m2;
+  m2 += term;
+  zeta += damping;
+}
+
+void Moments::merge(const Moments& b) {
+  failures += b.failures;
+  if (b.n == 0) return;
+  if (n == 0) {
+    const std::int64_t f = failures;
+    *this = b;
+    failures = f;
+    return;
+  }
+  // Pairwise combination (Chan, Golub and LeVeque 1979; Pebay 2008, eqs. 3.1-3.3).
+  const double na = static_cast<double>(n), nb = static_cast<double>(b.n);
+  const double nd = na + nb;
+  const double delta = b.mean - mean;
+  const double d2 = delta * delta;
+  const double ab = na * nb;
+  const double m4_new = m4 + b.m4 + d2 * d2 * ab * (na * na - ab + nb * nb) / (nd * nd * nd) +
+                        6.0 * d2 * (na * na * b.m2 + nb * nb * m2) / (nd * nd) +
+                        4.0 * delta * (na * b.m3 - nb * m3) / nd;
+  const double m3_new = m3 + b.m3 + d2 * delta * ab * (na - nb) / (nd * nd) +
+                        3.0 * delta * (na * b.m2 - nb * m2) / nd;
+  m2 += b.m2 + d2 * ab / nd;
+  m3 = m3_new;
+  m4 = m4_new;
+  mean += delta * nb / nd;
+  n += b.n;
+  zeta += b.zeta;
+}
+
+MonteCarloPoint summarise(const Moments& m) {
+  MonteCarloPoint p;
+  p.evaluations = static_cast<long>(m.n);
+  p.failures = static_cast<long>(m.failures);
+  if (m.n < 2) {
     p.status = Status::failed;
     p.mean = p.std = p.mean_se = p.std_se = p.damping_ratio = kNaN;
     return p;
   }
-  const double mean = sum / static_cast<double>(n);
-  double m2 = 0.0, m4 = 0.0;
-  for (double v : x) {
-    if (std::isnan(v)) continue;
-    const double d = (v - mean) * (v - mean);
-    m2 += d;
-    m4 += d * d;
-  }
-  const double nd = static_cast<double>(n);
-  const double var = m2 / (nd - 1.0);
-  m4 /= nd;
-  p.mean = mean;
+  const double nd = static_cast<double>(m.n);
+  const double var = std::max(0.0, m.m2) / (nd - 1.0);
+  const double m4 = std::max(0.0, m.m4) / nd;
+  p.mean = m.mean;
   p.std = std::sqrt(var);
   p.mean_se = std::sqrt(var / nd);
   // Var(s^2) ~ (mu4 - sigma^4 (n-3)/(n-1)) / n, and se(s) = se(s^2) / (2 s).
   const double var_s2 = std::max(0.0, (m4 - var * var * (nd - 3.0) / (nd - 1.0)) / nd);
   p.std_se = p.std > 0 ? std::sqrt(var_s2) / (2.0 * p.std) : 0.0;
-  p.damping_ratio = zsum / nd;
-  p.status = p.failures > 0 ? Status::partial : Status::ok;
+  p.damping_ratio = m.zeta / nd;
+  p.status = m.failures > 0 ? Status::partial : Status::ok;
   return p;
+}
+
+MonteCarloPoint summarise(std::span<const double> x, std::span<const double> zeta) {
+  Moments m;
+  for (std::size_t i = 0; i < x.size(); ++i) m.add(x[i], zeta[i]);
+  return summarise(m);
+}
+
+std::size_t SampleLayout::samples() const {
+  return std::accumulate(segments.begin(), segments.end(), std::size_t{0});
+}
+
+std::uint64_t SampleLayout::blocks() const {
+  std::uint64_t b = 0;
+  for (std::size_t s : segments) b += (s + block - 1) / block;
+  return b;
+}
+
+SampleReduction SampleReduction::start(std::size_t points, bool replicated) {
+  SampleReduction r;
+  r.replicated = replicated;
+  r.pooled.assign(points, Moments{});
+  if (replicated) {
+    r.replicate.assign(points, Moments{});
+    r.means.assign(points, Moments{});
+    r.stds.assign(points, Moments{});
+  }
+  return r;
+}
+
+MonteCarloPoint SampleReduction::point(std::size_t j) const {
+  MonteCarloPoint p = summarise(pooled[j]);
+  if (!replicated || p.status == Status::failed) return p;
+  const Moments& a = means[j];
+  const Moments& b = stds[j];
+  if (a.n < 2) {
+    p.mean_se = p.std_se = kNaN;
+    return p;
+  }
+  const double k = static_cast<double>(a.n);
+  p.mean_se = std::sqrt(std::max(0.0, a.m2) / (k - 1.0) / k);
+  p.std_se = std::sqrt(std::max(0.0, b.m2) / (k - 1.0) / k);
+  return p;
+}
+
+namespace {
+
+// Blocks in flight per thread: enough to keep every thread busy while the fold waits for the
+// oldest block.
+constexpr std::size_t kBlocksPerThread = 2;
+
+// One block of samples on its way through the pipeline.
+struct Block {
+  std::size_t first = 0, size = 0;
+  bool last_of_segment = false;
+  bool complete = false;
+  std::vector<Moments> moments;
+};
+
+}  // namespace
+
+std::size_t reduction_memory(std::size_t points, bool replicated, std::size_t threads) {
+  const std::size_t in_flight = kBlocksPerThread * std::max<std::size_t>(1, threads);
+  const std::size_t folded = (replicated ? 4 : 1) * points * sizeof(Moments);
+  const std::size_t scratch = 2 * points * sizeof(double) + 4096;  // per thread
+  return folded + in_flight * (points * sizeof(Moments) + sizeof(Block)) +
+         std::max<std::size_t>(1, threads) * scratch;
+}
+
+bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDesign& draw,
+                    std::span<const double> speeds, std::span<const int> modes,
+                    const EquilibriumOptions& eq, SampleReduction& state,
+                    const SamplingControl& control) {
+  const std::size_t points = speeds.size() * modes.size();
+  const std::uint64_t total = layout.blocks();
+  const std::size_t samples = layout.samples();
+  assert(state.pooled.size() == points && layout.block > 0 && state.blocks <= total);
+  auto stopped = [&] { return control.stop && control.stop->load(std::memory_order_relaxed); };
+
+  // The block cursor: segment, offset in it and global index of the next block's first sample,
+  // moved past the blocks already folded.
+  std::size_t segment = 0, offset = 0, first = 0;
+  for (std::uint64_t b = 0; b < state.blocks; ++b) {
+    while (offset == layout.segments[segment]) ++segment, offset = 0;
+    const std::size_t size = std::min(layout.block, layout.segments[segment] - offset);
+    offset += size;
+    first += size;
+  }
+  std::uint64_t next = state.blocks;
+  bool broken = false;  // a block was abandoned: nothing after it may be folded
+  tbb::enumerable_thread_specific<Workspace> workspaces;
+  const std::size_t threads = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
+  tbb::parallel_pipeline(kBlocksPerThread * threads,
+                         tbb::make_filter<void, std::shared_ptr<Block>>(
+                             tbb::filter_mode::serial_in_order,
+                             [&](tbb::flow_control& fc) -> std::shared_ptr<Block> {
+                               if (next == total || stopped()) {
+                                 fc.stop();
+                                 return nullptr;
+                               }
+                               while (offset == layout.segments[segment]) ++segment, offset = 0;
+                               auto b = std::make_shared<Block>();
+                               b->first = first;
+                               b->size = std::min(layout.block, layout.segments[segment] - offset);
+                               offset += b->size;
+                               first += b->size;
+                               b->last_of_segment = offset == layout.segments[segment];
+                               ++next;
+                               return b;
+                             }) &
+                             tbb::make_filter<std::shared_ptr<Block>, std::shared_ptr<Block>>(
+                                 tbb::filter_mode::parallel,
+                                 [&](std::shared_ptr<Block> b) {
+                                   Workspace& ws = workspaces.local();
+                                   std::vector<double> p, f(points), z(points);
+                                   b->moments.assign(points, Moments{});
+                                   for (std::size_t s = b->first; s != b->first + b->size; ++s) {
+                                     if (stopped()) return b;  // incomplete: abandoned
+                                     draw(s, p);
+                                     std::fill(f.begin(), f.end(), kNaN);
+                                     std::fill(z.begin(), z.end(), kNaN);
+                                     evaluate_sample(model, ws, p, speeds, modes, eq, f, z);
+                                     for (std::size_t j = 0; j < points; ++j)
+                                       b->moments[j].add(f[j], z[j]);
+                                   }
+                                   b->complete = true;
+                                   return b;
+                                 }) &
+                             tbb::make_filter<std::shared_ptr<Block>, void>(
+                                 tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Block> b) {
+                                   if (broken || !b->complete) {
+                                     broken = true;
+                                     return;
+                                   }
+                                   for (std::size_t j = 0; j < points; ++j) {
+                                     state.pooled[j].merge(b->moments[j]);
+                                     if (!state.replicated) continue;
+                                     state.replicate[j].merge(b->moments[j]);
+                                     if (!b->last_of_segment) continue;
+                                     const MonteCarloPoint r = summarise(state.replicate[j]);
+                                     if (r.status != Status::failed) {
+                                       state.means[j].add(r.mean, 0.0);
+                                       state.stds[j].add(r.std, 0.0);
+                                     }
+                                     state.replicate[j] = Moments{};
+                                   }
+                                   ++state.blocks;
+                                   state.samples += b->size;
+                                   if (control.folded) control.folded(state);
+                                   if (control.progress) control.progress(state.samples, samples);
+                                 }));
+  return !broken && state.blocks == total;
 }
 
 bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
@@ -127,67 +311,27 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
   return true;
 }
 
-void SampleValues::point(std::size_t i, std::size_t m, std::vector<double>& x,
-                         std::vector<double>& z) const {
-  x.resize(samples);
-  z.resize(samples);
-  for (std::size_t s = 0; s < samples; ++s) {
-    x[s] = frequency[(s * speeds + i) * modes + m];
-    z[s] = damping[(s * speeds + i) * modes + m];
-  }
-}
-
-SampleValues evaluate_samples(const Model& model, std::size_t n, const DrawDesign& draw,
-                              std::span<const double> speeds, std::span<const int> modes,
-                              const EquilibriumOptions& eq,
-                              const std::function<void(std::size_t, std::size_t)>& progress) {
-  SampleValues v;
-  v.samples = n;
-  v.speeds = speeds.size();
-  v.modes = modes.size();
-  const std::size_t block = v.speeds * v.modes;
-  v.frequency.assign(n * block, kNaN);
-  v.damping.assign(n * block, kNaN);
-  tbb::enumerable_thread_specific<Workspace> workspaces;
-  std::atomic<std::size_t> done{0};
-  std::mutex progress_mutex;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4), [&](const auto& range) {
-    Workspace& ws = workspaces.local();
-    std::vector<double> p;
-    for (std::size_t s = range.begin(); s != range.end(); ++s) {
-      draw(s, p);
-      evaluate_sample(model, ws, p, speeds, modes, eq,
-                      std::span<double>(v.frequency).subspan(s * block, block),
-                      std::span<double>(v.damping).subspan(s * block, block));
-      const std::size_t k = ++done;
-      if (progress && (k % 100 == 0 || k == n)) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(k, n);
-      }
-    }
-  });
-  return v;
-}
-
 MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal,
                              std::span<const double> speeds, std::span<const int> modes,
                              const ToleranceCase& c, const MonteCarloOptions& opt,
                              const EquilibriumOptions& eq) {
   opt.validate();
   const Eigen::MatrixXd L = correlation_factor(c);
-  const SampleValues v = evaluate_samples(
-      model, opt.samples,
+  SampleLayout layout;
+  layout.segments = {opt.samples};
+  SampleReduction state = SampleReduction::start(speeds.size() * modes.size(), false);
+  SamplingControl control;
+  control.progress = opt.progress;
+  reduce_samples(
+      model, layout,
       [&](std::size_t s, std::vector<double>& p) { draw_sample(nominal, c, L, opt.seed, s, p); },
-      speeds, modes, eq, opt.progress);
+      speeds, modes, eq, state, control);
   MonteCarloResult r;
   r.samples = opt.samples;
   r.points.assign(speeds.size(), std::vector<MonteCarloPoint>(modes.size()));
-  std::vector<double> x, z;
   for (std::size_t i = 0; i < speeds.size(); ++i)
-    for (std::size_t m = 0; m < modes.size(); ++m) {
-      v.point(i, m, x, z);
-      r.points[i][m] = summarise(x, z);
-    }
+    for (std::size_t m = 0; m < modes.size(); ++m)
+      r.points[i][m] = state.point(i * modes.size() + m);
   return r;
 }
 

@@ -4,7 +4,6 @@
 #include <boost/random/sobol.hpp>
 #include <cmath>
 #include <numbers>
-#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -50,6 +49,38 @@ std::uint64_t stream_seed(std::uint64_t seed, std::size_t j) {
 
 constexpr double kTwoTo32 = 4294967296.0;
 
+// A seeded permutation of 0..l-1 evaluated at i: Kensler's hash (Pixar technical memo 13-01,
+// 2013), a chain of bijections of the low bits below the mask, walked until it lands below l.
+std::uint32_t permute(std::uint32_t i, std::uint32_t l, std::uint32_t p) {
+  std::uint32_t w = l - 1;
+  w |= w >> 1;
+  w |= w >> 2;
+  w |= w >> 4;
+  w |= w >> 8;
+  w |= w >> 16;
+  do {
+    i ^= p;
+    i *= 0xe170893du;
+    i ^= p >> 16;
+    i ^= (i & w) >> 4;
+    i ^= p >> 8;
+    i *= 0x0929eb3fu;
+    i ^= p >> 23;
+    i ^= (i & w) >> 1;
+    i *= 1u | p >> 27;
+    i *= 0x6935fa69u;
+    i ^= (i & w) >> 11;
+    i *= 0x74dcb303u;
+    i ^= (i & w) >> 2;
+    i *= 0x9e501cc3u;
+    i ^= (i & w) >> 2;
+    i *= 0xc860a3dfu;
+    i &= w;
+    i ^= i >> 5;
+  } while (i >= l);
+  return static_cast<std::uint32_t>((static_cast<std::uint64_t>(i) + p) % l);
+}
+
 }  // namespace
 
 double normal_quantile(double u) { return -std::numbers::sqrt2 * boost::math::erfc_inv(2.0 * u); }
@@ -60,34 +91,47 @@ std::vector<double> sobol_points(std::size_t n, std::size_t d, std::uint64_t see
   if (d == 0 || d > sobol_max_dimension())
     throw std::invalid_argument("sobol_points: dimension " + std::to_string(d) + " outside 1.." +
                                 std::to_string(sobol_max_dimension()));
-  std::vector<std::uint32_t> scramble(d);
+  std::vector<double> u(n * d);
+  for (std::size_t i = 0; i < n; ++i) sobol_point(i, seed, std::span<double>(u).subspan(i * d, d));
+  return u;
+}
+
+void sobol_point(std::size_t i, std::uint64_t seed, std::span<double> u) {
+  const std::size_t d = u.size();
+  if (d == 0 || d > sobol_max_dimension())
+    throw std::invalid_argument("sobol_point: dimension " + std::to_string(d) + " outside 1.." +
+                                std::to_string(sobol_max_dimension()));
+  // Boost's engine leaves out the origin, point 0 of the sequence: its state k gives point k + 1.
+  Sobol32 engine(d);
+  if (i > 0) engine.seed(static_cast<std::uint32_t>(i - 1));
   for (std::size_t j = 0; j < d; ++j) {
     detail::SplitMix rng{stream_seed(seed, j)};
-    scramble[j] = static_cast<std::uint32_t>(rng.next() >> 32);
+    const auto scramble = static_cast<std::uint32_t>(rng.next() >> 32);
+    const std::uint32_t x = i == 0 ? 0u : static_cast<std::uint32_t>(engine());
+    u[j] = (static_cast<double>(owen_scramble(x, scramble)) + 0.5) / kTwoTo32;
   }
-  std::vector<double> u(n * d);
-  // Boost's engine leaves out the origin, point 0 of the sequence; it is put back in front.
-  Sobol32 engine(d);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < d; ++j) {
-      const std::uint32_t x = i == 0 ? 0u : static_cast<std::uint32_t>(engine());
-      u[i * d + j] = (static_cast<double>(owen_scramble(x, scramble[j])) + 0.5) / kTwoTo32;
-    }
-  return u;
 }
 
 std::vector<double> latin_hypercube_points(std::size_t n, std::size_t d, std::uint64_t seed) {
   std::vector<double> u(n * d);
-  std::vector<std::size_t> stratum(n);
-  for (std::size_t j = 0; j < d; ++j) {
-    detail::SplitMix rng{stream_seed(seed, j)};
-    std::iota(stratum.begin(), stratum.end(), std::size_t{0});
-    for (std::size_t k = n; k > 1; --k)  // Fisher-Yates
-      std::swap(stratum[k - 1], stratum[static_cast<std::size_t>(rng.next() % k)]);
-    for (std::size_t i = 0; i < n; ++i)
-      u[i * d + j] = (static_cast<double>(stratum[i]) + rng.uniform()) / static_cast<double>(n);
-  }
+  for (std::size_t i = 0; i < n; ++i)
+    latin_hypercube_point(i, n, seed, std::span<double>(u).subspan(i * d, d));
   return u;
+}
+
+void latin_hypercube_point(std::size_t i, std::size_t n, std::uint64_t seed, std::span<double> u) {
+  if (n == 0 || n > 0xFFFFFFFFull || i >= n)
+    throw std::invalid_argument("latin_hypercube_point: point " + std::to_string(i) + " of " +
+                                std::to_string(n) + " (n must be below 2^32)");
+  for (std::size_t j = 0; j < u.size(); ++j) {
+    const std::uint64_t s = stream_seed(seed, j);
+    detail::SplitMix key{s ^ 0x5851F42D4C957F2Dull};
+    const auto stratum = permute(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(n),
+                                 static_cast<std::uint32_t>(key.next() >> 32));
+    // The stream's i-th uniform: SplitMix is a counter, so it is reached directly.
+    detail::SplitMix jitter{s + static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull};
+    u[j] = (static_cast<double>(stratum) + jitter.uniform()) / static_cast<double>(n);
+  }
 }
 
 void map_unit_sample(std::span<const double> nominal, const ToleranceCase& c,
@@ -101,31 +145,20 @@ void map_unit_sample(std::span<const double> nominal, const ToleranceCase& c,
 
 MonteCarloPoint replicated_summary(std::span<const double> x, std::span<const double> damping,
                                    std::span<const std::size_t> sizes) {
-  MonteCarloPoint p = summarise(x, damping);
-  if (p.status == Status::failed) return p;
-  std::vector<double> means, stds;
+  // The same fold as the sampling methods', one replicate at a time.
+  SampleReduction r = SampleReduction::start(1, true);
   std::size_t offset = 0;
   for (std::size_t size : sizes) {
-    const MonteCarloPoint q = summarise(x.subspan(offset, size), damping.subspan(offset, size));
+    Moments m;
+    for (std::size_t s = offset; s < offset + size; ++s) m.add(x[s], damping[s]);
     offset += size;
+    r.pooled[0].merge(m);
+    const MonteCarloPoint q = summarise(m);
     if (q.status == Status::failed) continue;
-    means.push_back(q.mean);
-    stds.push_back(q.std);
+    r.means[0].add(q.mean, 0.0);
+    r.stds[0].add(q.std, 0.0);
   }
-  auto spread = [](const std::vector<double>& v) {
-    const double n = static_cast<double>(v.size());
-    const double mean = std::accumulate(v.begin(), v.end(), 0.0) / n;
-    double ss = 0.0;
-    for (double e : v) ss += (e - mean) * (e - mean);
-    return std::sqrt(ss / (n - 1.0) / n);
-  };
-  if (means.size() < 2) {
-    p.mean_se = p.std_se = std::numeric_limits<double>::quiet_NaN();
-    return p;
-  }
-  p.mean_se = spread(means);
-  p.std_se = spread(stds);
-  return p;
+  return r.point(0);
 }
 
 }  // namespace spinvar

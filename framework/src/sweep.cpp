@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <limits>
 
@@ -70,6 +71,24 @@ Plan check(const Model& model, const Study& study, const RunOptions& opt) {
     plan.needs.closed_form |= m->needs.closed_form;
   }
   return plan;
+}
+
+// A run that would not fit is refused before any work, with the estimate.
+void check_memory(const Model& model, const Study& study, const RunOptions& opt, int threads) {
+  const std::size_t need = estimate_memory(model, study, threads);
+  const std::size_t limit = opt.memory_limit > 0 ? opt.memory_limit : default_memory_limit();
+  constexpr double MiB = 1024.0 * 1024.0;
+  if (need > limit)
+    throw InputError(study.file.string(), "",
+                     "expected a run within the memory limit of " +
+                         std::to_string(static_cast<long long>(std::ceil(limit / MiB))) +
+                         " MiB, got an estimate of " +
+                         std::to_string(static_cast<long long>(std::ceil(need / MiB))) + " MiB (" +
+                         std::to_string(study.speeds.size()) + " speeds x " +
+                         std::to_string(study.modes.size()) + " modes x " +
+                         std::to_string(study.cases.size()) + " cases x " +
+                         std::to_string(study.methods.size()) + " methods, " +
+                         std::to_string(threads) + " threads)");
 }
 
 // The nominal path: continuation is sequential along the speed.
@@ -176,11 +195,70 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
   return r;
 }
 
+// Seconds between checkpoint writes while a sampling run folds its blocks (and after every
+// finished run, and when stopped).
+constexpr double kCheckpointInterval = 2.0;
+
+// Method k's run for case ci through the checkpoint, if any: a run finished before is read back
+// (`prior` its time then), a sampling run resumes from its folded blocks (`prior` the time they
+// took), and a stop request ends the study with the checkpoint written.
+MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const MethodContext& context,
+                           std::size_t ci, std::size_t k, const RunOptions& opt, double& prior) {
+  Checkpoint* ck = opt.checkpoint;
+  prior = 0.0;
+  if (ck)
+    if (const Checkpoint::Finished* f = ck->finished(ci, k)) {
+      prior = f->seconds;
+      return f->output;
+    }
+  const std::string what = std::string(spec.name()) + ", case " + study.cases[ci].name;
+  auto interrupt = [&](const std::string& where) {
+    std::string m = "stopped " + where;
+    if (ck) {
+      ck->write();
+      m += "; " + std::to_string(ck->finished_count()) + " of " +
+           std::to_string(study.cases.size() * study.methods.size()) +
+           " method runs finished, kept with the finished blocks of samples in " +
+           ck->file().string();
+    }
+    throw Interrupted(m);
+  };
+  if (opt.stop && opt.stop->load()) interrupt("before " + what);
+  SamplingCheckpoint sc;
+  sc.stop = opt.stop;
+  if (ck)
+    if (const Checkpoint::Partial* p = ck->partial(ci, k)) {
+      sc.resume = p->state;
+      prior = p->seconds;
+    }
+  const Clock::time_point t = Clock::now();
+  Clock::time_point written = t;
+  std::size_t folded = sc.resume ? sc.resume->samples : 0;
+  sc.folded = [&](const SampleReduction& s) {
+    folded = s.samples;
+    if (!ck) return;
+    ck->set_partial(ci, k, s, prior + since(t));
+    if (since(written) >= kCheckpointInterval) {
+      ck->write();
+      written = Clock::now();
+    }
+  };
+  MethodContext cx = context;
+  cx.sampling = &sc;
+  MethodOutput out = spec.method->run(cx, study.cases[ci], spec.options);
+  if (out.interrupted) interrupt("in " + what + " after " + std::to_string(folded) + " samples");
+  if (ck) {
+    ck->finish(ci, k, out, prior + since(t));
+    ck->write();
+  }
+  return out;
+}
+
 // Each method once per case, case-major, into r.rows and r.timings. A method's time is the
 // shared steps it needs (`shared[k]`, once for the study) plus its own runs; each row gets the
 // time of its case's run and shared steps spread over the case's rows.
 void run_methods(const Study& study, const MethodContext& context,
-                 const std::vector<StepCost>& shared, StudyResult& r) {
+                 const std::vector<StepCost>& shared, const RunOptions& opt, StudyResult& r) {
   const std::size_t rows_per_case = context.speeds.size() * context.modes.size();
   for (std::size_t k = 0; k < study.methods.size(); ++k)
     r.timings.push_back({std::string(study.methods[k].name()), shared[k].seconds,
@@ -190,8 +268,10 @@ void run_methods(const Study& study, const MethodContext& context,
       const MethodSpec& spec = study.methods[k];
       const Clock::time_point t = Clock::now();
       const double c0 = cpu_now();
-      MethodOutput out = spec.method->run(context, c, spec.options);
-      const double own = since(t), own_cpu = cpu_now() - c0;
+      double prior = 0.0;  // the time of a run read back from the checkpoint
+      MethodOutput out =
+          run_resumable(study, spec, context, &c - study.cases.data(), k, opt, prior);
+      const double own = since(t) + prior, own_cpu = cpu_now() - c0;
       assert(out.rows.size() == rows_per_case);
       r.timings[k].seconds += own;
       r.timings[k].cpu_seconds += own_cpu;
@@ -214,6 +294,7 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   const Clock::time_point start = Clock::now();
   const Plan plan = check(model, study, opt);
   const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
+  check_memory(model, study, opt, threads);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             static_cast<std::size_t>(threads));
   auto say = [&](const std::string& s) {
@@ -244,7 +325,7 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
     shared.push_back(shared_cost(spec.method->needs, nominal_cost, sens_cost, refs_cost));
   const MethodContext context{model, study.parameters, study.speeds, plan.modes,
                               path,  opt.equilibrium,  opt.progress};
-  run_methods(study, context, shared, r);
+  run_methods(study, context, shared, opt, r);
   r.seconds = since(start);
   return r;
 }

@@ -42,13 +42,19 @@ struct MethodOutput {
   std::vector<MomentRow> rows;
   long evaluations = 0;  // model evaluations of its own, beyond the shared nominal-path steps
   std::vector<ContributionRow> contributions;  // first order: each variable's share per row
+  // The run was stopped (MethodContext::sampling->stop) before it finished: rows are empty and
+  // the state to resume from went to MethodContext::sampling->folded.
+  bool interrupted = false;
 };
 
 // Options of the sampling methods: {"samples": n, "seed": s}.
 struct SamplingOptions {
-  std::size_t samples = 3000;  // >= 2
+  std::size_t samples = 3000;  // 2 to max_samples
   std::uint64_t seed = 1;
 };
+
+// The most samples a study may ask of a sampling method (memory does not grow with it; time does).
+inline constexpr std::int64_t max_samples = 100'000'000;
 
 struct Method {
   std::string_view name;        // in study files and the CSV's `method` column: "monte_carlo"
@@ -64,6 +70,9 @@ struct Method {
   // when it is nullptr). Numerical trouble is a row status, never an exception.
   MethodOutput (*run)(const MethodContext& context, const ToleranceCase& c,
                       const std::any& options) = nullptr;
+  // Bytes a run holds at most beyond its rows, for `points` (speeds x modes) values per sample
+  // on `threads` threads (the memory check before a study runs); nullptr: nothing to speak of.
+  std::size_t (*memory)(const std::any& options, std::size_t points, std::size_t threads) = nullptr;
 };
 
 // Every method, in the order they are listed in messages and help.

@@ -1,7 +1,9 @@
 #pragma once
 // What a moment method's run function reads (method.hpp): the model, the study's nominal
 // design, speeds and modes, and the nominal path computed once for all methods and cases.
+#include <atomic>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -11,6 +13,7 @@
 #include "spinvar/method.hpp"
 #include "spinvar/modal.hpp"
 #include "spinvar/model.hpp"
+#include "spinvar/monte_carlo.hpp"
 #include "spinvar/sensitivity.hpp"
 
 namespace spinvar {
@@ -33,6 +36,15 @@ struct NominalPath {
 // then the modal analysis', then the mode's own.
 Status nominal_mode_status(const NominalPath& path, std::size_t i, std::size_t mode);
 
+// How the sweep stops and resumes a sampling method's run (the other methods are quick: they
+// are checkpointed once finished): a stop flag checked before every sample, the state of an
+// interrupted run to continue from, and a callback after each folded block (to checkpoint it).
+struct SamplingCheckpoint {
+  const std::atomic<bool>* stop = nullptr;
+  std::optional<SampleReduction> resume;
+  std::function<void(const SampleReduction&)> folded;
+};
+
 // What a method's run function gets: the model, the study's nominal values, speeds and modes,
 // and the nominal path computed for the needs of the study's methods.
 struct MethodContext {
@@ -43,6 +55,7 @@ struct MethodContext {
   const NominalPath& nominal;
   const EquilibriumOptions& equilibrium;
   std::function<void(const std::string&)> progress;  // a progress line; may be empty
+  SamplingCheckpoint* sampling = nullptr;            // may be null: run to the end
 
   void say(const std::string& line) const {
     if (progress) progress(line);

@@ -1,7 +1,9 @@
 #pragma once
 // Monte Carlo over the toleranced design variables: each sample follows the equilibrium along
 // all speeds and tracks its modes; samples run in parallel (TBB), one random stream per
-// sample index, reduced in index order, so results do not depend on the thread count.
+// sample index, their moments accumulated in fixed blocks of indices and the blocks folded in
+// index order, so results do not depend on the thread count and memory not on the sample count.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -15,7 +17,7 @@ namespace spinvar {
 struct MonteCarloOptions {
   std::size_t samples = 3000;
   std::uint64_t seed = 1;
-  // Called with the number of finished samples, from any thread, serialised.
+  // Called with the number of finished samples after each block, serialised.
   std::function<void(std::size_t done, std::size_t total)> progress;
   void validate() const;  // throws std::invalid_argument
 };
@@ -56,25 +58,78 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
                      const EquilibriumOptions& eq, std::span<double> frequency,
                      std::span<double> damping);
 
-// What n sampled designs gave: the frequency and damping ratio of each reported mode at each
-// speed, sample-major: entry [(s * speeds + i) * modes + m], NaN where the mode does not
-// oscillate or the design has no stable equilibrium (or lies outside the parameter ranges).
-struct SampleValues {
-  std::size_t samples = 0, speeds = 0, modes = 0;
-  std::vector<double> frequency, damping;
-  // The samples' values at speed i and mode m, in sample order.
-  void point(std::size_t i, std::size_t m, std::vector<double>& x, std::vector<double>& z) const;
+// Running moments of one frequency over samples: the count, the mean and the sums of the 2nd,
+// 3rd and 4th powers of the deviations from it (Welford's update one value at a time; two sets
+// merged by the pairwise formulas of Chan, Golub and LeVeque 1979 and Pebay 2008), the sum of
+// the damping ratios, and the samples that gave no value.
+struct Moments {
+  std::int64_t n = 0, failures = 0;
+  double mean = 0.0, m2 = 0.0, m3 = 0.0, m4 = 0.0;
+  double zeta = 0.0;  // sum of the damping ratios of the n values
+  // Adds one sample's value x (NaN: a failure) and its damping ratio.
+  void add(double x, double damping);
+  // Adds another set of samples; the result depends on the order of the merges, which callers
+  // keep fixed (by sample index) so that numbers do not depend on the thread count.
+  void merge(const Moments& b);
 };
+
+// The statistics of a set: mean, std (n - 1), their standard errors; failed when n < 2.
+MonteCarloPoint summarise(const Moments& m);
+
+// Samples are evaluated in blocks of consecutive indices, each block's moments computed on its
+// own (in index order), and the blocks folded in index order: the same numbers for any thread
+// count, and memory that does not grow with the number of samples. `segments` are consecutive
+// runs of samples (the replicates of a replicated design; one segment otherwise) that no block
+// crosses.
+struct SampleLayout {
+  std::vector<std::size_t> segments;
+  std::size_t block = 64;  // samples per block; part of the summation order, so of the numbers
+  std::size_t samples() const;
+  std::uint64_t blocks() const;
+};
+
+// What the folded blocks hold, one entry per (speed, mode), [speed * modes + mode]: the pooled
+// moments, and for a replicated design the moments of the replicate in progress and of the
+// finished replicates' means and standard deviations. A checkpoint stores it; folding resumes
+// from it to exactly the numbers of an uninterrupted run.
+struct SampleReduction {
+  bool replicated = false;
+  std::uint64_t blocks = 0;  // blocks folded so far
+  std::size_t samples = 0;   // samples in them
+  std::vector<Moments> pooled, replicate, means, stds;
+  // An empty reduction over `points` values per sample.
+  static SampleReduction start(std::size_t points, bool replicated);
+  // The statistics of entry j: the pooled moments; for a replicated design with the standard
+  // errors taken from the spread of the replicates' estimates (sd / sqrt(replicates), NaN with
+  // fewer than two replicates that gave two values).
+  MonteCarloPoint point(std::size_t j) const;
+};
+
+// Bytes a reduction over `points` values holds while `threads` threads evaluate: the folded
+// state plus the blocks in flight (for the memory check before a run).
+std::size_t reduction_memory(std::size_t points, bool replicated, std::size_t threads);
 
 // Draws design `index` into `values` (a full parameter vector); called from any thread.
 using DrawDesign = std::function<void(std::size_t index, std::vector<double>& values)>;
 
-// Evaluates n designs in parallel (one workspace per thread, results stored by index) along the
-// speeds with evaluate_sample. `progress` as in MonteCarloOptions; may be empty.
-SampleValues evaluate_samples(const Model& model, std::size_t n, const DrawDesign& draw,
-                              std::span<const double> speeds, std::span<const int> modes,
-                              const EquilibriumOptions& eq,
-                              const std::function<void(std::size_t, std::size_t)>& progress = {});
+// How a reduction may be stopped and watched. All optional.
+struct SamplingControl {
+  // Checked before every sample: once set, the blocks not yet folded are abandoned.
+  const std::atomic<bool>* stop = nullptr;
+  // After each folded block, serially and in block order (e.g. to checkpoint the state).
+  std::function<void(const SampleReduction&)> folded;
+  // After each folded block: samples done (including those of a resumed state) and in all.
+  std::function<void(std::size_t done, std::size_t total)> progress;
+};
+
+// Evaluates the samples of `layout` with evaluate_sample along the speeds, in parallel (one
+// workspace per thread; at most a few blocks per thread in flight), folding blocks
+// state.blocks, state.blocks + 1, ... into `state` in index order. Returns true when every
+// block is folded, false when control.stop stopped it (state then holds every finished block).
+bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDesign& draw,
+                    std::span<const double> speeds, std::span<const int> modes,
+                    const EquilibriumOptions& eq, SampleReduction& state,
+                    const SamplingControl& control = {});
 
 // `modes` are 0-based indices into the tracked modes (ascending natural frequency at the
 // first speed).
@@ -83,7 +138,7 @@ MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal
                              const ToleranceCase& c, const MonteCarloOptions& opt,
                              const EquilibriumOptions& eq = {});
 
-// Sample statistics of x (NaN entries are failures), in index order.
+// Sample statistics of x (NaN entries are failures), accumulated in index order.
 MonteCarloPoint summarise(std::span<const double> x, std::span<const double> damping);
 
 }  // namespace spinvar

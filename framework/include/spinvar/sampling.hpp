@@ -27,10 +27,19 @@ std::size_t sobol_max_dimension();
 // above sobol_max_dimension().
 std::vector<double> sobol_points(std::size_t n, std::size_t d, std::uint64_t seed);
 
+// Point i of that sequence alone (row i of sobol_points(n, d, seed) for any n > i), into u
+// (d values), in O(32 d) operations: the sampling methods draw their points one at a time.
+void sobol_point(std::size_t i, std::uint64_t seed, std::span<double> u);
+
 // n Latin hypercube points in d dimensions: each coordinate takes one value in each of the n
 // strata [k/n, (k+1)/n), in a random order per coordinate and at a random place in the stratum.
-// Row-major n x d, every value in (0, 1).
+// Row-major n x d, every value in (0, 1). The order of the strata is a seeded hash permutation
+// of 0..n-1 (Kensler 2013, "Correlated multi-jittered sampling", with cycle-walking), so each
+// point is computed on its own, without storing the design; n < 2^32.
 std::vector<double> latin_hypercube_points(std::size_t n, std::size_t d, std::uint64_t seed);
+
+// Point i of that design alone (row i of latin_hypercube_points(n, d, seed)), into u (d values).
+void latin_hypercube_point(std::size_t i, std::size_t n, std::uint64_t seed, std::span<double> u);
 
 // Maps u (one value in (0, 1) per tolerance of c) onto a copy of the nominal parameters:
 // standard normals by normal_quantile, correlated through L (L L^T = correlation(c)), then each

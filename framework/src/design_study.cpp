@@ -188,7 +188,8 @@ MonteCarloCheck read_check(const Reader& r, const json::value& v) {
   c.enabled = true;
   if (const json::value* x = m.if_contains("samples"))
     c.samples = static_cast<std::size_t>(
-        r.integer(*x, pm + ".samples", 2, 10'000'000, "an integer from 2 to 10000000"));
+        r.integer(*x, pm + ".samples", 2, max_samples,
+                  "an integer from 2 to " + std::to_string(max_samples)));
   if (const json::value* x = m.if_contains("seed")) c.seed = r.seed(*x, pm + ".seed");
   return c;
 }

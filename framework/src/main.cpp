@@ -405,6 +405,9 @@ struct StopSignals {
     sa.sa_flags = SA_RESETHAND;
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
+    // A signal ignored on entry (SIGINT of a background job) stays ignored.
+    if (old_int.sa_handler == SIG_IGN) sigaction(SIGINT, &old_int, nullptr);
+    if (old_term.sa_handler == SIG_IGN) sigaction(SIGTERM, &old_term, nullptr);
   }
   ~StopSignals() {
     sigaction(SIGINT, &old_int, nullptr);

@@ -8,16 +8,6 @@
 namespace spinvar {
 namespace {
 
-std::any read_latin_hypercube(const detail::Reader& r, const boost::json::object& o,
-                              const std::string& path) {
-  SamplingOptions s;
-  r.check_keys(o, path, {"samples", "seed"});
-  if (const boost::json::value* v = o.if_contains("samples"))
-    s.samples = detail::read_samples(r, *v, path + ".samples");
-  if (const boost::json::value* v = o.if_contains("seed")) s.seed = r.seed(*v, path + ".seed");
-  return s;
-}
-
 MethodOutput run_latin_hypercube(const MethodContext& x, const ToleranceCase& c,
                                  const std::any& options) {
   const auto& s = std::any_cast<const SamplingOptions&>(options);
@@ -36,7 +26,7 @@ extern constinit const Method latin_hypercube_method{
     .label = "Latin hypercube",
     .plot_style = "with points pt 4 ps 0.9",
     .needs = {},
-    .read_options = read_latin_hypercube,
+    .read_options = detail::read_sampling_options,
     .run = run_latin_hypercube,
     .memory = detail::plain_sampling_memory,
 };

@@ -6,16 +6,6 @@
 namespace spinvar {
 namespace {
 
-std::any read_monte_carlo(const detail::Reader& r, const boost::json::object& o,
-                          const std::string& path) {
-  SamplingOptions s;
-  r.check_keys(o, path, {"samples", "seed"});
-  if (const boost::json::value* v = o.if_contains("samples"))
-    s.samples = detail::read_samples(r, *v, path + ".samples");
-  if (const boost::json::value* v = o.if_contains("seed")) s.seed = r.seed(*v, path + ".seed");
-  return s;
-}
-
 MethodOutput run_monte_carlo(const MethodContext& x, const ToleranceCase& c,
                              const std::any& options) {
   const auto& s = std::any_cast<const SamplingOptions&>(options);
@@ -34,7 +24,7 @@ extern constinit const Method monte_carlo_method{
     .label = "Monte Carlo",
     .plot_style = "with points pt 7 ps 0.9",
     .needs = {},
-    .read_options = read_monte_carlo,
+    .read_options = detail::read_sampling_options,
     .run = run_monte_carlo,
     .memory = detail::plain_sampling_memory,
 };

@@ -69,6 +69,17 @@ inline std::size_t read_samples(const Reader& r, const boost::json::value& v,
                 "an integer from " + std::to_string(lo) + " to " + std::to_string(max_samples)));
 }
 
+// The options {"samples", "seed"} of Monte Carlo and Latin hypercube.
+inline std::any read_sampling_options(const Reader& r, const boost::json::object& o,
+                                      const std::string& path) {
+  SamplingOptions s;
+  r.check_keys(o, path, {"samples", "seed"});
+  if (const boost::json::value* v = o.if_contains("samples"))
+    s.samples = read_samples(r, *v, path + ".samples");
+  if (const boost::json::value* v = o.if_contains("seed")) s.seed = r.seed(*v, path + ".seed");
+  return s;
+}
+
 // Memory of a plain (not replicated) sampling run.
 inline std::size_t plain_sampling_memory(const std::any&, std::size_t points, std::size_t threads) {
   return reduction_memory(points, false, threads);

@@ -46,7 +46,9 @@ bool objective_needs_analysis(ObjectiveKind k) {
 struct ModeValue {
   Status status = Status::failed;
   double frequency = kNaN, natural = kNaN, damping = kNaN, std = kNaN;
-  double spread = kNaN;  // 3 sigma / frequency
+  double spread = kNaN;      // 3 sigma / frequency
+  Eigen::VectorXd gradient;  // d frequency / d b over the toleranced variables, when a std was
+                             // asked
 };
 
 // The speeds a problem needs, each with the modes asked there and whether a std is needed.
@@ -133,6 +135,7 @@ ModeValue mode_value(const Model& model, Workspace& ws, std::span<const double> 
   v.status = fm.status;
   v.std = fm.std;
   v.spread = fm.spread;
+  v.gradient = g;
   return v;
 }
 
@@ -379,7 +382,6 @@ std::vector<ProfilePoint> first_order_profile(const Model& model, Workspace& ws,
   Plan plan;
   for (double w : speeds) add_need(plan, w, mode, true);
   const Analysis a = analyse(model, ws, p, c, plan, pr);
-  const std::vector<std::size_t> vars = toleranced(c);
   std::vector<ProfilePoint> out;
   for (double w : speeds) {
     ProfilePoint pt;
@@ -389,14 +391,7 @@ std::vector<ProfilePoint> first_order_profile(const Model& model, Workspace& ws,
     pt.frequency = v.frequency;
     pt.damping_ratio = v.damping;
     pt.std = v.std;
-    const auto it = std::find(a.path.begin(), a.path.end(), w);
-    const auto i = static_cast<std::size_t>(it - a.path.begin());
-    if ((v.status == Status::ok || v.status == Status::near_bifurcation) && i < a.path.size()) {
-      const Sensitivity s =
-          sensitivities(model, ws, p, w, a.equilibria[i], a.lin[i], a.modal[i], vars);
-      if (s.status == Status::ok && s.dfrequency.rows() > mode)
-        pt.gradient = s.dfrequency.row(mode).transpose();
-    }
+    pt.gradient = v.gradient;  // from the analysis's own sensitivity pass
     out.push_back(std::move(pt));
   }
   return out;

@@ -36,17 +36,33 @@ target_compile_definitions(spinvar_tests PRIVATE
 if(SPINVAR_SANITIZE)
   set(SPINVAR_TEST_FILTER "~[slow]")
 endif()
-foreach(src ${SPINVAR_TEST_SOURCES})
-  get_filename_component(stem ${src} NAME_WE)
-  string(REGEX REPLACE "^test_" "" tag ${stem})
-  add_test(NAME ${tag} COMMAND spinvar_tests "[${tag}]${SPINVAR_TEST_FILTER}")
-  set_tests_properties(${tag} PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=")
-endforeach()
+if(SPINVAR_TSAN)
+  # The ThreadSanitizer build runs what runs on several threads: the cases tagged [parallel].
+  # TBB from Debian is not instrumented; tsan.supp names what that hides, and why.
+  set(SPINVAR_TSAN_OPTIONS
+    "TSAN_OPTIONS=halt_on_error=1 second_deadlock_stack=1 suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
+  add_test(NAME parallel COMMAND spinvar_tests "[parallel]")
+  set_tests_properties(parallel PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=;${SPINVAR_TSAN_OPTIONS}")
+  # A deliberate race between two bodies must still be reported under those suppressions.
+  add_executable(spinvar_tsan_canary tsan_canary.cpp)
+  target_link_libraries(spinvar_tsan_canary PRIVATE TBB::tbb)
+  add_dependencies(spinvar_tests spinvar_tsan_canary)
+  add_test(NAME tsan_canary COMMAND spinvar_tsan_canary)
+  set_tests_properties(tsan_canary PROPERTIES ENVIRONMENT "${SPINVAR_TSAN_OPTIONS}"
+    PASS_REGULAR_EXPRESSION "ThreadSanitizer: data race")
+else()
+  foreach(src ${SPINVAR_TEST_SOURCES})
+    get_filename_component(stem ${src} NAME_WE)
+    string(REGEX REPLACE "^test_" "" tag ${stem})
+    add_test(NAME ${tag} COMMAND spinvar_tests "[${tag}]${SPINVAR_TEST_FILTER}")
+    set_tests_properties(${tag} PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=")
+  endforeach()
+endif()
 
 # The plugin development kit from outside: install into a scratch prefix, build the guide's
 # example (plugins/rotating_chain) against it, load it with the installed spinvar, run a study.
 # Release only: the sanitizer build would need the outside plugin sanitized too.
-if(NOT SPINVAR_SANITIZE)
+if(NOT SPINVAR_SANITIZE AND NOT SPINVAR_TSAN)
   add_test(NAME out_of_tree COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DBINARY_DIR=${CMAKE_BINARY_DIR}
     -DSCRATCH=${CMAKE_BINARY_DIR}/out_of_tree -DGENERATOR=${CMAKE_GENERATOR}

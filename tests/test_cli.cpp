@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <bit>
 #include <boost/json.hpp>
 #include <catch2/catch.hpp>
 #include <chrono>
@@ -1074,6 +1075,28 @@ TEST_CASE("cli: an interrupted run resumes to exactly the numbers of an uninterr
         without_timing(read_csv(whole / "small.csv")));
   CHECK(read_file(out / "small_nominal.csv") == read_file(whole / "small_nominal.csv"));
   CHECK(read_file(out / "small_contributions.csv") == read_file(whole / "small_contributions.csv"));
+
+  // The time a run took before the stop is carried: each finished run's wall and CPU time in
+  // the checkpoint is part of its case's timing in the results.
+  const auto hex_number = [](const json::value& v) {
+    return std::bit_cast<double>(std::stoull(std::string(v.as_string()), nullptr, 16));
+  };
+  const json::value results = json::parse(read_file(out / "small.json"));
+  const json::value kept_json = json::parse(kept);
+  const json::array& cases = results.at("case_timings").as_array();
+  const json::array& finished = kept_json.at("finished").as_array();
+  REQUIRE_FALSE(finished.empty());
+  for (const json::value& f : finished) {
+    const double wall = hex_number(f.at("seconds")), cpu = hex_number(f.at("cpu_seconds"));
+    const std::size_t c = f.at("case").to_number<std::size_t>(),
+                      k = f.at("method").to_number<std::size_t>();
+    CHECK(wall > 0.0);
+    CHECK(cpu >= 0.0);
+    if (k == 1) CHECK(cpu > 0.0);  // 1200 Monte Carlo samples take measurable CPU time
+    const json::object& t = cases.at(c * 3 + k).as_object();  // case-major, three methods
+    CHECK(t.at("wall_seconds").to_number<double>() >= wall);
+    CHECK(t.at("cpu_seconds").to_number<double>() >= cpu);
+  }
 }
 
 TEST_CASE("cli: a run above --max-memory is refused before any work", "[cli]") {

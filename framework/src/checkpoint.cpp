@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace json = boost::json;
 
-constexpr std::string_view kFormat = "spinvar checkpoint 1";
+constexpr std::string_view kFormat = "spinvar checkpoint 2";
 
 // FNV-1a, 64 bits.
 struct Hash {
@@ -253,7 +253,9 @@ Checkpoint Checkpoint::open(const fs::path& file, const Study& study, const Mode
     const std::size_t k = r.index(r.at(e, "method", p), p + ".method");
     if (c >= study.cases.size() || k >= study.methods.size())
       r.fail(p, "case or method out of range");
-    ck.finished_[{c, k}] = {output_from(r, e, p), r.number(r.at(e, "seconds", p), p + ".seconds")};
+    ck.finished_[{c, k}] = {output_from(r, e, p),
+                            {r.number(r.at(e, "seconds", p), p + ".seconds"),
+                             r.number(r.at(e, "cpu_seconds", p), p + ".cpu_seconds")}};
   }
   if (const json::value* v = o.if_contains("partial"); v && !v->is_null()) {
     const json::object& e = r.object(*v, "partial");
@@ -262,7 +264,8 @@ Checkpoint Checkpoint::open(const fs::path& file, const Study& study, const Mode
     part.method = r.index(r.at(e, "method", "partial"), "partial.method");
     if (part.case_index >= study.cases.size() || part.method >= study.methods.size())
       r.fail("partial", "case or method out of range");
-    part.seconds = r.number(r.at(e, "seconds", "partial"), "partial.seconds");
+    part.time = {r.number(r.at(e, "seconds", "partial"), "partial.seconds"),
+                 r.number(r.at(e, "cpu_seconds", "partial"), "partial.cpu_seconds")};
     SampleReduction& s = part.state;
     const json::value& rep = r.at(e, "replicated", "partial");
     if (!rep.is_bool()) r.fail("partial.replicated", "expected true or false");
@@ -297,18 +300,18 @@ const Checkpoint::Partial* Checkpoint::partial(std::size_t c, std::size_t k) con
   return partial_ && partial_->case_index == c && partial_->method == k ? &*partial_ : nullptr;
 }
 
-void Checkpoint::finish(std::size_t c, std::size_t k, const MethodOutput& out, double seconds) {
-  finished_[{c, k}] = {out, seconds};
+void Checkpoint::finish(std::size_t c, std::size_t k, const MethodOutput& out, RunTime time) {
+  finished_[{c, k}] = {out, time};
   if (partial(c, k)) partial_.reset();
 }
 
 void Checkpoint::set_partial(std::size_t c, std::size_t k, const SampleReduction& state,
-                             double seconds) {
+                             RunTime time) {
   if (!partial_) partial_.emplace();
   partial_->case_index = c;
   partial_->method = k;
   partial_->state = state;
-  partial_->seconds = seconds;
+  partial_->time = time;
 }
 
 void Checkpoint::write() const {
@@ -317,7 +320,8 @@ void Checkpoint::write() const {
     json::object e = output_json(f.output);
     e["case"] = key.first;
     e["method"] = key.second;
-    e["seconds"] = to_hex(f.seconds);
+    e["seconds"] = to_hex(f.time.wall);
+    e["cpu_seconds"] = to_hex(f.time.cpu);
     done.push_back(std::move(e));
   }
   json::object o{{"format", kFormat},
@@ -329,7 +333,8 @@ void Checkpoint::write() const {
     const SampleReduction& s = partial_->state;
     json::object p{{"case", partial_->case_index},
                    {"method", partial_->method},
-                   {"seconds", to_hex(partial_->seconds)},
+                   {"seconds", to_hex(partial_->time.wall)},
+                   {"cpu_seconds", to_hex(partial_->time.cpu)},
                    {"replicated", s.replicated},
                    {"blocks", to_hex(static_cast<std::uint64_t>(s.blocks))},
                    {"samples", to_hex(static_cast<std::uint64_t>(s.samples))},

@@ -13,6 +13,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "parallel.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
 #include "splitmix.hpp"
@@ -222,65 +223,84 @@ bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDe
   bool broken = false;  // a block was abandoned: nothing after it may be folded
   tbb::enumerable_thread_specific<Workspace> workspaces;
   const std::size_t threads = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
-  tbb::parallel_pipeline(kBlocksPerThread * threads,
-                         tbb::make_filter<void, std::shared_ptr<Block>>(
-                             tbb::filter_mode::serial_in_order,
-                             [&](tbb::flow_control& fc) -> std::shared_ptr<Block> {
-                               if (next == total || stopped()) {
-                                 fc.stop();
-                                 return nullptr;
-                               }
-                               while (offset == layout.segments[segment]) ++segment, offset = 0;
-                               auto b = std::make_shared<Block>();
-                               b->first = first;
-                               b->size = std::min(layout.block, layout.segments[segment] - offset);
-                               offset += b->size;
-                               first += b->size;
-                               b->last_of_segment = offset == layout.segments[segment];
-                               ++next;
-                               return b;
-                             }) &
-                             tbb::make_filter<std::shared_ptr<Block>, std::shared_ptr<Block>>(
-                                 tbb::filter_mode::parallel,
-                                 [&](std::shared_ptr<Block> b) {
-                                   Workspace& ws = workspaces.local();
-                                   std::vector<double> p, f(points), z(points);
-                                   b->moments.assign(points, Moments{});
-                                   for (std::size_t s = b->first; s != b->first + b->size; ++s) {
-                                     if (stopped()) return b;  // incomplete: abandoned
-                                     draw(s, p);
-                                     std::fill(f.begin(), f.end(), kNaN);
-                                     std::fill(z.begin(), z.end(), kNaN);
-                                     evaluate_sample(model, ws, p, speeds, modes, eq, f, z);
-                                     for (std::size_t j = 0; j < points; ++j)
-                                       b->moments[j].add(f[j], z[j]);
-                                   }
-                                   b->complete = true;
-                                   return b;
-                                 }) &
-                             tbb::make_filter<std::shared_ptr<Block>, void>(
-                                 tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Block> b) {
-                                   if (broken || !b->complete) {
-                                     broken = true;
-                                     return;
-                                   }
-                                   for (std::size_t j = 0; j < points; ++j) {
-                                     state.pooled[j].merge(b->moments[j]);
-                                     if (!state.replicated) continue;
-                                     state.replicate[j].merge(b->moments[j]);
-                                     if (!b->last_of_segment) continue;
-                                     const MonteCarloPoint r = summarise(state.replicate[j]);
-                                     if (r.status != Status::failed) {
-                                       state.means[j].add(r.mean, 0.0);
-                                       state.stds[j].add(r.std, 0.0);
-                                     }
-                                     state.replicate[j] = Moments{};
-                                   }
-                                   ++state.blocks;
-                                   state.samples += b->size;
-                                   if (control.folded) control.folded(state);
-                                   if (control.progress) control.progress(state.samples, samples);
-                                 }));
+  const char input_turn = 0, output_turn = 0;
+  const tbb::filter<void, void> stages =
+      // Blocks travel as raw pointers: TBB hands a pointer over in its own storage, where a
+      // smart pointer would be moved through memory ThreadSanitizer cannot see synchronised.
+      tbb::make_filter<void, Block*>(tbb::filter_mode::serial_in_order,
+                                     [&](tbb::flow_control& fc) -> Block* {
+                                       const detail::InsideFork inside;
+                                       const detail::InTurn turn(&input_turn);
+                                       if (next == total || stopped()) {
+                                         fc.stop();
+                                         return nullptr;
+                                       }
+                                       while (offset == layout.segments[segment])
+                                         ++segment, offset = 0;
+                                       auto* b = new Block;
+                                       b->first = first;
+                                       b->size = std::min(layout.block,
+                                                          layout.segments[segment] - offset);
+                                       offset += b->size;
+                                       first += b->size;
+                                       b->last_of_segment = offset == layout.segments[segment];
+                                       ++next;
+                                       detail::happens_before(b);
+                                       return b;
+                                     }) &
+      tbb::make_filter<Block*, Block*>(tbb::filter_mode::parallel,
+                                       [&](Block* b) {
+                                         const detail::InsideFork inside;
+                                         detail::happens_after(b);
+                                         Workspace& ws = workspaces.local();
+                                         std::vector<double> p, f(points), z(points);
+                                         b->moments.assign(points, Moments{});
+                                         for (std::size_t s = b->first; s != b->first + b->size;
+                                              ++s) {
+                                           if (stopped()) {  // incomplete: abandoned
+                                             detail::happens_before(b);
+                                             return b;
+                                           }
+                                           draw(s, p);
+                                           std::fill(f.begin(), f.end(), kNaN);
+                                           std::fill(z.begin(), z.end(), kNaN);
+                                           evaluate_sample(model, ws, p, speeds, modes, eq, f, z);
+                                           for (std::size_t j = 0; j < points; ++j)
+                                             b->moments[j].add(f[j], z[j]);
+                                         }
+                                         b->complete = true;
+                                         detail::happens_before(b);
+                                         return b;
+                                       }) &
+      tbb::make_filter<Block*, void>(tbb::filter_mode::serial_in_order, [&](Block* token) {
+        const detail::InsideFork inside;
+        const detail::InTurn turn(&output_turn);
+        detail::happens_after(token);
+        const std::unique_ptr<Block> b(token);
+        if (broken || !b->complete) {
+          broken = true;
+          return;
+        }
+        for (std::size_t j = 0; j < points; ++j) {
+          state.pooled[j].merge(b->moments[j]);
+          if (!state.replicated) continue;
+          state.replicate[j].merge(b->moments[j]);
+          if (!b->last_of_segment) continue;
+          const MonteCarloPoint r = summarise(state.replicate[j]);
+          if (r.status != Status::failed) {
+            state.means[j].add(r.mean, 0.0);
+            state.stds[j].add(r.std, 0.0);
+          }
+          state.replicate[j] = Moments{};
+        }
+        ++state.blocks;
+        state.samples += b->size;
+        if (control.folded) control.folded(state);
+        if (control.progress) control.progress(state.samples, samples);
+      });
+  detail::fork();
+  tbb::parallel_pipeline(kBlocksPerThread * threads, stages);
+  detail::joined();
   return !broken && state.blocks == total;
 }
 

@@ -3,7 +3,6 @@
 #include <nlopt.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <atomic>
@@ -16,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "parallel.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
 #include "spinvar/moments.hpp"
@@ -979,7 +979,7 @@ DesignResult optimise_design(const Model& model, DesignProblem pr,
   };
 
   result.starts.resize(static_cast<std::size_t>(starts));
-  tbb::parallel_for(0, starts, [&](int k) {
+  detail::parallel_for(0, starts, [&](int k) {
     auto run = std::make_unique<StartRun>();
     run->model = &model;
     run->problem = &pr;

@@ -3,7 +3,6 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cassert>
@@ -12,6 +11,7 @@
 #include <ctime>
 #include <limits>
 
+#include "parallel.hpp"
 #include "spinvar/errors.hpp"
 #include "spinvar/method_context.hpp"
 
@@ -148,7 +148,7 @@ StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& 
   const std::size_t ns = study.speeds.size();
   path.sensitivities.resize(ns);
   tbb::enumerable_thread_specific<Workspace> tls;
-  tbb::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
+  detail::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
     path.sensitivities[i] =
         sensitivities(model, tls.local(), study.parameters, study.speeds[i], path.equilibria[i],
                       path.linearisations[i], path.modal[i], path.variables);
@@ -162,7 +162,7 @@ StepCost add_references(const Model& model, const Study& study, NominalPath& pat
   const double c0 = cpu_now();
   const std::size_t ns = study.speeds.size();
   path.references.resize(ns);
-  tbb::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
+  detail::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
     path.references[i] = model.reference(study.parameters, study.speeds[i]);
   });
   return {since(t), static_cast<long>(ns), cpu_now() - c0};
@@ -203,12 +203,12 @@ constexpr double kCheckpointInterval = 2.0;
 // (`prior` its time then), a sampling run resumes from its folded blocks (`prior` the time they
 // took), and a stop request ends the study with the checkpoint written.
 MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const MethodContext& context,
-                           std::size_t ci, std::size_t k, const RunOptions& opt, double& prior) {
+                           std::size_t ci, std::size_t k, const RunOptions& opt, RunTime& prior) {
   Checkpoint* ck = opt.checkpoint;
-  prior = 0.0;
+  prior = {};
   if (ck)
     if (const Checkpoint::Finished* f = ck->finished(ci, k)) {
-      prior = f->seconds;
+      prior = f->time;
       return f->output;
     }
   const std::string what = std::string(spec.name()) + ", case " + study.cases[ci].name;
@@ -229,15 +229,17 @@ MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const Met
   if (ck)
     if (const Checkpoint::Partial* p = ck->partial(ci, k)) {
       sc.resume = p->state;
-      prior = p->seconds;
+      prior = p->time;
     }
   const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
+  auto so_far = [&] { return RunTime{prior.wall + since(t), prior.cpu + cpu_now() - c0}; };
   Clock::time_point written = t;
   std::size_t folded = sc.resume ? sc.resume->samples : 0;
   sc.folded = [&](const SampleReduction& s) {
     folded = s.samples;
     if (!ck) return;
-    ck->set_partial(ci, k, s, prior + since(t));
+    ck->set_partial(ci, k, s, so_far());
     if (since(written) >= kCheckpointInterval) {
       ck->write();
       written = Clock::now();
@@ -248,7 +250,7 @@ MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const Met
   MethodOutput out = spec.method->run(cx, study.cases[ci], spec.options);
   if (out.interrupted) interrupt("in " + what + " after " + std::to_string(folded) + " samples");
   if (ck) {
-    ck->finish(ci, k, out, prior + since(t));
+    ck->finish(ci, k, out, so_far());
     ck->write();
   }
   return out;
@@ -268,10 +270,10 @@ void run_methods(const Study& study, const MethodContext& context,
       const MethodSpec& spec = study.methods[k];
       const Clock::time_point t = Clock::now();
       const double c0 = cpu_now();
-      double prior = 0.0;  // the time of a run read back from the checkpoint
+      RunTime prior;  // the time of a run (or its blocks) read back from the checkpoint
       MethodOutput out =
           run_resumable(study, spec, context, &c - study.cases.data(), k, opt, prior);
-      const double own = since(t) + prior, own_cpu = cpu_now() - c0;
+      const double own = since(t) + prior.wall, own_cpu = cpu_now() - c0 + prior.cpu;
       assert(out.rows.size() == rows_per_case);
       r.timings[k].seconds += own;
       r.timings[k].cpu_seconds += own_cpu;

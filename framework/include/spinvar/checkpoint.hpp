@@ -41,18 +41,23 @@ std::string build_id(const ModelPlugin& plugin);
 // file it names can change them).
 std::string study_hash(const Study& study);
 
+// Time a run has taken: wall clock, and CPU time of the process over the same span.
+struct RunTime {
+  double wall = 0.0, cpu = 0.0;
+};
+
 class Checkpoint {
  public:
   // A finished run: its output as the method returned it, and its own time.
   struct Finished {
     MethodOutput output;
-    double seconds = 0.0;
+    RunTime time;
   };
   // The sampling run in progress: the blocks folded so far and the time spent on them.
   struct Partial {
     std::size_t case_index = 0, method = 0;
     SampleReduction state;
-    double seconds = 0.0;
+    RunTime time;
   };
 
   Checkpoint(std::filesystem::path file, std::string study_hash, std::string build);
@@ -70,10 +75,10 @@ class Checkpoint {
   const std::filesystem::path& file() const { return file_; }
 
   // Records a finished run (and drops the partial state of that run).
-  void finish(std::size_t case_index, std::size_t method, const MethodOutput& out, double seconds);
+  void finish(std::size_t case_index, std::size_t method, const MethodOutput& out, RunTime time);
   // Records the state of the sampling run in progress.
   void set_partial(std::size_t case_index, std::size_t method, const SampleReduction& state,
-                   double seconds);
+                   RunTime time);
 
   // Writes the file atomically (creating its folder); throws std::runtime_error naming it.
   void write() const;

@@ -1099,6 +1099,49 @@ TEST_CASE("cli: an interrupted run resumes to exactly the numbers of an uninterr
   }
 }
 
+// The robust-design study governor_min_variance cut to two starts, with a long Monte Carlo
+// check: runs long enough, in both phases, to be interrupted.
+json::object interruptible_design_study() {
+  json::object st = json::parse(read_file(fs::path(SPINVAR_SOURCE_DIR) / "studies" /
+                                          "governor_min_variance.json"))
+                        .as_object();
+  st["model"] = (fs::path(SPINVAR_SOURCE_DIR) / "models" / "governor.json").string();
+  st["optimiser"].as_object()["starts"] = 2;
+  st["check"] = json::parse(R"({"monte_carlo": {"samples": 100000, "seed": 1}})");
+  return st;
+}
+
+TEST_CASE("cli: a design study stops on SIGTERM within a second and leaves no output", "[cli]") {
+  const Scratch s;
+  const fs::path study = s.write("design.json", json::serialize(interruptible_design_study()));
+  const fs::path out = s.dir() / "out";
+  const Interrupted r = run_and_signal(
+      {"run", study.string(), "--out", out.string(), "--threads", "2"}, "starts done", SIGTERM);
+  INFO("stderr: " << r.err);
+  REQUIRE(r.signalled);
+  CHECK(r.status == 143);
+  CHECK(r.latency < 1.0);
+  CHECK_THAT(r.err,
+             Catch::Contains("interrupted by SIGTERM") && Catch::Contains("no results written"));
+  CHECK((!fs::exists(out) || listing(out).empty()));
+}
+
+TEST_CASE("cli: a design study stops on SIGINT in its Monte Carlo check", "[cli][slow]") {
+  const Scratch s;
+  const fs::path study = s.write("design.json", json::serialize(interruptible_design_study()));
+  const fs::path out = s.dir() / "out";
+  const Interrupted r =
+      run_and_signal({"run", study.string(), "--out", out.string(), "--threads", "2"},
+                     "monte carlo check:", SIGINT);
+  INFO("stderr: " << r.err);
+  REQUIRE(r.signalled);
+  CHECK(r.status == 130);
+  CHECK(r.latency < 1.0);
+  CHECK_THAT(r.err, Catch::Contains("interrupted by SIGINT") &&
+                        Catch::Contains("stopped in Monte Carlo after"));
+  CHECK((!fs::exists(out) || listing(out).empty()));
+}
+
 TEST_CASE("cli: a run above --max-memory is refused before any work", "[cli]") {
   const Scratch s;
   s.write("double_pendulum.json", read_file(kModelFile));

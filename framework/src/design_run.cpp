@@ -118,6 +118,7 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
     MonteCarloOptions mo;
     mo.samples = mc.samples;
     mo.seed = mc.seed;
+    mo.stop = options.stop;
     if (options.progress)
       mo.progress = [&](std::size_t done, std::size_t total) {
         if (done % std::max<std::size_t>(1, total / 10) == 0 || done == total)

@@ -385,7 +385,7 @@ int report_written(const std::vector<std::filesystem::path>& files,
   return warnings.empty() ? 0 : 4;
 }
 
-// SIGINT and SIGTERM during a sweep study: the first sets the flag the run checks (it stops
+// SIGINT and SIGTERM during a study: the first sets the flag the run checks (a sweep stops
 // within a sample and keeps its checkpoint); the handler is then reset, so a second one kills.
 std::atomic<bool> g_stop{false};
 volatile sig_atomic_t g_signal = 0;
@@ -450,11 +450,19 @@ int cmd_run(const std::vector<std::string>& args) {
     ro.threads = threads;
     if (!vm.count("quiet"))
       ro.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
+    ro.stop = &g_stop;
     DesignStudyResult result;
     try {
+      const StopSignals signals;
       result = run_design_study(*model, study, ro);
     } catch (const std::invalid_argument& e) {
       throw InputError(file, "", e.what());
+    } catch (const Interrupted& e) {
+      // An optimisation has no state to resume from short of its whole history: it runs again.
+      std::cerr << "spinvar: interrupted by " << (g_signal == SIGTERM ? "SIGTERM" : "SIGINT")
+                << ": " << e.what() << "; no results written (a design study starts again "
+                << "from the beginning when run again)\n";
+      return 128 + (g_signal == SIGTERM ? SIGTERM : SIGINT);
     }
     std::vector<std::string> warnings;
     ReportOptions rep;

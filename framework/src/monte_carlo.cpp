@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "parallel.hpp"
+#include "spinvar/errors.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
 #include "splitmix.hpp"
@@ -342,10 +343,14 @@ MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal
   SampleReduction state = SampleReduction::start(speeds.size() * modes.size(), false);
   SamplingControl control;
   control.progress = opt.progress;
-  reduce_samples(
+  control.stop = opt.stop;
+  const bool whole = reduce_samples(
       model, layout,
       [&](std::size_t s, std::vector<double>& p) { draw_sample(nominal, c, L, opt.seed, s, p); },
       speeds, modes, eq, state, control);
+  if (!whole)
+    throw Interrupted("stopped in Monte Carlo after " + std::to_string(state.samples) + " of " +
+                      std::to_string(opt.samples) + " samples");
   MonteCarloResult r;
   r.samples = opt.samples;
   r.points.assign(speeds.size(), std::vector<MonteCarloPoint>(modes.size()));

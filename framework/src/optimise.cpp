@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "parallel.hpp"
+#include "spinvar/errors.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
 #include "spinvar/moments.hpp"
@@ -827,11 +828,15 @@ struct StartRun {
   nlopt_opt opt = nullptr;
   std::atomic<long>* total = nullptr;
   std::function<void()> tick;
+  const std::atomic<bool>* stop = nullptr;
 
   const ScaledPoint& point(const double* u, bool grad) {
     const std::size_t n = problem->variables.size();
     if (cached_u.size() == n && std::equal(u, u + n, cached_u.begin()) && (cached_grad || !grad))
       return cached;
+    if (stop && stop->load(std::memory_order_relaxed))
+      throw Interrupted("stopped in start " + std::to_string(start + 1) + " after " +
+                        std::to_string(evaluations) + " evaluations");
     cached =
         evaluate_scaled(*model, ws, *problem, std::span<const double>(u, n), grad, objective_scale);
     analyses += cached.analyses;
@@ -988,6 +993,7 @@ DesignResult optimise_design(const Model& model, DesignProblem pr,
     run->start = k;
     run->total = &total;
     run->tick = [&] { report(false); };
+    run->stop = options.stop;
     std::vector<double> u = k == 0 ? u0 : quasi_random_start(n, pr.optimiser.seed, k);
     StartResult sr;
     sr.initial = k == 0 ? x0 : to_physical(pr, u);

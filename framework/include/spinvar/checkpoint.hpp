@@ -16,6 +16,7 @@
 #include <string>
 #include <utility>
 
+#include "spinvar/errors.hpp"
 #include "spinvar/method.hpp"
 #include "spinvar/monte_carlo.hpp"
 
@@ -23,12 +24,6 @@ namespace spinvar {
 
 class ModelPlugin;
 struct Study;
-
-// Thrown by run_study when RunOptions::stop is set: the finished work is in the checkpoint.
-class Interrupted : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // DIR/.<study>.checkpoint
 std::filesystem::path checkpoint_path(const std::filesystem::path& dir, const std::string& study);

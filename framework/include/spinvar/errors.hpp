@@ -23,4 +23,12 @@ class InputError : public std::runtime_error {
   std::string file_, path_;
 };
 
+// A run stopped on request (SIGINT or SIGTERM): thrown by run_study when RunOptions::stop is set
+// (the finished work is in its checkpoint), by optimise_design and run_design_study when
+// DesignRunOptions::stop is, and by monte_carlo when MonteCarloOptions::stop is.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 }  // namespace spinvar

@@ -19,6 +19,8 @@ struct MonteCarloOptions {
   std::uint64_t seed = 1;
   // Called with the number of finished samples after each block, serialised.
   std::function<void(std::size_t done, std::size_t total)> progress;
+  // Checked before every sample: once set, monte_carlo throws Interrupted.
+  const std::atomic<bool>* stop = nullptr;
   void validate() const;  // throws std::invalid_argument
 };
 

@@ -4,6 +4,7 @@
 // ("allocate"). A box beside the sweep: it asks the analysis for exactly the speeds its
 // objective and constraints name, and hands NLopt plain, finite numbers.
 #include <Eigen/Dense>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -230,6 +231,8 @@ struct DesignRunOptions {
   int threads = 0;  // 0: all cores
   // Called now and then with a one-line progress report, from any thread, serialised.
   std::function<void(const std::string&)> progress;
+  // Checked before every analysis: once set, the run throws Interrupted (within one analysis).
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // Multi-start optimisation, the starts in parallel (each with its own workspace and NLopt

@@ -16,6 +16,7 @@ Linearisation linearise(const Equilibrium& eq) {
   // On the constraint manifold (eqs. 22-24): t.K already holds the multipliers' curvature
   // terms, so R^T K R is the Hessian of the effective potential along the manifold.
   const Eigen::MatrixXd& R = eq.reduction.R;
+  lin.R = R;
   lin.M = R.transpose() * t.M * R;
   lin.C = R.transpose() * t.C * R;
   lin.K = R.transpose() * t.K * R;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 namespace spinvar {
 namespace {
@@ -19,18 +20,30 @@ void null_vectors(const Linearisation& lin, cd lambda, Mode& m) {
   m.left = svd.matrixU().col(last).conjugate();
 }
 
+// The reported quantities of the pair (eigenvalue, partner), from its product and sum (modal.hpp).
 void fill(const Linearisation& lin, Mode& m) {
-  const cd l = m.eigenvalue;
-  m.natural_frequency = std::abs(l);
-  m.frequency = l.imag();
+  const cd l = m.eigenvalue, p = m.partner;
+  const double product = (l * p).real(), sum = (l + p).real();
+  m.natural_frequency = std::sqrt(std::abs(product));
+  m.frequency = l.imag() > 0 ? l.imag() : 0.0;
   // + 0.0 turns -0 into 0 for undamped modes.
-  m.damping_ratio = m.natural_frequency > 0 ? -l.real() / m.natural_frequency + 0.0 : 0.0;
+  m.damping_ratio = m.natural_frequency > 0 ? -sum / (2.0 * m.natural_frequency) + 0.0 : 0.0;
   const cd d = m.left.transpose() * ((2.0 * l) * lin.M.cast<cd>() + lin.C.cast<cd>()) * m.right;
   m.condition = std::abs(d) > 0 ? m.left.norm() * m.right.norm() / std::abs(d)
                                 : std::numeric_limits<double>::infinity();
+  m.shape = lin.R.rows() > 0 && lin.R.cols() == m.right.size()
+                ? Eigen::VectorXcd(lin.R.cast<cd>() * m.right)
+                : m.right;
+  const double norm = m.shape.norm();
+  if (norm > 0) m.shape /= norm;
 }
 
 }  // namespace
+
+bool root_is_real(cd lambda, double scale) {
+  const double eps = std::numeric_limits<double>::epsilon();
+  return std::abs(lambda.imag()) <= 8.0 * std::sqrt(eps) * std::sqrt(std::abs(lambda) * scale);
+}
 
 double mac(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
   const double na = a.squaredNorm(), nb = b.squaredNorm();
@@ -88,7 +101,7 @@ ModalResult modal_analysis(const Linearisation& lin) {
   const double scale = ev.cwiseAbs().maxCoeff() + 1e-300;
   std::vector<cd> complex_roots, real_roots;
   for (Eigen::Index i = 0; i < ev.size(); ++i) {
-    if (std::abs(ev(i).imag()) > 1e-12 * scale) {
+    if (!root_is_real(ev(i), scale)) {
       if (ev(i).imag() > 0) complex_roots.push_back(ev(i));
     } else {
       real_roots.emplace_back(ev(i).real(), 0.0);
@@ -110,14 +123,12 @@ ModalResult modal_analysis(const Linearisation& lin) {
     m.eigenvalue = real_roots[i];
     m.partner = i + 1 < real_roots.size() ? real_roots[i + 1] : real_roots[i];
     m.status = m.eigenvalue.real() > 1e-12 * scale ? Status::unstable : Status::overdamped;
+    Mode fast;
+    null_vectors(lin, m.partner, fast);
+    m.partner_right = std::move(fast.right);
+    m.partner_left = std::move(fast.left);
     null_vectors(lin, m.eigenvalue, m);
     fill(lin, m);
-    m.frequency = 0.0;
-    // The undamped natural frequency of an overdamped pair is sqrt(l1 l2).
-    m.natural_frequency = std::sqrt(std::abs(m.eigenvalue.real() * m.partner.real()));
-    m.damping_ratio = m.natural_frequency > 0
-                          ? -(m.eigenvalue.real() + m.partner.real()) / (2 * m.natural_frequency)
-                          : 0.0;
     r.modes.push_back(std::move(m));
   }
   std::sort(r.modes.begin(), r.modes.end(),
@@ -126,20 +137,40 @@ ModalResult modal_analysis(const Linearisation& lin) {
 }
 
 void track_modes(const ModalResult& previous, ModalResult& current) {
-  const std::size_t n = std::min(previous.modes.size(), current.modes.size());
-  if (n < 2 || previous.modes.size() != current.modes.size()) return;
+  const std::size_t n = current.modes.size();
+  if (n < 2 || previous.modes.size() != n) return;
   Eigen::MatrixXd m(n, n);
   for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < n; ++j)
+    for (std::size_t j = 0; j < n; ++j) {
+      const Mode& a = previous.modes[i];
+      const Mode& b = current.modes[j];
+      const bool shapes = a.shape.size() > 0 && a.shape.size() == b.shape.size();
       m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
-          mac(previous.modes[i].right, current.modes[j].right);
-  std::vector<int> assign(n, -1);
-  for (std::size_t k = 0; k < n; ++k) {
-    Eigen::Index i = 0, j = 0;
-    m.maxCoeff(&i, &j);
-    assign[static_cast<std::size_t>(i)] = static_cast<int>(j);
-    m.row(i).setConstant(-1.0);
-    m.col(j).setConstant(-1.0);
+          shapes ? mac(a.shape, b.shape) : mac(a.right, b.right);
+    }
+  std::vector<int> assign(n);
+  std::iota(assign.begin(), assign.end(), 0);
+  if (n <= 6) {
+    // Every permutation (at most 720): the largest total MAC, the first such in
+    // lexicographic order (the identity wins a tie).
+    std::vector<int> perm = assign;
+    double best = -1.0;
+    do {
+      double total = 0.0;
+      for (std::size_t i = 0; i < n; ++i) total += m(static_cast<Eigen::Index>(i), perm[i]);
+      if (total > best + 1e-12) {
+        best = total;
+        assign = perm;
+      }
+    } while (std::next_permutation(perm.begin(), perm.end()));
+  } else {
+    for (std::size_t k = 0; k < n; ++k) {
+      Eigen::Index i = 0, j = 0;
+      m.maxCoeff(&i, &j);
+      assign[static_cast<std::size_t>(i)] = static_cast<int>(j);
+      m.row(i).setConstant(-1.0);
+      m.col(j).setConstant(-1.0);
+    }
   }
   std::vector<Mode> ordered;
   ordered.reserve(n);

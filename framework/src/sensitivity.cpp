@@ -2,9 +2,14 @@
 
 namespace spinvar {
 
-Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const double> params,
-                          double speed, const Equilibrium& eq, const Linearisation& lin,
-                          const ModalResult& modal, std::span<const std::size_t> vars) {
+namespace {
+
+// d lambda / d b of every root in `modal` (eq. 27); dfrequency, dnatural and ddamping are left
+// for the mapping to the reported quantities (reported_derivatives).
+Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
+                                     std::span<const double> params, double speed,
+                                     const Equilibrium& eq, const Linearisation& lin,
+                                     const ModalResult& modal, std::span<const std::size_t> vars) {
   using cd = std::complex<double>;
   Sensitivity s;
   s.variables.assign(vars.begin(), vars.end());
@@ -60,8 +65,9 @@ Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const dou
                              R.transpose() * X * dR);
     };
     const Eigen::MatrixXd dM = reduced(t.M, d.M), dK = reduced(t.K, d.K);
-    const Eigen::MatrixXd dC =
-        lin.damped ? reduced(t.C, d.C) : Eigen::MatrixXd::Zero(dM.rows(), dM.cols());
+    // dC even where the nominal C vanishes (lin.damped false): a toleranced damper of nominal
+    // value zero moves the eigenvalue off the imaginary axis.
+    const Eigen::MatrixXd dC = reduced(t.C, d.C);
     for (Eigen::Index j = 0; j < nm; ++j) {
       const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
       const cd l = mode.eigenvalue;
@@ -69,14 +75,87 @@ Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const dou
       const cd num = mode.left.transpose() * dP * mode.right;
       const cd dl = -num / denom[static_cast<std::size_t>(j)];
       s.dlambda(j, k) = dl;
-      const double a = std::abs(l);
-      s.dfrequency(j, k) = dl.imag();
-      s.dnatural(j, k) = a > 0 ? (std::conj(l) * dl).real() / a : 0.0;
-      s.ddamping(j, k) = a > 0 ? -dl.real() / a + l.real() * s.dnatural(j, k) / (a * a) : 0.0;
     }
   }
-  for (const Mode& mode : modal.modes)
-    if (mode.status != Status::ok) s.status = mode.status;
+  return s;
+}
+
+}  // namespace
+
+ReportedDerivative reported_derivatives(const Mode& mode, std::complex<double> dlambda,
+                                        std::complex<double> dpartner) {
+  ReportedDerivative r;
+  const std::complex<double> l = mode.eigenvalue, p = mode.partner;
+  const double wn = mode.natural_frequency;
+  if (!(wn > 0)) return r;
+  // wn^2 = |l p| and 2 zeta wn = -(l + p) (modal.hpp); l p is real for a conjugate or a real pair.
+  const double product = (l * p).real(), dproduct = (dlambda * p + l * dpartner).real();
+  const double dsum = (dlambda + dpartner).real();
+  r.dnatural = (product < 0 ? -dproduct : dproduct) / (2.0 * wn);
+  r.ddamping = -dsum / (2.0 * wn) - mode.damping_ratio * r.dnatural / wn;
+  r.dfrequency = mode.frequency > 0 ? dlambda.imag() : 0.0;
+  return r;
+}
+
+Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const double> params,
+                          double speed, const Equilibrium& eq, const Linearisation& lin,
+                          const ModalResult& modal, std::span<const std::size_t> vars) {
+  // The roots to differentiate: each mode's eigenvalue, then (after them, in mode order) the
+  // faster root of each pair of real roots, whose derivative the reported natural frequency
+  // and damping ratio need; a conjugate's derivative is the conjugate's.
+  std::vector<std::size_t> real_pairs;
+  for (std::size_t j = 0; j < modal.modes.size(); ++j)
+    if (modal.modes[j].partner_right.size() > 0) real_pairs.push_back(j);
+  Sensitivity s;
+  if (real_pairs.empty()) {
+    s = eigenvalue_sensitivities(model, ws, params, speed, eq, lin, modal, vars);
+  } else {
+    ModalResult roots = modal;
+    for (std::size_t j : real_pairs) {
+      Mode fast;
+      fast.eigenvalue = modal.modes[j].partner;
+      fast.right = modal.modes[j].partner_right;
+      fast.left = modal.modes[j].partner_left;
+      roots.modes.push_back(std::move(fast));
+    }
+    s = eigenvalue_sensitivities(model, ws, params, speed, eq, lin, roots, vars);
+  }
+  const auto nm = static_cast<Eigen::Index>(modal.modes.size());
+  if (s.dlambda.rows() > nm) {
+    const Eigen::MatrixXcd partners = s.dlambda.bottomRows(s.dlambda.rows() - nm);
+    s.dlambda.conservativeResize(nm, Eigen::NoChange);
+    s.dpartner = Eigen::MatrixXcd::Zero(nm, s.dlambda.cols());
+    for (std::size_t r = 0; r < real_pairs.size(); ++r)
+      s.dpartner.row(static_cast<Eigen::Index>(real_pairs[r])) =
+          partners.row(static_cast<Eigen::Index>(r));
+  } else {
+    s.dpartner = Eigen::MatrixXcd::Zero(s.dlambda.rows(), s.dlambda.cols());
+  }
+  s.dfrequency.setZero(nm, s.dlambda.cols());
+  s.dnatural.setZero(nm, s.dlambda.cols());
+  s.ddamping.setZero(nm, s.dlambda.cols());
+  if (s.dlambda.rows() != nm) return s;  // the modal result failed: no derivatives
+  for (Eigen::Index j = 0; j < nm; ++j) {
+    const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
+    const bool pair_of_reals = mode.partner_right.size() > 0;
+    // The symmetric path's divergent mode pairs sqrt(-mu) with its negative.
+    const bool mirrored = !pair_of_reals && mode.partner != std::conj(mode.eigenvalue) &&
+                          mode.partner == -mode.eigenvalue;
+    for (Eigen::Index k = 0; k < s.dlambda.cols(); ++k) {
+      const std::complex<double> dl = s.dlambda(j, k);
+      const std::complex<double> dp = pair_of_reals ? s.dpartner(j, k)
+                                      : mirrored    ? -dl
+                                                    : std::conj(dl);
+      s.dpartner(j, k) = dp;
+      const ReportedDerivative d = reported_derivatives(mode, dl, dp);
+      s.dfrequency(j, k) = d.dfrequency;
+      s.dnatural(j, k) = d.dnatural;
+      s.ddamping(j, k) = d.ddamping;
+    }
+  }
+  if (s.status == Status::ok)
+    for (const Mode& mode : modal.modes)
+      if (mode.status != Status::ok) s.status = mode.status;
   return s;
 }
 

@@ -11,6 +11,9 @@ namespace spinvar {
 struct Linearisation {
   Status status = Status::ok;
   Eigen::MatrixXd M, C, K;
+  // qd = R vd: the reduction's velocity map at this equilibrium (identity for an open tree), so
+  // that mode shapes compare in all coordinates whatever the split of the coordinates.
+  Eigen::MatrixXd R;
   bool damped = false;     // C matters (damping or gyroscopic terms)
   bool symmetric = false;  // M and K symmetric: with C = 0 the symmetric-definite path applies
 };

@@ -20,6 +20,17 @@ double merit(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi, double w) {
   return 0.5 * (F.squaredNorm() + w * w * Phi.squaredNorm());
 }
 
+// The residual on its own scale (Equilibrium::scaled_residual): the forces against the stiffness
+// times the coordinates' size, the constraint violation against the coordinates' size.
+double scaled_residual(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi,
+                       const Eigen::MatrixXd& K, const Eigen::VectorXd& q) {
+  const double size = 1.0 + (q.size() ? q.lpNorm<Eigen::Infinity>() : 0.0);
+  const double kinf = K.size() ? K.cwiseAbs().rowwise().sum().maxCoeff() : 0.0;
+  const double f = F.size() ? F.lpNorm<Eigen::Infinity>() : 0.0;
+  const double c = Phi.size() ? Phi.lpNorm<Eigen::Infinity>() : 0.0;
+  return std::max(f / (kinf * size + std::numeric_limits<double>::min()), c / size);
+}
+
 Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
   if (t.A.rows() == 0) return {};
   return (t.A * t.A.transpose()).ldlt().solve(t.A * t.F);
@@ -50,6 +61,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
   bool exact = chord == nullptr || chord->K.rows() != n || chord->A.rows() != m;
   Eigen::FullPivLU<Eigen::MatrixXd> lu;
   double w = 1.0;
+  const Eigen::MatrixXd* stiffness = exact ? &t.K : &chord->K;  // for the residual's scale
   if (!exact) {
     lu.compute(bordered(*chord));
     exact = !lu.isInvertible();
@@ -68,6 +80,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     if (exact) {
       evaluate_tangent(model, ws, p, speed, q, lambda, false, t);
       if (!t.K.allFinite() || !t.A.allFinite()) return out;
+      stiffness = &t.K;
       w = std::max(1.0, t.K.norm());
       lu.compute(bordered(t));
     } else {
@@ -129,13 +142,17 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       }
     }
     if (!accepted) {
-      // No decrease possible: converged if already at roundoff, else stuck.
-      out.converged =
-          step.size() == n + m && step.head(n).lpNorm<Eigen::Infinity>() <=
-                                      opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>());
+      // No decrease possible: converged if already at roundoff (step and residual), else stuck.
+      out.converged = step.size() == n + m &&
+                      step.head(n).lpNorm<Eigen::Infinity>() <=
+                          opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>()) &&
+                      scaled_residual(t.F, t.Phi, *stiffness, q) <= opt.residual_tolerance;
       break;
     }
-    if (taken <= opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>())) {
+    // Ftry and Phitry hold the residual at the accepted point.
+    if (taken <= opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>()) &&
+        scaled_residual(Ftry, m > 0 ? Phitry : Eigen::VectorXd(), *stiffness, q) <=
+            opt.residual_tolerance) {
       out.converged = true;
       break;
     }
@@ -205,6 +222,7 @@ Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p,
   evaluate_tangent(model, ws, p, speed, e.q, e.multipliers, true, e.tangent);
   e.residual = std::max(e.tangent.F.lpNorm<Eigen::Infinity>(),
                         e.tangent.Phi.size() ? e.tangent.Phi.lpNorm<Eigen::Infinity>() : 0.0);
+  e.scaled_residual = scaled_residual(e.tangent.F, e.tangent.Phi, e.tangent.K, e.q);
   e.reduction = reduce(e.tangent.A, model.coordinates(), model.preferred_independent());
   sc = check_stability(e.tangent, e.reduction, opt.stability_tolerance);
   e.min_stiffness = sc.min_stiffness;
@@ -226,7 +244,8 @@ Eigen::VectorXd start_multipliers(const Model& model, Workspace& ws, std::span<c
 
 void EquilibriumOptions::validate() const {
   if (max_iterations < 1) throw std::invalid_argument("max_iterations must be at least 1");
-  if (!(step_tolerance > 0.0) || !(max_step > 0.0) || !(stability_tolerance >= 0.0))
+  if (!(step_tolerance > 0.0) || !(max_step > 0.0) || !(stability_tolerance >= 0.0) ||
+      !(residual_tolerance > 0.0))
     throw std::invalid_argument("equilibrium tolerances must be positive");
   for (double s : branch_steps)
     if (!(s > 0.0)) throw std::invalid_argument("branch steps must be positive");

@@ -16,8 +16,11 @@ namespace spinvar {
 
 struct EquilibriumOptions {
   int max_iterations = 60;
-  double step_tolerance = 1e-12;  // converged when |dq| <= tol (1 + |q|), infinity norms
-  double max_step = 0.5;          // largest Newton step per iteration, in coordinate units
+  double step_tolerance = 1e-12;  // converged when |dq| <= tol (1 + |q|), infinity norms,
+  // and the residual is small on its own scale (scaled_residual <= residual_tolerance): the
+  // step alone can be small where the Jacobian is large or the line search stalls.
+  double residual_tolerance = 1e-9;
+  double max_step = 0.5;  // largest Newton step per iteration, in coordinate units
   // Trial distances along an unstable mode when stepping off a lost equilibrium.
   std::vector<double> branch_steps{0.05, 0.15, 0.4, 1.0};
   double stability_tolerance = 1e-10;  // relative; marginal (zero) eigenvalues count as stable
@@ -32,7 +35,10 @@ struct Equilibrium {
   bool stable = false;
   bool switched_branch = false;  // found by stepping off an equilibrium that lost stability
   int iterations = 0;
-  double residual = 0.0;       // |F| (infinity norm) at q
+  double residual = 0.0;  // |F| (infinity norm) at q
+  // |F| / (|K| (1 + |q|) + |Phi| weight), infinity norms: the residual against the forces the
+  // stiffness makes over the coordinates' size (and the constraint violation likewise).
+  double scaled_residual = 0.0;
   double min_stiffness = 0.0;  // smallest eigenvalue of (sym K, M): where it crosses 0, a branch
   Tangent tangent;             // F, K, C, M (and Phi, A) at q, all coordinates
 };

@@ -746,9 +746,13 @@ TEST_CASE("cli: run writes the same results with one and with two threads", "[cl
     for (std::size_t c = 0; c < csv1[i].size(); ++c)
       if (c != seconds_col) CHECK(csv1[i][c] == csv2[i][c]);
   }
+  std::size_t status_col = csv1[0].size();
+  for (std::size_t c = 0; c < csv1[0].size(); ++c)
+    if (csv1[0][c] == "status") status_col = c;
+  REQUIRE(status_col < csv1[0].size());
   for (std::size_t i = 1; i < csv1.size(); ++i) {
     CHECK(csv1[i][0] == "lengths");
-    CHECK(csv1[i].back() == "ok");
+    CHECK(csv1[i][status_col] == "ok");
   }
   CHECK(read_file(out1 / "small_nominal.csv") == read_file(out2 / "small_nominal.csv"));
 

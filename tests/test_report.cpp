@@ -171,6 +171,11 @@ StudyResult synthetic(std::vector<std::string> methods = {"first_order", "analyt
             row.std = fo;
             row.evaluations = 7;
             if (3.0 * fo >= f) row.status = Status::near_bifurcation;
+            row.nonlinearity = 3.0 * fo / f;
+            row.bifurcation_margin = f / fo;
+            row.damping_margin = kValidityCap;
+            row.residual = 1e-15;
+            row.stiffness_condition = 12.5;
           } else if (method == "analytic") {
             row.std = 0.5 * (fo + mc);
             row.evaluations = 20;
@@ -186,6 +191,8 @@ StudyResult synthetic(std::vector<std::string> methods = {"first_order", "analyt
             row.std_se = row.std / std::sqrt(6000.0);
             row.evaluations = 3000;
             if (i == 37) row.status = Status::partial;
+            row.overdamped_fraction = i == 40 ? 0.25 : 0.0;
+            row.failed_fraction = i == 37 ? 0.01 : 0.0;
           }
           row.damping_ratio = mode == 2 ? 0.01 : 0.0;
           row.seconds = 1e-4 * static_cast<double>(row.evaluations) + 0.1;
@@ -248,13 +255,15 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
 
   const std::string text = slurp(dir.path / "dp_test.csv");
   CHECK(text.substr(0, text.find('\n')) ==
-        "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status");
+        "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
+        "overdamped_fraction,failed_fraction,nonlinearity,bifurcation_margin,damping_margin,"
+        "residual,stiffness_condition");
   auto rows = parse_csv(text);
   REQUIRE(rows.size() == r.rows.size() + 1);
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const auto& f = rows[i + 1];
     const MomentRow& m = r.rows[i];
-    REQUIRE(f.size() == 12);
+    REQUIRE(f.size() == 19);
     CHECK(f[0] == m.case_name);
     CHECK(same(to_double(f[1]), m.speed));
     CHECK(std::stoi(f[2]) == m.mode);
@@ -267,6 +276,16 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
     CHECK(std::stol(f[9]) == m.evaluations);
     CHECK(same(to_double(f[10]), m.seconds));
     CHECK(f[11] == to_string(m.status));
+    // Not applicable (NaN): an empty field; otherwise the number.
+    const double optional[] = {m.overdamped_fraction, m.failed_fraction, m.nonlinearity,
+                               m.bifurcation_margin,  m.damping_margin,  m.residual,
+                               m.stiffness_condition};
+    for (std::size_t k = 0; k < 7; ++k) {
+      if (std::isnan(optional[k]))
+        CHECK(f[12 + k].empty());
+      else
+        CHECK(same(to_double(f[12 + k]), optional[k]));
+    }
   }
   CHECK(std::signbit(to_double(rows[3][10])));
   // The case names with a comma and with quotes are quoted as RFC 4180 says.
@@ -361,8 +380,9 @@ TEST_CASE("report: JSON holds timings ratios and summary and no NaN", "[report]"
     double best = std::nan(""), at = std::nan("");
     for (const auto& row : r.rows)
       if (row.case_name == c && row.method == m && row.mode == mode &&
-          (row.status == Status::ok || row.status == Status::partial) && std::isfinite(row.std) &&
-          !(row.std <= best))
+          (row.status == Status::ok || row.status == Status::partial ||
+           row.status == Status::near_bifurcation || row.status == Status::overdamped) &&
+          std::isfinite(row.std) && !(row.std <= best))
         best = row.std, at = row.speed;
     if (std::isnan(best)) {
       CHECK(e.at("max_std").is_null());

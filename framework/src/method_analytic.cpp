@@ -1,5 +1,7 @@
 // The plugin's closed form ("analytic"): its frequencies and their analytic gradients,
 // propagated to first order like the multibody sensitivities.
+#include <cmath>
+
 #include "method_detail.hpp"
 #include "spinvar/uncertainty.hpp"
 
@@ -26,8 +28,14 @@ MethodOutput run_analytic(const MethodContext& x, const ToleranceCase& c, const 
       } else if (st == Status::ok) {
         st = Status::failed;
       }
-      out.rows.push_back(
-          detail::first_order_row(c, x.speeds[i], mode + 1, "analytic", nominal, g, cov, st, zeta));
+      MomentRow row =
+          detail::first_order_row(c, x.speeds[i], mode + 1, "analytic", nominal, g, cov, st, zeta);
+      if (st == Status::overdamped && std::isfinite(zeta)) {
+        // As first order: the damped frequency is 0 in a neighbourhood of an overdamped design.
+        row.mean = row.std = 0.0;
+        row.damping_ratio = zeta;
+      }
+      out.rows.push_back(row);
     }
   return out;
 }

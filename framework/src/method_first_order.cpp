@@ -1,35 +1,170 @@
 // First order (eq. 28 with the covariance of correlated variables): the mean is the nominal
 // frequency, the variance g^T Cov g with g the multibody sensitivities of the nominal path.
+// Each row carries a validity indicator: along the first-order direction u (the unit vector of
+// the gradient in the correlated standard normals xi, where the design is b(xi) by the same
+// marginals as the sampling methods), first order models the damped frequency as
+// f(t u) = f0 + s t, s = |grad_xi f| its standard deviation. The whole pipeline is evaluated one
+// standard deviation either side, t = +-1: the secant slope d = (f(u) - f(-u)) / 2 and the
+// curvature k = f(u) - 2 f0 + f(-u) give
+//   nonlinearity = sqrt((d - s)^2 + k^2 / 2) / s,
+// the departure from the first-order model over the first-order term. For a quadratic in one
+// direction d = s and it is the exact ratio of the second-order standard deviation to the first
+// (for t ~ N(0, 1), f has variance s^2 + k^2 / 2); a kink (the bifurcation, where the stable
+// branch changes and first order's slope blows up) or a square-root edge (critical damping)
+// within a standard deviation shows as a large value. With one side without a stable
+// equilibrium, the other's residual r = f(+-u) - f0 -+ s alone: sqrt(2) |r| / s. It costs two
+// equilibria and modal analyses per point.
+#include <cmath>
+#include <numbers>
+
 #include "method_detail.hpp"
 #include "spinvar/contributions.hpp"
+#include "spinvar/linearisation.hpp"
+#include "spinvar/monte_carlo.hpp"
 #include "spinvar/uncertainty.hpp"
 
 namespace spinvar {
 namespace {
 
+double capped(double x) { return std::clamp(x, -kValidityCap, kValidityCap); }
+
+// The standard deviations of margin `distance` over a first-order `std` (capped).
+double margin(double distance, double std) {
+  if (std > 0) return capped(distance / std);
+  return distance > 0 ? kValidityCap : distance < 0 ? -kValidityCap : 0.0;
+}
+
+// The damped frequency of mode `mi` (tracked from the nominal point) of design `p` at speed
+// index i, or NaN where it has no stable equilibrium there.
+double perturbed_frequency(const MethodContext& x, Workspace& ws, std::span<const double> p,
+                           std::size_t i, std::size_t mi) {
+  try {
+    x.model.check_parameters(p);
+  } catch (const std::invalid_argument&) {
+    return detail::kNaN;
+  }
+  const Equilibrium& e0 = x.nominal.equilibria[i];
+  const Equilibrium e = solve_equilibrium(x.model, ws, p, x.speeds[i], e0.q, x.equilibrium,
+                                          &e0.tangent, &e0.multipliers);
+  if (e.status != Status::ok) return detail::kNaN;
+  ModalResult mr = modal_analysis(linearise(e));
+  if (mr.status != Status::ok) return detail::kNaN;
+  track_modes(x.nominal.modal[i], mr);
+  if (mi >= mr.modes.size()) return detail::kNaN;
+  const Status st = mr.modes[mi].status;
+  if (st != Status::ok && st != Status::overdamped && st != Status::near_bifurcation)
+    return detail::kNaN;
+  return mr.modes[mi].frequency;
+}
+
+// The slope of the marginal map b_j(z) at z = 0 (monte_carlo.hpp, apply_marginals).
+double marginal_slope(const Tolerance& t) {
+  return t.distribution == Distribution::normal
+             ? standard_deviation(t)
+             : 2.0 * t.half_width / std::sqrt(2.0 * std::numbers::pi);
+}
+
+// nonlinearity of the row (see the top of the file); gf and gz are the gradients of the
+// frequency and the damping ratio over the case's variables.
+double nonlinearity(const MethodContext& x, Workspace& ws, const ToleranceCase& c,
+                    const Eigen::MatrixXd& L, std::size_t i, std::size_t mi, double f0,
+                    const Eigen::VectorXd& gf, const Eigen::VectorXd& gz) {
+  const auto nt = static_cast<Eigen::Index>(c.tolerances.size());
+  Eigen::VectorXd slope(nt);
+  for (Eigen::Index j = 0; j < nt; ++j)
+    slope(j) = marginal_slope(c.tolerances[static_cast<std::size_t>(j)]);
+  const Eigen::VectorXd a = L.transpose() * slope.cwiseProduct(gf);
+  const double s = a.norm();
+  // The direction: the frequency's gradient, else the damping ratio's (an overdamped mode,
+  // whose frequency is flat until critical damping), else the first variable.
+  Eigen::VectorXd u = a;
+  if (!(s > 0)) u = L.transpose() * slope.cwiseProduct(gz);
+  if (!(u.norm() > 0)) u = Eigen::VectorXd::Unit(nt, 0);
+  u.normalize();
+  std::vector<double> p;
+  apply_marginals(x.parameters, c, L * u, p);
+  const double fp = perturbed_frequency(x, ws, p, i, mi);
+  apply_marginals(x.parameters, c, -(L * u), p);
+  const double fm = perturbed_frequency(x, ws, p, i, mi);
+  double departure;
+  if (std::isfinite(fp) && std::isfinite(fm)) {
+    const double d = 0.5 * (fp - fm), k = fp - 2.0 * f0 + fm;
+    departure = std::sqrt((d - s) * (d - s) + 0.5 * k * k);
+  } else if (std::isfinite(fp)) {
+    departure = std::numbers::sqrt2 * std::abs(fp - f0 - s);
+  } else if (std::isfinite(fm)) {
+    departure = std::numbers::sqrt2 * std::abs(fm - f0 + s);
+  } else {
+    return kValidityCap;
+  }
+  return margin(departure, s);
+}
+
+// The 2-norm condition number of the reduced stiffness, at most 1 / eps.
+double condition_number(const Eigen::MatrixXd& K) {
+  if (K.size() == 0 || !K.allFinite()) return detail::kNaN;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(K);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  const double hi = sv(0), lo = sv(sv.size() - 1);
+  if (!(hi > 0)) return 1.0 / std::numeric_limits<double>::epsilon();
+  return hi / std::max(lo, hi * std::numeric_limits<double>::epsilon());
+}
+
 MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, const std::any&) {
   const NominalPath& path = x.nominal;
   const Eigen::MatrixXd cov = covariance(c);
+  const Eigen::MatrixXd L = correlation_factor(c);
   const auto nt = static_cast<Eigen::Index>(c.tolerances.size());
+  Workspace ws;
   MethodOutput out;
-  for (std::size_t i = 0; i < x.speeds.size(); ++i)
+  for (std::size_t i = 0; i < x.speeds.size(); ++i) {
+    const double residual = path.equilibria[i].status == Status::no_equilibrium
+                                ? detail::kNaN
+                                : path.equilibria[i].scaled_residual;
+    const double cond = path.linearisations[i].status == Status::ok
+                            ? condition_number(path.linearisations[i].K)
+                            : detail::kNaN;
     for (const int mode : x.modes) {
       const auto mi = static_cast<std::size_t>(mode);
       const Sensitivity& sens = path.sensitivities[i];
-      Eigen::VectorXd g = Eigen::VectorXd::Zero(nt);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(nt), gz = Eigen::VectorXd::Zero(nt);
       double nominal = detail::kNaN, zeta = detail::kNaN;
       Status st = nominal_mode_status(path, i, mi);
-      if (st == Status::ok && sens.dfrequency.rows() > static_cast<Eigen::Index>(mi)) {
+      const bool overdamped = st == Status::overdamped;
+      if ((st == Status::ok || overdamped) &&
+          sens.dfrequency.rows() > static_cast<Eigen::Index>(mi)) {
         nominal = path.modal[i].modes[mi].frequency;
         zeta = path.modal[i].modes[mi].damping_ratio;
-        for (Eigen::Index j = 0; j < nt; ++j)
-          g(j) = sens.dfrequency(static_cast<Eigen::Index>(mi),
-                                 path.column(c.tolerances[static_cast<std::size_t>(j)].parameter));
+        for (Eigen::Index j = 0; j < nt; ++j) {
+          const Eigen::Index col = path.column(c.tolerances[static_cast<std::size_t>(j)].parameter);
+          g(j) = sens.dfrequency(static_cast<Eigen::Index>(mi), col);
+          gz(j) = sens.ddamping(static_cast<Eigen::Index>(mi), col);
+        }
       } else if (st == Status::ok) {
         st = sens.status == Status::ok ? Status::failed : sens.status;
       }
-      out.rows.push_back(detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal,
-                                                 g, cov, st, zeta));
+      MomentRow row;
+      if (overdamped && std::isfinite(nominal)) {
+        // The damped frequency is 0 in a neighbourhood of an overdamped design: first order
+        // gives 0 +- 0, and the validity columns say how far critical damping is.
+        row = detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal, g, cov,
+                                      Status::ok, zeta);
+        row.mean = 0.0;
+        row.std = 0.0;
+        row.damping_ratio = zeta;
+        row.status = Status::overdamped;
+      } else {
+        row = detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal, g, cov, st,
+                                      zeta);
+      }
+      row.residual = residual;
+      row.stiffness_condition = cond;
+      if (std::isfinite(nominal)) {
+        row.nonlinearity = nonlinearity(x, ws, c, L, i, mi, nominal, g, gz);
+        row.bifurcation_margin = margin(nominal, propagate(g, cov));
+        row.damping_margin = margin(1.0 - zeta, propagate(gz, cov));
+      }
+      out.rows.push_back(row);
       if (st == Status::ok) {
         const std::vector<Contribution> parts = contributions(g, cov);
         for (std::size_t j = 0; j < parts.size(); ++j)
@@ -38,6 +173,7 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
                                        parts[j].sensitivity, parts[j].std_part, parts[j].share});
       }
     }
+  }
   return out;
 }
 

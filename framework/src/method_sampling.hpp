@@ -55,8 +55,12 @@ inline MethodOutput run_design(const MethodContext& x, const ToleranceCase& c,
   for (std::size_t i = 0; i < x.speeds.size(); ++i)
     for (std::size_t m = 0; m < x.modes.size(); ++m) {
       const MonteCarloPoint pt = state.point(i * x.modes.size() + m);
-      out.rows.push_back({c.name, x.speeds[i], x.modes[m] + 1, std::string(method), pt.mean, pt.std,
-                          pt.mean_se, pt.std_se, pt.damping_ratio, pt.evaluations, 0.0, pt.status});
+      MomentRow row{c.name, x.speeds[i], x.modes[m] + 1, std::string(method), pt.mean,
+                    pt.std, pt.mean_se,  pt.std_se,      pt.damping_ratio,    pt.evaluations,
+                    0.0,    pt.status};
+      row.overdamped_fraction = pt.overdamped_fraction();
+      row.failed_fraction = pt.failed_fraction();
+      out.rows.push_back(std::move(row));
     }
   return out;
 }

@@ -79,6 +79,7 @@ void Moments::add(double x, double damping) {
   m3 += term * dn * (nd - 2.0) - 3.0 * dn * m2;
   m2 += term;
   zeta += damping;
+  if (damping >= 1.0) ++overdamped;
 }
 
 void Moments::merge(const Moments& b) {
@@ -90,6 +91,7 @@ void Moments::merge(const Moments& b) {
     failures = f;
     return;
   }
+  overdamped += b.overdamped;
   // Pairwise combination (Chan, Golub and LeVeque 1979; Pebay 2008, eqs. 3.1-3.3).
   const double na = static_cast<double>(n), nb = static_cast<double>(b.n);
   const double nd = na + nb;
@@ -113,6 +115,7 @@ MonteCarloPoint summarise(const Moments& m) {
   MonteCarloPoint p;
   p.evaluations = static_cast<long>(m.n);
   p.failures = static_cast<long>(m.failures);
+  p.overdamped = static_cast<long>(m.overdamped);
   if (m.n < 2) {
     p.status = Status::failed;
     p.mean = p.std = p.mean_se = p.std_se = p.damping_ratio = kNaN;
@@ -130,6 +133,16 @@ MonteCarloPoint summarise(const Moments& m) {
   p.damping_ratio = m.zeta / nd;
   p.status = m.failures > 0 ? Status::partial : Status::ok;
   return p;
+}
+
+double MonteCarloPoint::overdamped_fraction() const {
+  const long all = evaluations + failures;
+  return all > 0 ? static_cast<double>(overdamped) / static_cast<double>(all) : 0.0;
+}
+
+double MonteCarloPoint::failed_fraction() const {
+  const long all = evaluations + failures;
+  return all > 0 ? static_cast<double>(failures) / static_cast<double>(all) : 0.0;
 }
 
 MonteCarloPoint summarise(std::span<const double> x, std::span<const double> zeta) {
@@ -298,11 +311,14 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
   ModalResult previous;
   for (std::size_t i = 0; i < speeds.size(); ++i) {
     ModalResult mr = modal_analysis(linearise(path[i]));
-    if (path[i].status != Status::ok || mr.status != Status::ok) continue;
+    if (mr.status != Status::ok) continue;
     if (!previous.modes.empty()) track_modes(previous, mr);
-    for (std::size_t m = 0; m < nm; ++m) {
+    for (std::size_t m = 0; m < nm && path[i].status == Status::ok; ++m) {
       const auto mi = static_cast<std::size_t>(modes[m]);
-      if (mi >= mr.modes.size() || mr.modes[mi].status != Status::ok) continue;
+      if (mi >= mr.modes.size()) continue;
+      // An overdamped mode has damped frequency 0; a mode at the bifurcation its small one.
+      const Status st = mr.modes[mi].status;
+      if (st != Status::ok && st != Status::overdamped && st != Status::near_bifurcation) continue;
       frequency[i * nm + m] = mr.modes[mi].frequency;
       damping[i * nm + m] = mr.modes[mi].damping_ratio;
     }

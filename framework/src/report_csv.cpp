@@ -1,4 +1,6 @@
 // The study's CSV files: the moments in long form and the nominal path.
+#include <cmath>
+
 #include "report_detail.hpp"
 #include "spinvar/csv.hpp"
 #include "spinvar/number_text.hpp"
@@ -7,14 +9,21 @@ namespace spinvar::detail {
 
 std::string moments_csv(const StudyResult& r) {
   std::string out =
-      "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status\n";
+      "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
+      "overdamped_fraction,failed_fraction,nonlinearity,bifurcation_margin,damping_margin,"
+      "residual,stiffness_condition\n";
+  // NaN in the columns after status: not applicable to the row's method, an empty field.
+  auto optional = [](double x) { return std::isnan(x) ? std::string() : number_text(x); };
   for (const auto& row : r.rows) {
     out += csv_field(row.case_name) + ',' + number_text(row.speed) + ',' +
            std::to_string(row.mode) + ',' + csv_field(row.method) + ',' + number_text(row.mean) +
            ',' + number_text(row.std) + ',' + number_text(row.mean_se) + ',' +
            number_text(row.std_se) + ',' + number_text(row.damping_ratio) + ',' +
            std::to_string(row.evaluations) + ',' + number_text(row.seconds) + ',' +
-           std::string(to_string(row.status)) + '\n';
+           std::string(to_string(row.status)) + ',' + optional(row.overdamped_fraction) + ',' +
+           optional(row.failed_fraction) + ',' + optional(row.nonlinearity) + ',' +
+           optional(row.bifurcation_margin) + ',' + optional(row.damping_margin) + ',' +
+           optional(row.residual) + ',' + optional(row.stiffness_condition) + '\n';
   }
   return out;
 }

@@ -42,8 +42,9 @@ std::vector<const MomentRow*> select(const StudyResult& r, const std::string& c,
   return out;
 }
 
-// Only usable rows count, so that a first-order blow-up flagged near_bifurcation does not
-// become the headline number.
+// Usable rows count, and so do first order's near_bifurcation rows (the blow-up near the
+// critical speed must show in the headline number; Stats::max_flagged says so) and overdamped
+// rows (a damped frequency of 0 is a value).
 std::vector<Stats> summarise(const StudyResult& r, const Layout& l) {
   std::vector<Stats> out;
   for (const auto& c : l.cases)
@@ -57,12 +58,17 @@ std::vector<Stats> summarise(const StudyResult& r, const Layout& l) {
           ++s.points;
           s.evaluations += row->evaluations;
           s.seconds += row->seconds;
-          if (!usable(row->status) || !std::isfinite(row->std)) continue;
+          const bool flagged = row->status == Status::near_bifurcation;
+          if (!(usable(row->status) || flagged || row->status == Status::overdamped) ||
+              !std::isfinite(row->std))
+            continue;
           ++s.used;
+          if (flagged) ++s.flagged;
           sum += row->std;
           if (std::isnan(s.max_std) || row->std > s.max_std) {
             s.max_std = row->std;
             s.speed_at_max = row->speed;
+            s.max_flagged = flagged;
           }
         }
         if (s.used > 0) s.mean_std = sum / static_cast<double>(s.used);

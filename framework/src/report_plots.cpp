@@ -80,16 +80,16 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
     plots.push_back(std::move(p));
   }
 
-  // 2. Nominal natural frequencies (Fig. 3).
+  // 2. Nominal damped frequencies (Fig. 3; Im lambda, 0 for an overdamped mode).
   {
-    Plot p{path("_frequencies"), r.study + ": nominal natural frequencies vs speed",
-           "natural frequency (rad/s)"};
+    Plot p{path("_frequencies"), r.study + ": nominal damped frequencies vs speed",
+           "damped frequency (rad/s)"};
     p.y_from_zero = true;
     for (std::size_t k = 0; k < r.modes.size(); ++k) {
       Series s{"mode " + std::to_string(r.modes[k]), "with lines lw 2", colour(k), {}};
       for (const NominalRow* n : nominal) {
         bool ok = k < n->frequencies.size() && k < n->mode_status.size() &&
-                  n->mode_status[k] == Status::ok;
+                  (n->mode_status[k] == Status::ok || n->mode_status[k] == Status::overdamped);
         s.points.emplace_back(n->speed, ok ? n->frequencies[k] : nan_v);
       }
       p.series.push_back(std::move(s));
@@ -99,8 +99,8 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
 
   // 3. Means (Fig. 4): colour per case, style per method; one key entry per case and method.
   {
-    Plot p{path("_mean"), r.study + ": mean natural frequency vs speed",
-           "mean natural frequency (rad/s)"};
+    Plot p{path("_mean"), r.study + ": mean damped frequency vs speed",
+           "mean damped frequency (rad/s)"};
     p.y_from_zero = true;
     for (std::size_t c = 0; c < l.cases.size(); ++c)
       for (const auto& method : l.methods) {
@@ -134,7 +134,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
     const std::string m = std::to_string(mode);
     auto make = [&](const std::string& suffix, const std::string& title,
                     const std::optional<std::string>& other) {
-      Plot p{path(suffix), title, "std of natural frequency (rad/s)"};
+      Plot p{path(suffix), title, "std of damped frequency (rad/s)"};
       p.y_from_zero = true;
       std::vector<bool> is_fo;
       for (std::size_t c = 0; c < l.cases.size(); ++c) {
@@ -151,11 +151,11 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
       plots.push_back(std::move(p));
     };
     if (others.empty()) {
-      make("_std_mode" + m, r.study + ": std of mode " + m + " natural frequency, first order", {});
+      make("_std_mode" + m, r.study + ": std of mode " + m + " damped frequency, first order", {});
     } else {
       for (const auto& o : others)
         make("_std_mode" + m + "_" + o,
-             r.study + ": std of mode " + m + " natural frequency, " +
+             r.study + ": std of mode " + m + " damped frequency, " +
                  (fo ? "first order vs " + method_label(o) : method_label(o)),
              o);
     }
@@ -176,7 +176,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
         Series s{"nominal, mode " + std::to_string(r.modes[k]), "with lines lw 2", colour(k), {}};
         for (const NominalRow* n : nominal) {
           bool ok = k < n->damping_ratios.size() && k < n->mode_status.size() &&
-                    n->mode_status[k] == Status::ok;
+                    (n->mode_status[k] == Status::ok || n->mode_status[k] == Status::overdamped);
           s.points.emplace_back(n->speed, ok ? n->damping_ratios[k] : nan_v);
         }
         p.series.push_back(std::move(s));

@@ -1,4 +1,6 @@
 // print_summary: the terminal table of a study's result.
+#include <algorithm>
+#include <cmath>
 #include <ostream>
 
 #include "report_detail.hpp"
@@ -10,6 +12,42 @@ namespace spinvar {
 
 using namespace detail;
 
+namespace {
+
+// First order is doubtful where its second-order term is a tenth of it or more, or where zero
+// frequency or critical damping is within three of its standard deviations.
+constexpr double kNonlinearityLimit = 0.1, kMarginLimit = 3.0;
+
+void print_validity_warning(const StudyResult& r, std::ostream& os) {
+  std::size_t rows = 0, doubtful = 0;
+  const MomentRow* worst = nullptr;
+  double worst_badness = 0.0;
+  for (const MomentRow& row : r.rows) {
+    if (std::isnan(row.nonlinearity)) continue;
+    ++rows;
+    // How far past each limit (above 1: past it). An overdamped row's damped frequency is 0
+    // by definition, not by a bifurcation: only its distance to critical damping counts.
+    auto over = [](double margin) { return kMarginLimit / std::max(std::abs(margin), 1e-300); };
+    double badness = row.nonlinearity / kNonlinearityLimit;
+    if (row.status != Status::overdamped) badness = std::max(badness, over(row.bifurcation_margin));
+    badness = std::max(badness, over(row.damping_margin));
+    if (!(badness > 1.0)) continue;
+    ++doubtful;
+    if (!worst || badness > worst_badness) worst = &row, worst_badness = badness;
+  }
+  if (doubtful == 0) return;
+  os << "\nwarning: first order is doubtful at " << doubtful << " of " << rows
+     << " points (nonlinearity above " << table_number(kNonlinearityLimit)
+     << ", or zero frequency or critical damping within " << table_number(kMarginLimit)
+     << " std); worst: case " << worst->case_name << ", mode " << worst->mode << ", speed "
+     << table_number(worst->speed) << " rad/s, nonlinearity " << table_number(worst->nonlinearity)
+     << ", bifurcation margin " << table_number(worst->bifurcation_margin) << ", damping margin "
+     << table_number(worst->damping_margin)
+     << " (columns nonlinearity, bifurcation_margin, damping_margin of the CSV)\n";
+}
+
+}  // namespace
+
 void print_summary(const StudyResult& r, std::ostream& os) {
   const Layout l = layout_of(r);
   os << "study " << r.study << " (plugin " << r.plugin << ", " << r.threads
@@ -19,14 +57,16 @@ void print_summary(const StudyResult& r, std::ostream& os) {
     std::vector<std::vector<std::string>> t = {{"case", "method", "mode", "max std", "at speed",
                                                 "mean std", "points", "evaluations", "seconds"}};
     for (const auto& s : stats)
-      t.push_back({s.case_name, s.method, std::to_string(s.mode), table_number(s.max_std),
+      t.push_back({s.case_name, s.method, std::to_string(s.mode),
+                   table_number(s.max_std) + (s.max_flagged ? " *" : ""),
                    table_number(s.speed_at_max), table_number(s.mean_std),
                    std::to_string(s.used) + "/" + std::to_string(s.points),
                    std::to_string(s.evaluations), table_number(s.seconds)});
-    os << "\nstandard deviation of the natural frequencies (rad/s; speed in rad/s; points "
-          "used/total)\n";
+    os << "\nstandard deviation of the damped frequencies (rad/s; speed in rad/s; points "
+          "used/total; * the largest is a near_bifurcation point, where first order blows up)\n";
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }
+  print_validity_warning(r, os);
   if (!r.timings.empty()) {
     const auto& paper = r.paper;
     const std::string base(baseline_method);

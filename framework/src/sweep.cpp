@@ -99,11 +99,15 @@ NominalPath follow_nominal(const Model& model, const Study& study, const RunOpti
   path.equilibria = follow_equilibrium(model, ws, study.parameters, study.speeds, opt.equilibrium);
   path.linearisations.resize(ns);
   path.modal.resize(ns);
+  // Modes tracked from the last speed with a modal result, across failed points, as in the
+  // samples (evaluate_sample).
+  std::size_t last = ns;
   for (std::size_t i = 0; i < ns; ++i) {
     path.linearisations[i] = linearise(path.equilibria[i]);
     path.modal[i] = modal_analysis(path.linearisations[i]);
-    if (i > 0 && path.modal[i].status == Status::ok && path.modal[i - 1].status == Status::ok)
-      track_modes(path.modal[i - 1], path.modal[i]);
+    if (path.modal[i].status != Status::ok) continue;
+    if (last < ns) track_modes(path.modal[last], path.modal[i]);
+    last = i;
   }
   return path;
 }
@@ -129,7 +133,7 @@ std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
       const Status st = nominal_mode_status(path, i, mi);
       const bool has = mi < modal.modes.size();
       row.mode_status.push_back(st);
-      row.frequencies.push_back(has && st != Status::overdamped ? modal.modes[mi].frequency : kNaN);
+      row.frequencies.push_back(has ? modal.modes[mi].frequency : kNaN);  // 0 if overdamped
       row.damping_ratios.push_back(has ? modal.modes[mi].damping_ratio : kNaN);
     }
   }

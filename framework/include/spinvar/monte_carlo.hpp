@@ -22,14 +22,22 @@ struct MonteCarloOptions {
   void validate() const;  // throws std::invalid_argument
 };
 
+// Every sample with a stable equilibrium counts: an overdamped mode's damped frequency is 0
+// (modal.hpp), so the statistics include it. A sample without a stable equilibrium (or outside
+// the parameter ranges, or whose mode is unstable) has no frequency: it is counted in
+// `failures`, and the point's status is then `partial` (the statistics are those of the designs
+// with a stable equilibrium) with failures / (evaluations + failures) saying how many.
 struct MonteCarloPoint {
-  Status status = Status::ok;  // ok, partial (some samples failed), or why none succeeded
+  Status status = Status::ok;  // ok, partial (some samples failed), or failed (fewer than 2 values)
   double mean = 0.0, std = 0.0;
   double mean_se = 0.0;  // s / sqrt(n)
   double std_se = 0.0;   // from the sample fourth moment, without assuming normality
   double damping_ratio = 0.0;
-  long evaluations = 0;  // samples that gave a frequency
-  long failures = 0;
+  long evaluations = 0;  // samples that gave a frequency (overdamped ones included)
+  long failures = 0;     // samples without a frequency
+  long overdamped = 0;   // of the evaluations, those whose mode was overdamped (frequency 0)
+  double overdamped_fraction() const;  // overdamped / (evaluations + failures)
+  double failed_fraction() const;      // failures / (evaluations + failures)
 };
 
 struct MonteCarloResult {
@@ -51,8 +59,10 @@ void apply_marginals(std::span<const double> nominal, const ToleranceCase& c,
 
 // One sample: checks p against the parameter ranges (false if outside, e.g. a negative length),
 // follows the equilibrium along `speeds`, tracks the modes, and writes the frequency and damping
-// ratio of mode modes[m] at speed i into [i * modes.size() + m]. Entries where the mode does not
-// oscillate (or there is no stable equilibrium) are left as the caller set them.
+// ratio of mode modes[m] at speed i into [i * modes.size() + m]. An overdamped mode gives
+// frequency 0 and its damping ratio (>= 1); entries without a value (no stable equilibrium, a
+// failed modal analysis, an unstable mode) are left as the caller set them. Modes are tracked
+// from the last speed that had a modal result, as on the nominal path.
 bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
                      std::span<const double> speeds, std::span<const int> modes,
                      const EquilibriumOptions& eq, std::span<double> frequency,
@@ -64,9 +74,10 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
 // the damping ratios, and the samples that gave no value.
 struct Moments {
   std::int64_t n = 0, failures = 0;
+  std::int64_t overdamped = 0;  // of the n values, those with a damping ratio >= 1
   double mean = 0.0, m2 = 0.0, m3 = 0.0, m4 = 0.0;
   double zeta = 0.0;  // sum of the damping ratios of the n values
-  // Adds one sample's value x (NaN: a failure) and its damping ratio.
+  // Adds one sample's value x (NaN: a failure) and its damping ratio (>= 1: overdamped).
   void add(double x, double damping);
   // Adds another set of samples; the result depends on the order of the merges, which callers
   // keep fixed (by sample index) so that numbers do not depend on the thread count.

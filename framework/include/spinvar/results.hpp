@@ -1,6 +1,7 @@
 #pragma once
 // What a study run produces, independent of how it is written out.
 #include <boost/json.hpp>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -8,6 +9,10 @@
 #include "spinvar/status.hpp"
 
 namespace spinvar {
+
+// Where a validity measure is unbounded (no first-order spread, or no design one standard
+// deviation away with a stable equilibrium), it is written as this large finite value.
+inline constexpr double kValidityCap = 1e9;
 
 // One row of the long-form CSV: a moment of one mode at one speed by one method.
 struct MomentRow {
@@ -23,6 +28,23 @@ struct MomentRow {
   long evaluations = 0;  // model evaluations behind the row (samples for Monte Carlo)
   double seconds = 0.0;  // CPU time attributed to the row
   Status status = Status::ok;
+  // NaN below means "not applicable to this method" (an empty CSV field).
+  // Sampling methods: the shares of the samples whose mode is overdamped (counted, with damped
+  // frequency 0) and of those without a value (no stable equilibrium; the status is then
+  // `partial` and the statistics are those of the others).
+  double overdamped_fraction = std::numeric_limits<double>::quiet_NaN();
+  double failed_fraction = std::numeric_limits<double>::quiet_NaN();
+  // First order's validity (first_order rows, method_first_order.cpp): the second-order term
+  // over the first-order one along the first-order direction, and the number of first-order
+  // standard deviations to zero frequency (the bifurcation) and to critical damping (negative
+  // past it); at most kValidityCap.
+  double nonlinearity = std::numeric_limits<double>::quiet_NaN();
+  double bifurcation_margin = std::numeric_limits<double>::quiet_NaN();
+  double damping_margin = std::numeric_limits<double>::quiet_NaN();
+  // The nominal equilibrium at this speed (methods on the nominal path): Newton's scaled
+  // residual and the 2-norm condition number of the reduced stiffness K.
+  double residual = std::numeric_limits<double>::quiet_NaN();
+  double stiffness_condition = std::numeric_limits<double>::quiet_NaN();
 };
 
 // One toleranced variable's part of a first-order variance (see contributions.hpp).

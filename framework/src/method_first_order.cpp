@@ -12,8 +12,10 @@
 // (for t ~ N(0, 1), f has variance s^2 + k^2 / 2); a kink (the bifurcation, where the stable
 // branch changes and first order's slope blows up) or a square-root edge (critical damping)
 // within a standard deviation shows as a large value. With one side without a stable
-// equilibrium, the other's residual r = f(+-u) - f0 -+ s alone: sqrt(2) |r| / s. It costs two
-// equilibria and modal analyses per point.
+// equilibrium, the other's residual r = f(+-u) - f0 -+ s alone: sqrt(2) |r| / s. A departure
+// below 1e-9 of the frequency (the pipeline's rounding) counts as 0. It costs two equilibria
+// and modal analyses per point.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -25,6 +27,9 @@
 
 namespace spinvar {
 namespace {
+
+// Relative size of the rounding in a frequency from the whole pipeline.
+constexpr double kRoundingFloor = 1e-9;
 
 double capped(double x) { return std::clamp(x, -kValidityCap, kValidityCap); }
 
@@ -97,6 +102,10 @@ double nonlinearity(const MethodContext& x, Workspace& ws, const ToleranceCase& 
   } else {
     return kValidityCap;
   }
+  // Below the pipeline's rounding (Newton's tolerances) a departure is no departure.
+  const double seen = std::max({std::abs(f0), std::isfinite(fp) ? std::abs(fp) : 0.0,
+                                std::isfinite(fm) ? std::abs(fm) : 0.0});
+  if (departure <= kRoundingFloor * seen) departure = 0.0;
   return margin(departure, s);
 }
 

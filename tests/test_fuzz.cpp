@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "scratch.hpp"
+#include "spinvar/accuracy_study.hpp"
 #include "spinvar/design_study.hpp"
 #include "spinvar/errors.hpp"
 #include "spinvar/plugin.hpp"
@@ -209,6 +210,8 @@ TEST_CASE("fuzzed study and model files: read or refused by name, never a crash"
         const std::string k = study_kind(file);
         if (k == "sweep")
           load_study(file, parameters_of);
+        else if (k == "accuracy")
+          load_accuracy_study(file, parameters_of);
         else
           load_design_study(file, parameters_of);
       }

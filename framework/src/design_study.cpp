@@ -13,7 +13,7 @@ using namespace detail;
 
 namespace {
 
-const std::vector<std::string> kKinds = {"sweep", "optimise", "allocate"};
+const std::vector<std::string> kKinds = {"sweep", "optimise", "allocate", "accuracy"};
 
 // "speeds": {...} or "speed": W, exactly one of them (when `required`).
 std::vector<double> read_speed_set(const Reader& r, const json::object& o, const std::string& path,

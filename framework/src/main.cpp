@@ -10,6 +10,9 @@
 #include <iostream>
 #include <sstream>
 
+#include "spinvar/accuracy_report.hpp"
+#include "spinvar/accuracy_run.hpp"
+#include "spinvar/accuracy_study.hpp"
 #include "spinvar/checkpoint.hpp"
 #include "spinvar/design_report.hpp"
 #include "spinvar/design_run.hpp"
@@ -444,7 +447,23 @@ int cmd_run(const std::vector<std::string>& args) {
     return model->parameters();
   };
   const std::string file = vm["study"].as<std::string>();
-  if (study_kind(file) != "sweep") {
+  const std::string kind = study_kind(file);
+  if (kind == "accuracy") {
+    const AccuracyStudy study = load_accuracy_study(file, parameters_of);
+    AccuracyRunOptions ao;
+    ao.threads = threads;
+    if (!vm.count("quiet"))
+      ao.progress = [](const std::string& s) { std::cerr << "spinvar: " << s << "\n"; };
+    const AccuracyResult result = run_accuracy_study(*model, study, ao);
+    std::vector<std::string> warnings;
+    ReportOptions rep;
+    rep.plots = !vm.count("no-plots");
+    rep.plot_warnings = &warnings;
+    const auto files = write_accuracy_report(result, vm["out"].as<std::string>(), rep);
+    print_accuracy_summary(result, std::cout);
+    return report_written(files, warnings);
+  }
+  if (kind != "sweep") {
     const DesignStudy study = load_design_study(file, parameters_of);
     DesignRunOptions ro;
     ro.threads = threads;

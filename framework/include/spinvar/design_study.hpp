@@ -31,7 +31,8 @@ struct DesignStudy {
   std::vector<std::string> constraint_mode_paths;
 };
 
-// "sweep" for a study without "kind" (or "kind": "sweep"), else "optimise" or "allocate".
+// "sweep" for a study without "kind" (or "kind": "sweep"), else "optimise", "allocate" or
+// "accuracy" (accuracy_study.hpp).
 // Throws InputError for a file that is not a JSON object or an unknown kind.
 std::string study_kind(const std::filesystem::path& file);
 

@@ -260,3 +260,21 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
         std::string::npos);
   CHECK(!fs::exists(out / "bad_acc_accuracy.csv"));
 }
+
+TEST_CASE("the shipped accuracy studies read and fit their models", "[accuracy]") {
+  const PluginRegistry reg({std::string(SPINVAR_BINARY_DIR) + "/plugins"});
+  for (const char* name : {"double_pendulum_accuracy", "governor_accuracy"}) {
+    std::shared_ptr<const Model> model;
+    const ParametersOf of = [&](const std::string& plugin, const OptionValues& options) {
+      model = std::make_shared<const Model>(reg.load(plugin), options);
+      return model->parameters();
+    };
+    const fs::path file = fs::path(SPINVAR_SOURCE_DIR) / "studies" / (std::string(name) + ".json");
+    const AccuracyStudy s = load_accuracy_study(file, of);
+    CHECK(s.name == name);
+    CHECK(s.points.size() >= 2);
+    CHECK(s.settings.size() >= 15);  // the default settings: 100 to 100000 samples, levels 1-6
+    REQUIRE(model);
+    CHECK_NOTHROW(check_accuracy_study(s, *model));
+  }
+}

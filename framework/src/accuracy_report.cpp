@@ -198,8 +198,8 @@ std::vector<fs::path> write_accuracy_report(const AccuracyResult& r, const fs::p
 
 void print_accuracy_summary(const AccuracyResult& r, std::ostream& os) {
   os << r.study << " (accuracy, " << r.plugin << ", case " << r.case_name << ", " << r.variables
-     << " variables): " << r.rows.size() << " runs in " << text(r.seconds, 3) << " s on "
-     << r.threads << " threads\n";
+     << (r.variables == 1 ? " variable): " : " variables): ") << r.rows.size() << " runs in "
+     << text(r.seconds, 3) << " s on " << r.threads << " threads\n";
   for (std::size_t k = 0; k < r.points.size(); ++k)
     for (int mode : r.modes) {
       const AccuracyReference& ref = reference_of(r, k, mode);

@@ -116,8 +116,18 @@ TEST_CASE("collocation gives the same numbers on one and two threads", "[colloca
   one.threads = 1, two.threads = 2;
   const StudyResult a = run_study(slider_model(), s, one), b = run_study(slider_model(), s, two);
   REQUIRE(a.rows.size() == 1);
-  CHECK(a.rows[0].evaluations == b.rows[0].evaluations);
-  CHECK(a.rows[0].evaluations > 1400);  // a few of the far-tail nodes (beyond 7 sigma) fail
+  // The 40-point rule reaches 11.5 sigma: nodes where k = 800 + 80 x is below 0 (outside its
+  // range) or the collar has no stable oscillation (4 m (k - m W^2) <= c^2) give no frequency,
+  // as a Monte Carlo sample there would (status partial).
+  long outside = 0;
+  for (double x : gauss_rule(RuleKind::hermite, 40).nodes)
+    for (double u : gauss_rule(RuleKind::legendre, 40).nodes) {
+      const double k = 800.0 + 80.0 * x, m = 2.0 + 0.4 * u;
+      if (k < 0 || 4 * m * (k - m * kSpeed * kSpeed) <= 100.0) ++outside;
+    }
+  CHECK(a.rows[0].evaluations == 1600 - outside);
+  CHECK(a.rows[0].status == Status::partial);
+  CHECK(b.rows[0].evaluations == a.rows[0].evaluations);
   CHECK(a.rows[0].mean == b.rows[0].mean);
   CHECK(a.rows[0].std == b.rows[0].std);
   CHECK(a.rows[0].damping_ratio == b.rows[0].damping_ratio);

@@ -3,7 +3,6 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
-#include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <chrono>
@@ -12,6 +11,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "parallel.hpp"
 #include "spinvar/collocation.hpp"
 #include "spinvar/errors.hpp"
 #include "spinvar/monte_carlo.hpp"
@@ -142,7 +142,7 @@ Integral adaptive(const Integrand& f, const LatentSpace& space, double tol,
 Integral on_grid(const Integrand& f, const Grid& g) {
   const std::size_t nc = f.components();
   std::vector<double> vals(g.size() * nc);
-  tbb::parallel_for(std::size_t{0}, g.size(), [&](std::size_t i) {
+  detail::parallel_for(std::size_t{0}, g.size(), [&](std::size_t i) {
     f(g.node(i), 1.0, std::span<double>(vals.data() + i * nc, nc));
   });
   Integral r;

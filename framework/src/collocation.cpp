@@ -1,14 +1,13 @@
 #include "spinvar/collocation.hpp"
 
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
+#include "parallel.hpp"
 #include "spinvar/workspace.hpp"
 
 namespace spinvar {
@@ -58,17 +57,16 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
     const std::size_t count = std::min(collocation_chunk, nodes - first);
     std::fill(f.begin(), f.end(), kNaN);
     std::fill(z.begin(), z.end(), kNaN);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        Workspace& ws = workspaces.local();
-                        std::vector<double> p;
-                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                          space.map(nominal, grid.node(first + i), p);
-                          evaluate_sample(model, ws, p, speeds, modes, eq,
-                                          std::span<double>(f.data() + i * points, points),
-                                          std::span<double>(z.data() + i * points, points));
-                        }
-                      });
+    detail::parallel_for(std::size_t{0}, count, [&](std::size_t begin, std::size_t end) {
+      Workspace& ws = workspaces.local();
+      std::vector<double> p;
+      for (std::size_t i = begin; i != end; ++i) {
+        space.map(nominal, grid.node(first + i), p);
+        evaluate_sample(model, ws, p, speeds, modes, eq,
+                        std::span<double>(f.data() + i * points, points),
+                        std::span<double>(z.data() + i * points, points));
+      }
+    });
     for (std::size_t i = 0; i < count; ++i) {
       const double w = grid.weights[first + i];
       for (std::size_t j = 0; j < points; ++j) {

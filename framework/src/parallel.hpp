@@ -11,6 +11,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <type_traits>
+
 #if defined(__SANITIZE_THREAD__)
 #include <sanitizer/tsan_interface.h>
 #endif
@@ -73,7 +75,10 @@ class ForkedBody {
   ForkedBody& operator=(const ForkedBody&) = delete;
   void operator()(const tbb::blocked_range<Index>& r) const {
     const InsideFork inside;
-    for (Index i = r.begin(); i != r.end(); ++i) (*body_)(i);
+    if constexpr (std::is_invocable_v<const Body&, Index, Index>)
+      (*body_)(r.begin(), r.end());
+    else
+      for (Index i = r.begin(); i != r.end(); ++i) (*body_)(i);
   }
 
  private:
@@ -84,6 +89,8 @@ class ForkedBody {
   const Body* body_;
 };
 
+// body(i) for each i in [first, last), or body(begin, end) for each of the subranges TBB splits
+// it into (for a body that sets up scratch space once per subrange).
 template <class Index, class Body>
 void parallel_for(Index first, Index last, const Body& body) {
   if (first >= last) return;

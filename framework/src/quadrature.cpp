@@ -1,7 +1,5 @@
 #include "spinvar/quadrature.hpp"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <cmath>
@@ -12,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "parallel.hpp"
 #include "spinvar/sampling.hpp"
 
 namespace spinvar {
@@ -257,7 +256,7 @@ AdaptiveResult adaptive_gauss_kronrod(const std::function<void(double, std::span
         // The Gauss points are the Kronrod abscissae of even index.
         wgs[n] = i % 2 == 0 ? h * wg[i / 2] : 0.0;
       }
-    tbb::parallel_for(0, 15, [&](int i) {
+    detail::parallel_for(0, 15, [&](int i) {
       f(xs[i], std::span<double>(fx.data() + static_cast<std::size_t>(i) * components, components));
     });
     res.evaluations += 15;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hyper_dual.hpp"  // AD3, for the exact second derivatives (second_order.cpp)
+
 namespace spinvar {
 namespace {
 
@@ -196,5 +198,6 @@ SPINVAR_DYNAMICS_INSTANTIATE(AD1)
 SPINVAR_DYNAMICS_INSTANTIATE(AD2)
 SPINVAR_DYNAMICS_INSTANTIATE(AD1X)
 SPINVAR_DYNAMICS_INSTANTIATE(AD2X)
+SPINVAR_DYNAMICS_INSTANTIATE(AD3)
 
 }  // namespace spinvar

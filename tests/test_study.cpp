@@ -239,7 +239,7 @@ TEST_CASE("the method table: names, lookup, needs and defaults", "[study]") {
     names.emplace_back(m->name);
   }
   CHECK(names == std::vector<std::string>{"first_order", "analytic", "monte_carlo",
-                                          "quasi_monte_carlo", "latin_hypercube"});
+                                          "quasi_monte_carlo", "latin_hypercube", "second_order"});
   CHECK(find_method("taylor") == nullptr);
   CHECK(find_method("") == nullptr);
   CHECK(find_method("first_order")->needs.sensitivities);
@@ -261,7 +261,7 @@ TEST_CASE("the method table: names, lookup, needs and defaults", "[study]") {
                         Catch::Contains("did you mean 'monte_carlo'?"));
   CHECK(unknown_method_message("x") ==
         "unknown method 'x' (expected one of: first_order, analytic, monte_carlo, "
-        "quasi_monte_carlo, latin_hypercube)");
+        "quasi_monte_carlo, latin_hypercube, second_order)");
 }
 
 // ---------------------------------------------------------------------------------------------

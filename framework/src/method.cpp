@@ -14,11 +14,12 @@ extern const Method analytic_method;
 extern const Method monte_carlo_method;
 extern const Method quasi_monte_carlo_method;
 extern const Method latin_hypercube_method;
+extern const Method second_order_method;
 
 const std::vector<const Method*>& methods() {
-  static const std::vector<const Method*> table = {&first_order_method, &analytic_method,
-                                                   &monte_carlo_method, &quasi_monte_carlo_method,
-                                                   &latin_hypercube_method};
+  static const std::vector<const Method*> table = {
+      &first_order_method,       &analytic_method,        &monte_carlo_method,
+      &quasi_monte_carlo_method, &latin_hypercube_method, &second_order_method};
   return table;
 }
 

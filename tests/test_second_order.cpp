@@ -6,6 +6,7 @@
 // moments of quadratic functions (Gauss quadrature, exact for them) and against Monte Carlo on
 // the double pendulum where the second-order term matters.
 #include <catch2/catch.hpp>
+#include <cstring>
 #include <random>
 
 #include "../plugins/governor/closed_form.hpp"
@@ -412,4 +413,46 @@ TEST_CASE(
     }
   CHECK(shifted >= 2);  // the second-order term matters at the speeds near critical
   CHECK(std::find(r.methods.begin(), r.methods.end(), "second_order") != r.methods.end());
+}
+
+TEST_CASE("second order in a study: the same numbers on one thread and on several",
+          "[second_order]") {
+  // The governor (a closed loop) over a few speeds and two cases, one with correlated uniform
+  // variables; rows kept by speed index, so the thread count must not change a digit.
+  const Model& model = governor_model();
+  Study s;
+  s.file = "inline.json";
+  s.name = "threads";
+  s.plugin = "governor";
+  s.parameters = model.parameters().nominal();
+  s.speeds = {2.0, 6.0, 10.0, 16.0, 22.0};
+  s.modes = {1};
+  ToleranceCase c;
+  c.name = "k";
+  c.tolerances = {{model.parameters().index("k"), 60.0, Distribution::normal},
+                  {model.parameters().index("c"), 24.0, Distribution::normal}};
+  s.cases = {c};
+  c.name = "mass";
+  c.tolerances = {{model.parameters().index("ball_mass_1"), 0.06, Distribution::uniform},
+                  {model.parameters().index("ball_mass_2"), 0.06, Distribution::uniform}};
+  c.correlations = {{0, 1, 1.0}};
+  s.cases.push_back(c);
+  s.methods = {method_spec("first_order"), method_spec("second_order")};
+  RunOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const StudyResult a = run_study(model, s, one), b = run_study(model, s, two);
+  REQUIRE(a.rows.size() == b.rows.size());
+  int second = 0;
+  for (std::size_t i = 0; i < a.rows.size(); ++i) {
+    CHECK(a.rows[i].method == b.rows[i].method);
+    CHECK(std::memcmp(&a.rows[i].mean, &b.rows[i].mean, sizeof(double)) == 0);
+    CHECK(std::memcmp(&a.rows[i].std, &b.rows[i].std, sizeof(double)) == 0);
+    if (a.rows[i].method == "second_order") {
+      ++second;
+      CHECK(std::isfinite(a.rows[i].mean));
+      CHECK(std::isfinite(a.rows[i].std));
+    }
+  }
+  CHECK(second == 10);
 }

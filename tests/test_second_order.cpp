@@ -456,3 +456,31 @@ TEST_CASE("second order in a study: the same numbers on one thread and on severa
   }
   CHECK(second == 10);
 }
+
+TEST_CASE("second order with a damper of zero nominal value: the curvature in c",
+          "[second_order]") {
+  // The collar on a spinning rod (tests/support.hpp): m x'' + c x' + (k - m W^2) x = 0, so
+  // lambda = -c / 2m + i sqrt((k - m W^2) / m - c^2 / 4 m^2). At c = 0 the frequency is even in c:
+  // d omega / dc = 0, d2 omega / dc2 = -1 / (4 m^2 omega), d lambda / dc = -1 / 2m.
+  const Model model(std::make_shared<Slider>());
+  std::vector<double> p = model.parameters().nominal();
+  const std::size_t ic = model.parameters().index("c");
+  p[ic] = 0.0;
+  const double m = p[model.parameters().index("m")], k = p[model.parameters().index("k")];
+  Workspace ws;
+  SecondOrderWorkspace sws;
+  const std::vector<std::size_t> vars = model.parameters().design_variables();
+  const auto col =
+      static_cast<Eigen::Index>(std::find(vars.begin(), vars.end(), ic) - vars.begin());
+  for (const double w : {0.0, 5.0, 15.0}) {
+    const Pipeline nom = spun_up(model, p, w, ws);
+    REQUIRE(nom.eq.status == Status::ok);
+    const SecondOrderSensitivity s =
+        second_order_sensitivities(model, sws, p, w, nom.eq, nom.lin, nom.modal, vars);
+    REQUIRE(s.status == Status::ok);
+    const double omega = std::sqrt((k - m * w * w) / m);
+    CHECK(nom.modal.modes[0].frequency == Approx(omega).epsilon(1e-10));
+    CHECK(std::abs(s.dlambda(0, col) - cd(-1.0 / (2.0 * m), 0.0)) < 1e-10);
+    CHECK(s.d2frequency[0](col, col) == Approx(-1.0 / (4.0 * m * m * omega)).epsilon(1e-8));
+  }
+}

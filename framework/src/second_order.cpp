@@ -291,9 +291,9 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
       s.evaluations += 2;
       const Parts R = reduction_parts(eq.reduction, r.A, n);
       const Parts Mr = reduce(R, r.M), Kr = reduce(R, r.K);
-      Parts Cr = reduce(R, r.C);
-      if (!lin.damped)
-        for (auto& x : Cr.p) x.setZero();
+      // The derivatives of C are kept even where the nominal C is negligible (a damper of zero
+      // nominal value): the frequency is even in it, so its curvature is all there is.
+      const Parts Cr = reduce(R, r.C);
       auto c = [](const Eigen::MatrixXd& x) { return Eigen::MatrixXcd(x.cast<cd>()); };
       for (Eigen::Index k = 0; k < nm; ++k) {
         ModeSystem& e = sys[static_cast<std::size_t>(k)];

@@ -484,3 +484,35 @@ TEST_CASE("second order with a damper of zero nominal value: the curvature in c"
     CHECK(s.d2frequency[0](col, col) == Approx(-1.0 / (4.0 * m * m * omega)).epsilon(1e-8));
   }
 }
+
+TEST_CASE("second order on the governor with every variable toleranced: against Monte Carlo",
+          "[second_order][slow]") {
+  // At 5 rad/s with all twelve design variables at 3 %, the frequency is curved enough that
+  // first order misses a fifth of the standard deviation and shifts the mean by many standard
+  // errors; second order agrees with Monte Carlo within its errors.
+  const Model& model = governor_model();
+  Study s;
+  s.file = "inline.json";
+  s.name = "all";
+  s.plugin = "governor";
+  s.parameters = model.parameters().nominal();
+  s.speeds = {0.0, 5.0};
+  s.modes = {1};
+  ToleranceCase c;
+  c.name = "all3";
+  for (const std::size_t v : model.parameters().design_variables())
+    c.tolerances.push_back({v, 0.03 * std::abs(s.parameters[v]), Distribution::normal, 0.03});
+  s.cases = {c};
+  s.methods = {method_spec("first_order"), method_spec("second_order"),
+               method_spec("monte_carlo", SamplingOptions{6000, 11})};
+  const StudyResult r = run_study(model, s);
+  MomentRow fo, so, mc;
+  for (const MomentRow& x : r.rows)
+    if (x.speed == 5.0) (x.method == "first_order" ? fo : x.method == "second_order" ? so : mc) = x;
+  REQUIRE(so.status == Status::ok);
+  REQUIRE(mc.status == Status::ok);
+  CHECK(std::abs(so.mean - mc.mean) < 4.0 * mc.mean_se);
+  CHECK(std::abs(so.std - mc.std) < 4.0 * mc.std_se);
+  CHECK(std::abs(fo.mean - mc.mean) > 8.0 * mc.mean_se);
+  CHECK(mc.std - fo.std > 6.0 * mc.std_se);
+}

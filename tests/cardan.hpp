@@ -185,8 +185,6 @@ struct Point {
 
 // The equilibrium's alpha in doubles: 0 below the critical speed, else the root in (0, pi/2).
 inline double alpha_double(const std::vector<double>& p, double w) {
-  const double A = p[kIx] + p[kM] * p[kL] * p[kL];
-  (void)A;
   const double B = p[kIy] + p[kM] * p[kL] * p[kL];
   const double B2 = B + p[kJ0y] - p[kJ0z] - p[kIz];
   const double mgl = p[kM] * p[kG] * p[kL];
@@ -195,9 +193,8 @@ inline double alpha_double(const std::vector<double>& p, double w) {
   auto f = [&](double a) {
     return mgl * std::sin(a) + k1 * a - w * w * B2 * std::sin(a) * std::cos(a);
   };
-  double lo = 1e-300, hi = std::acos(0.0);
-  // f < 0 just above 0 past critical, f(pi/2) > 0.
-  lo = 1e-8;
+  // Bisection: f < 0 just above 0 past critical, f(pi/2) > 0.
+  double lo = 1e-8, hi = std::acos(0.0);
   while (f(lo) >= 0 && lo > 1e-300) lo *= 0.5;
   for (int i = 0; i < 200 && hi - lo > 1e-16; ++i) {
     const double mid = 0.5 * (lo + hi);

@@ -2,11 +2,11 @@
 // from exact second derivatives of the eigenvalues (second_order.hpp):
 //   mean = f0 + 1/2 tr(H S),  var = g^T S g + 1/2 tr((H S)^2) (+ the uniform kurtosis term).
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 
 #include "method_detail.hpp"
+#include "parallel.hpp"
 #include "spinvar/moments.hpp"
 #include "spinvar/second_order.hpp"
 
@@ -31,7 +31,7 @@ MethodOutput run_second_order(const MethodContext& x, const ToleranceCase& c, co
   // One result per speed, computed in parallel and kept by index (thread-count independent).
   std::vector<SecondOrderSensitivity> sens(x.speeds.size());
   tbb::enumerable_thread_specific<SecondOrderWorkspace> workspaces;
-  tbb::parallel_for(std::size_t{0}, x.speeds.size(), [&](std::size_t i) {
+  detail::parallel_for(std::size_t{0}, x.speeds.size(), [&](std::size_t i) {
     const Equilibrium& e = path.equilibria[i];
     if (e.status != Status::ok || path.modal[i].status != Status::ok) return;
     sens[i] = second_order_sensitivities(x.model, workspaces.local(), x.parameters, x.speeds[i], e,

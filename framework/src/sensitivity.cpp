@@ -1,6 +1,23 @@
 #include "spinvar/sensitivity.hpp"
 
 namespace spinvar {
+namespace {
+
+// A real matrix times a complex vector, by parts.
+Eigen::VectorXcd times(const Eigen::MatrixXd& X, const Eigen::VectorXcd& x) {
+  Eigen::VectorXcd y(X.rows());
+  y.real() = X * x.real();
+  y.imag() = X * x.imag();
+  return y;
+}
+Eigen::VectorXcd times_transpose(const Eigen::MatrixXd& X, const Eigen::VectorXcd& x) {
+  Eigen::VectorXcd y(X.cols());
+  y.real() = X.transpose() * x.real();
+  y.imag() = X.transpose() * x.imag();
+  return y;
+}
+
+}  // namespace
 
 Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const double> params,
                           double speed, const Equilibrium& eq, const Linearisation& lin,
@@ -48,25 +65,66 @@ Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const dou
     denom[static_cast<std::size_t>(j)] =
         mode.left.transpose() * ((2.0 * mode.eigenvalue) * Mc + Cc) * mode.right;
   }
+  // Contract before differentiating: per mode and variable, psi^T d(R^T P R) phi with
+  // P = l^2 M + l C + K is Psi^T dP Phi + (dR psi)^T P Phi + Psi^T P (dR phi), Phi = R phi and
+  // Psi = R psi in all coordinates; dP Phi, dA Phi and dA Psi come from one hyper-dual pass per
+  // mode and kVarLanes variables, never the matrices dK, dC, dM. For a closed loop, dR x has
+  // the dependent rows -A_u^-1 dA (R x) (reduction_derivative) and zero independent rows.
   const Eigen::MatrixXd& R = eq.reduction.R;
-  Tangent d;
+  Eigen::VectorXcd eigenvalues(nm);
+  Eigen::MatrixXcd Phi(n, nm), Psi(n, nm);
+  for (Eigen::Index j = 0; j < nm; ++j) {
+    const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
+    eigenvalues(j) = mode.eigenvalue;
+    Phi.col(j) = R * mode.right;
+    Psi.col(j) = R * mode.left;
+  }
+  ContractedDerivative d;
+  evaluate_contracted_derivative(model, ws, params, speed, eq.q, eq.multipliers, eigenvalues, Phi,
+                                 Psi, lin.damped, s.dq, dmult, vars, d);
+  const std::vector<int>& dependent = eq.reduction.dependent;
+  Eigen::FullPivLU<Eigen::MatrixXd> Au;
+  if (m > 0) {
+    Eigen::MatrixXd A_u(m, m);
+    for (std::size_t i = 0; i < dependent.size(); ++i)
+      A_u.col(static_cast<Eigen::Index>(i)) = t.A.col(dependent[i]);
+    Au.compute(A_u);
+  }
+  const auto dR_times = [&](const Eigen::VectorXcd& dAx) {
+    Eigen::VectorXcd y = Eigen::VectorXcd::Zero(n);
+    const Eigen::VectorXd re = Au.solve(Eigen::VectorXd(dAx.real()));
+    const Eigen::VectorXd im = Au.solve(Eigen::VectorXd(dAx.imag()));
+    for (std::size_t i = 0; i < dependent.size(); ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      y(dependent[i]) = -cd(re(ii), im(ii));
+    }
+    return y;
+  };
+  Eigen::MatrixXcd numerators(nm, nv);
+  for (Eigen::Index j = 0; j < nm; ++j) {
+    const cd l = eigenvalues(j);
+    const Eigen::VectorXcd phi = Phi.col(j), psi = Psi.col(j);
+    Eigen::VectorXcd Pphi = (l * l) * times(t.M, phi) + times(t.K, phi);
+    Eigen::VectorXcd Ptpsi = (l * l) * times_transpose(t.M, psi) + times_transpose(t.K, psi);
+    if (lin.damped) {
+      Pphi += l * times(t.C, phi);
+      Ptpsi += l * times_transpose(t.C, psi);
+    }
+    for (Eigen::Index k = 0; k < nv; ++k) {
+      const Eigen::Index c = j * nv + k;
+      cd num = psi.cwiseProduct(d.dP.col(c)).sum();
+      if (m > 0) {
+        num += dR_times(d.dA_left.col(c)).cwiseProduct(Pphi).sum();
+        num += Ptpsi.cwiseProduct(dR_times(d.dA_right.col(c))).sum();
+      }
+      numerators(j, k) = num;
+    }
+  }
   for (Eigen::Index k = 0; k < nv; ++k) {
-    evaluate_tangent_derivative(model, ws, params, speed, eq.q, eq.multipliers, s.dq.col(k),
-                                dmult.col(k), vars[static_cast<std::size_t>(k)], d);
-    // d(R^T X R) = dR^T X R + R^T dX R + R^T X dR, with dR from the turning constraint normal.
-    const Eigen::MatrixXd dR = reduction_derivative(eq.reduction, t.A, d.A);
-    auto reduced = [&](const Eigen::MatrixXd& X, const Eigen::MatrixXd& dX) {
-      return Eigen::MatrixXd(dR.transpose() * X * R + R.transpose() * dX * R +
-                             R.transpose() * X * dR);
-    };
-    const Eigen::MatrixXd dM = reduced(t.M, d.M), dK = reduced(t.K, d.K);
-    const Eigen::MatrixXd dC =
-        lin.damped ? reduced(t.C, d.C) : Eigen::MatrixXd::Zero(dM.rows(), dM.cols());
     for (Eigen::Index j = 0; j < nm; ++j) {
       const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
       const cd l = mode.eigenvalue;
-      const Eigen::MatrixXcd dP = (l * l) * dM.cast<cd>() + l * dC.cast<cd>() + dK.cast<cd>();
-      const cd num = mode.left.transpose() * dP * mode.right;
+      const cd num = numerators(j, k);
       const cd dl = -num / denom[static_cast<std::size_t>(j)];
       s.dlambda(j, k) = dl;
       const double a = std::abs(l);

@@ -1,15 +1,14 @@
 #include "spinvar/tangent.hpp"
 
 #include <algorithm>
-#include <type_traits>
+#include <complex>
+#include <vector>
 
 #include "instantiate.hpp"
 #include "spinvar/dynamics.hpp"
 
 namespace spinvar {
 namespace {
-
-using D1 = Eigen::Matrix<double, 1, 1>;
 
 template <class S>
 void prepare(ScalarWorkspace<S>& w, std::size_t n, std::size_t m) {
@@ -21,77 +20,31 @@ void prepare(ScalarWorkspace<S>& w, std::size_t n, std::size_t m) {
   w.constraint.resize(m);
 }
 
-// Entries that never saw a seed carry no derivatives at all.
-template <class Der>
-double der_at(const Der& d, Eigen::Index i) {
-  return i < d.size() ? d(i) : 0.0;
-}
-
-// Every input carries a full-length (zero) derivative vector. Eigen 3.4's AutoDiffScalar cannot
-// resize an expression whose operands all have empty derivatives (make_coherent on an
-// expression), so a sum like k (l - l0) + c * rate with c and rate constant silently drops the
-// derivatives of the first term. The mechanism's constants get them as it is instantiated.
+// The mechanism at the parameters in w.params (constants lifted to S with zero lanes).
 template <class S>
-S constant(double v, int seeds) {
-  if constexpr (std::is_same_v<S, double>)
-    return v;
-  else
-    return S(v, S::DerType::Zero(seeds));
-}
-
-template <class S>
-void set_constants(std::vector<S>& out, std::span<const double> v, int seeds = 0) {
-  for (std::size_t j = 0; j < v.size(); ++j) out[j] = constant<S>(v[j], seeds);
-}
-
-// A nested scalar: value v with slope `slope` along the outer direction, no inner seeds.
-template <class S2>
-S2 constant2(double v, double slope, int seeds) {
-  return S2(Dual(v, D1(slope)), S2::DerType::Constant(seeds, Dual(0.0)));
-}
-
-template <class S>
-void build(const Model& model, ScalarWorkspace<S>& w, int seeds) {
-  if constexpr (std::is_same_v<S, double>) {
-    (void)seeds;
-    detail::instantiate<S>(
-        model, std::span<const S>(w.params), w.nodes, [](double x) { return x; }, w.mechanism);
-  } else if constexpr (std::is_same_v<S, AD2> || std::is_same_v<S, AD2X>) {
-    detail::instantiate<S>(
-        model, std::span<const S>(w.params), w.nodes,
-        [seeds](double x) { return constant2<S>(x, 0.0, seeds); }, w.mechanism);
-  } else {
-    detail::instantiate<S>(
-        model, std::span<const S>(w.params), w.nodes,
-        [seeds](double x) { return constant<S>(x, seeds); }, w.mechanism);
-  }
-  w.built_model = 0;  // seeded parameters: not reusable
+void build(const Model& model, ScalarWorkspace<S>& w) {
+  detail::instantiate<S>(
+      model, std::span<const S>(w.params), w.nodes, [](double x) { return S(x); }, w.mechanism);
+  w.built_model = 0;  // possibly seeded parameters: not reusable
 }
 
 // The mechanism at constant parameters p (no parameter seeds), built only if the workspace does
 // not hold it already.
 template <class S>
-void build_at(const Model& model, ScalarWorkspace<S>& w, std::span<const double> p, int seeds) {
-  if (w.built_model == model.id() && w.built_seeds == seeds &&
+void build_at(const Model& model, ScalarWorkspace<S>& w, std::span<const double> p) {
+  if (w.built_model == model.id() &&
       std::equal(p.begin(), p.end(), w.built_params.begin(), w.built_params.end()))
     return;
   w.params.resize(p.size());
-  set_constants(w.params, p, seeds);
-  build(model, w, seeds);
+  for (std::size_t j = 0; j < p.size(); ++j) w.params[j] = S(p[j]);
+  build(model, w);
   w.built_model = model.id();
-  w.built_seeds = seeds;
   w.built_params.assign(p.begin(), p.end());
 }
 
 std::size_t constraints_of(const Model& model) {
   return static_cast<std::size_t>(model.topology().constraints);
 }
-
-std::span<const double> span_of(const Eigen::VectorXd& v) {
-  return std::span<const double>(v.data(), static_cast<std::size_t>(v.size()));
-}
-
-bool small(const Model& model) { return model.coordinates() <= kSmallCoordinates; }
 
 }  // namespace
 
@@ -101,11 +54,11 @@ void evaluate_residual(const Model& model, Workspace& ws, std::span<const double
   const std::size_t n = model.coordinates();
   auto& w = ws.d;
   prepare(w, n, static_cast<std::size_t>(lambda.size()));
-  build_at(model, w, params, 0);
-  set_constants(w.q, span_of(q));
+  build_at(model, w, params);
+  std::copy(q.data(), q.data() + n, w.q.begin());
   std::fill(w.qd.begin(), w.qd.end(), 0.0);
   std::fill(w.qdd.begin(), w.qdd.end(), 0.0);
-  set_constants(w.lambda, span_of(lambda));
+  std::copy(lambda.data(), lambda.data() + lambda.size(), w.lambda.begin());
   dynamics_residual<double>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
                             w.kin);
   F = Eigen::Map<const Eigen::VectorXd>(w.out.data(), static_cast<Eigen::Index>(n));
@@ -116,177 +69,150 @@ void evaluate_constraints(const Model& model, Workspace& ws, std::span<const dou
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   auto& w = ws.d;
   prepare(w, n, m);
-  build_at(model, w, params, 0);
-  set_constants(w.q, span_of(q));
+  build_at(model, w, params);
+  std::copy(q.data(), q.data() + n, w.q.begin());
   constraint_residual<double>(w.mechanism, model.topology(), w.q, w.constraint, w.kin);
   Phi = Eigen::Map<const Eigen::VectorXd>(w.constraint.data(), static_cast<Eigen::Index>(m));
 }
 
-namespace {
-
-template <class AD1>
-void tangent(const Model& model, ScalarWorkspace<AD1>& w, std::span<const double> params,
-             double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda, bool full,
-             Tangent& out) {
+void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
+                      double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                      bool full, Tangent& out) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
-  const int seeds = static_cast<int>(full ? 3 * n : n);
+  auto& w = ws.f;
   prepare(w, n, m);
-  build_at(model, w, params, seeds);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int k = static_cast<int>(i);
-    w.q[i] = AD1(q(k), seeds, k);
-    w.qd[i] = full ? AD1(0.0, seeds, static_cast<int>(n) + k) : constant<AD1>(0.0, seeds);
-    w.qdd[i] = full ? AD1(0.0, seeds, 2 * static_cast<int>(n) + k) : constant<AD1>(0.0, seeds);
-  }
-  set_constants(w.lambda, m > 0 ? span_of(lambda) : std::span<const double>(), seeds);
-  dynamics_residual<AD1>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
-                         w.kin);
+  build_at(model, w, params);
   out.F.resize(ni);
   out.K.resize(ni, ni);
   if (full) {
     out.C.resize(ni, ni);
     out.M.resize(ni, ni);
   }
-  for (Eigen::Index r = 0; r < ni; ++r) {
-    const AD1& y = w.out[static_cast<std::size_t>(r)];
-    out.F(r) = y.value();
-    for (Eigen::Index c = 0; c < ni; ++c) {
-      out.K(r, c) = -der_at(y.derivatives(), c);
-      if (full) {
-        out.C(r, c) = -der_at(y.derivatives(), ni + c);
-        out.M(r, c) = -der_at(y.derivatives(), 2 * ni + c);
-      }
-    }
-  }
   out.Phi.resize(mi);
   out.A.resize(mi, ni);
-  if (m == 0) return;
-  constraint_residual<AD1>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
-  for (Eigen::Index r = 0; r < mi; ++r) {
-    const AD1& y = w.constraint[static_cast<std::size_t>(r)];
-    out.Phi(r) = y.value();
-    for (Eigen::Index c = 0; c < ni; ++c) out.A(r, c) = der_at(y.derivatives(), c);
-  }
-}
-
-}  // namespace
-
-void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
-                      double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                      bool full, Tangent& out) {
-  if (small(model))
-    tangent(model, ws.a1, params, speed, q, lambda, full, out);
-  else
-    tangent(model, ws.x1, params, speed, q, lambda, full, out);
-}
-
-namespace {
-
-template <class AD1>
-void parameter_jacobian(const Model& model, ScalarWorkspace<AD1>& w, std::size_t chunk,
-                        std::span<const double> params, double speed, const Eigen::VectorXd& q,
-                        const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
-                        Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
-  const std::size_t n = model.coordinates(), m = constraints_of(model);
-  prepare(w, n, m);
-  w.params.resize(params.size());
-  Fb.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(vars.size()));
-  Phib.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(vars.size()));
-  // Chunks of at most `chunk` seeds.
-  for (std::size_t start = 0; start < vars.size(); start += chunk) {
-    const std::size_t count = std::min<std::size_t>(chunk, vars.size() - start);
-    const int seeds = static_cast<int>(count);
-    set_constants(w.params, params, seeds);
-    // Added, not assigned: a variable listed twice gets both seeds (both columns).
-    for (std::size_t s = 0; s < count; ++s)
-      w.params[vars[start + s]].derivatives()(static_cast<Eigen::Index>(s)) += 1.0;
-    build(model, w, seeds);
-    set_constants(w.q, span_of(q), seeds);
-    std::fill(w.qd.begin(), w.qd.end(), constant<AD1>(0.0, seeds));
-    std::fill(w.qdd.begin(), w.qdd.end(), constant<AD1>(0.0, seeds));
-    set_constants(w.lambda, m > 0 ? span_of(lambda) : std::span<const double>(), seeds);
-    dynamics_residual<AD1>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
+  // Seeds: q (K and A), then with `full` qd (C) and qdd (M), kLanes of them a pass.
+  const std::size_t seeds = full ? 3 * n : n;
+  for (std::size_t start = 0; start < seeds; start += kLanes) {
+    const std::size_t count = std::min<std::size_t>(kLanes, seeds - start);
+    for (std::size_t i = 0; i < n; ++i) {
+      w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
+      w.qd[i] = Fwd(0.0);
+      w.qdd[i] = Fwd(0.0);
+    }
+    bool q_seeded = false;
+    for (std::size_t l = 0; l < count; ++l) {
+      const std::size_t s = start + l, k = s % n;
+      std::vector<Fwd>& x = s < n ? w.q : s < 2 * n ? w.qd : w.qdd;
+      x[k].d[l] = 1.0;
+      q_seeded = q_seeded || s < n;
+    }
+    dynamics_residual<Fwd>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
                            w.kin);
-    for (std::size_t r = 0; r < n; ++r)
-      for (std::size_t s = 0; s < count; ++s)
-        Fb(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + s)) =
-            der_at(w.out[r].derivatives(), static_cast<Eigen::Index>(s));
-    if (m == 0) continue;
-    constraint_residual<AD1>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
-    for (std::size_t r = 0; r < m; ++r)
-      for (std::size_t s = 0; s < count; ++s)
-        Phib(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + s)) =
-            der_at(w.constraint[r].derivatives(), static_cast<Eigen::Index>(s));
+    for (std::size_t r = 0; r < n; ++r) {
+      const Fwd& y = w.out[r];
+      const auto ri = static_cast<Eigen::Index>(r);
+      if (start == 0) out.F(ri) = y.v;
+      for (std::size_t l = 0; l < count; ++l) {
+        const std::size_t s = start + l;
+        const auto k = static_cast<Eigen::Index>(s % n);
+        Eigen::MatrixXd& X = s < n ? out.K : s < 2 * n ? out.C : out.M;
+        X(ri, k) = -y.d[l];
+      }
+    }
+    if (m == 0 || !q_seeded) continue;
+    constraint_residual<Fwd>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+    for (std::size_t r = 0; r < m; ++r) {
+      const Fwd& y = w.constraint[r];
+      const auto ri = static_cast<Eigen::Index>(r);
+      if (start == 0) out.Phi(ri) = y.v;
+      for (std::size_t l = 0; l < count && start + l < n; ++l)
+        out.A(ri, static_cast<Eigen::Index>(start + l)) = y.d[l];
+    }
   }
 }
-
-}  // namespace
 
 void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,
                                  double speed, const Eigen::VectorXd& q,
                                  const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
                                  Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
-  if (small(model))
-    parameter_jacobian(model, ws.a1, kMaxDerivatives, params, speed, q, lambda, vars, Fb, Phib);
-  else
-    parameter_jacobian(model, ws.x1, std::max<std::size_t>(vars.size(), 1), params, speed, q,
-                       lambda, vars, Fb, Phib);
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  auto& w = ws.f;
+  prepare(w, n, m);
+  w.params.resize(params.size());
+  Fb.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(vars.size()));
+  Phib.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(vars.size()));
+  for (std::size_t start = 0; start < vars.size(); start += kLanes) {
+    const std::size_t count = std::min<std::size_t>(kLanes, vars.size() - start);
+    for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = Fwd(params[j]);
+    // Added, not assigned: a variable listed twice gets both seeds (both columns).
+    for (std::size_t l = 0; l < count; ++l) w.params[vars[start + l]].d[l] += 1.0;
+    build(model, w);
+    for (std::size_t i = 0; i < n; ++i) {
+      w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
+      w.qd[i] = Fwd(0.0);
+      w.qdd[i] = Fwd(0.0);
+    }
+    for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
+    dynamics_residual<Fwd>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                           w.kin);
+    for (std::size_t r = 0; r < n; ++r)
+      for (std::size_t l = 0; l < count; ++l)
+        Fb(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + l)) = w.out[r].d[l];
+    if (m == 0) continue;
+    constraint_residual<Fwd>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+    for (std::size_t r = 0; r < m; ++r)
+      for (std::size_t l = 0; l < count; ++l)
+        Phib(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + l)) =
+            w.constraint[r].d[l];
+  }
 }
 
 namespace {
 
-template <class AD2>
-void tangent_derivative(const Model& model, ScalarWorkspace<AD2>& w, std::span<const double> params,
-                        double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                        const Eigen::VectorXd& dq, const Eigen::VectorXd& dlambda, std::size_t var,
-                        Tangent& out) {
+// The hyper-dual pass shared by the two second-derivative entry points: outer lanes t0, t1
+// along (q, qd, qdd) directions tq, tqd, tqdd (n x 2 each), inner lanes e0..e3 along the
+// variables vars[first..first+count) with the equilibrium's moves dq, dlambda (columns
+// first..). Leaves the residual and (when `constraints`) the cut-joint equations in w.
+void hyper_pass(const Model& model, ScalarWorkspace<Hyper>& w, std::span<const double> params,
+                double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                const double* tq, const double* tqd, const double* tqdd, const Eigen::MatrixXd& dq,
+                const Eigen::MatrixXd& dlambda, std::span<const std::size_t> vars,
+                std::size_t first, std::size_t count, bool rebuild, bool constraints) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
-  const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
-  const int seeds = static_cast<int>(3 * n);
-  prepare(w, n, m);
-  w.params.resize(params.size());
-  for (std::size_t j = 0; j < params.size(); ++j)
-    w.params[j] = constant2<AD2>(params[j], j == var ? 1.0 : 0.0, seeds);
-  build(model, w, seeds);
+  if (rebuild) {
+    w.params.resize(params.size());
+    for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = Hyper(params[j]);
+    for (std::size_t l = 0; l < count; ++l) w.params[vars[first + l]].v.d[l] += 1.0;
+    build(model, w);
+  }
   for (std::size_t i = 0; i < n; ++i) {
-    const int k = static_cast<int>(i);
-    w.q[i] = AD2(Dual(q(k), D1(dq(k))), seeds, k);
-    w.qd[i] = AD2(Dual(0.0), seeds, static_cast<int>(n) + k);
-    w.qdd[i] = AD2(Dual(0.0), seeds, 2 * static_cast<int>(n) + k);
-  }
-  for (std::size_t i = 0; i < m; ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    w.lambda[i] = constant2<AD2>(lambda(k), dlambda(k), seeds);
-  }
-  dynamics_residual<AD2>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
-                         w.kin);
-  out.F.resize(ni);
-  out.K.resize(ni, ni);
-  out.C.resize(ni, ni);
-  out.M.resize(ni, ni);
-  auto slope = [](const AD2& y, Eigen::Index i) {
-    const auto& d = y.derivatives();
-    return i < d.size() ? d(i).derivatives()(0) : 0.0;
-  };
-  for (Eigen::Index r = 0; r < ni; ++r) {
-    const AD2& y = w.out[static_cast<std::size_t>(r)];
-    out.F(r) = y.value().derivatives()(0);
-    for (Eigen::Index c = 0; c < ni; ++c) {
-      out.K(r, c) = -slope(y, c);
-      out.C(r, c) = -slope(y, ni + c);
-      out.M(r, c) = -slope(y, 2 * ni + c);
+    const auto ii = static_cast<Eigen::Index>(i);
+    Hyper& x = w.q[i];
+    x = Hyper(q(ii));
+    for (std::size_t l = 0; l < count; ++l) x.v.d[l] = dq(ii, static_cast<Eigen::Index>(first + l));
+    Hyper& xd = w.qd[i];
+    Hyper& xdd = w.qdd[i];
+    xd = Hyper(0.0);
+    xdd = Hyper(0.0);
+    for (int t = 0; t < 2; ++t) {
+      const std::size_t at = static_cast<std::size_t>(t) * n + i;
+      x.d[static_cast<std::size_t>(t)].v = tq[at];
+      xd.d[static_cast<std::size_t>(t)].v = tqd ? tqd[at] : 0.0;
+      xdd.d[static_cast<std::size_t>(t)].v = tqdd ? tqdd[at] : 0.0;
     }
   }
-  out.Phi.resize(mi);
-  out.A.resize(mi, ni);
-  if (m == 0) return;
-  constraint_residual<AD2>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
-  for (Eigen::Index r = 0; r < mi; ++r) {
-    const AD2& y = w.constraint[static_cast<std::size_t>(r)];
-    out.Phi(r) = y.value().derivatives()(0);
-    for (Eigen::Index c = 0; c < ni; ++c) out.A(r, c) = slope(y, c);
+  for (std::size_t i = 0; i < m; ++i) {
+    const auto ii = static_cast<Eigen::Index>(i);
+    w.lambda[i] = Hyper(lambda(ii));
+    for (std::size_t l = 0; l < count; ++l)
+      w.lambda[i].v.d[l] = dlambda(ii, static_cast<Eigen::Index>(first + l));
   }
+  dynamics_residual<Hyper>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                           w.kin);
+  if (constraints && m > 0)
+    constraint_residual<Hyper>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
 }
 
 }  // namespace
@@ -295,10 +221,129 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
                                  double speed, const Eigen::VectorXd& q,
                                  const Eigen::VectorXd& lambda, const Eigen::VectorXd& dq,
                                  const Eigen::VectorXd& dlambda, std::size_t var, Tangent& out) {
-  if (small(model))
-    tangent_derivative(model, ws.a2, params, speed, q, lambda, dq, dlambda, var, out);
-  else
-    tangent_derivative(model, ws.x2, params, speed, q, lambda, dq, dlambda, var, out);
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
+  auto& w = ws.h;
+  prepare(w, n, m);
+  out.F.resize(ni);
+  out.K.resize(ni, ni);
+  out.C.resize(ni, ni);
+  out.M.resize(ni, ni);
+  out.Phi.resize(mi);
+  out.A.resize(mi, ni);
+  const std::size_t vars[1] = {var};
+  const Eigen::MatrixXd dqm = dq, dlm = dlambda;
+  // Two unit seeds of (q, qd, qdd) a pass along the outer lanes.
+  std::vector<double> tq(2 * n), tqd(2 * n), tqdd(2 * n);
+  for (std::size_t start = 0; start < 3 * n; start += 2) {
+    std::fill(tq.begin(), tq.end(), 0.0);
+    std::fill(tqd.begin(), tqd.end(), 0.0);
+    std::fill(tqdd.begin(), tqdd.end(), 0.0);
+    const std::size_t count = std::min<std::size_t>(2, 3 * n - start);
+    for (std::size_t t = 0; t < count; ++t) {
+      const std::size_t s = start + t;
+      std::vector<double>& x = s < n ? tq : s < 2 * n ? tqd : tqdd;
+      x[t * n + s % n] = 1.0;
+    }
+    hyper_pass(model, w, params, speed, q, lambda, tq.data(), tqd.data(), tqdd.data(), dqm, dlm,
+               vars, 0, 1, start == 0, true);
+    for (std::size_t r = 0; r < n; ++r) {
+      const Hyper& y = w.out[r];
+      const auto ri = static_cast<Eigen::Index>(r);
+      if (start == 0) out.F(ri) = y.v.d[0];
+      for (std::size_t t = 0; t < count; ++t) {
+        const std::size_t s = start + t;
+        Eigen::MatrixXd& X = s < n ? out.K : s < 2 * n ? out.C : out.M;
+        X(ri, static_cast<Eigen::Index>(s % n)) = -y.d[t].d[0];
+      }
+    }
+    for (std::size_t r = 0; r < m; ++r) {
+      const Hyper& y = w.constraint[r];
+      const auto ri = static_cast<Eigen::Index>(r);
+      if (start == 0) out.Phi(ri) = y.v.d[0];
+      for (std::size_t t = 0; t < count; ++t)
+        if (start + t < n) out.A(ri, static_cast<Eigen::Index>(start + t)) = y.d[t].d[0];
+    }
+  }
+}
+
+void evaluate_contracted_derivative(const Model& model, Workspace& ws,
+                                    std::span<const double> params, double speed,
+                                    const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                                    const Eigen::VectorXcd& eigenvalues,
+                                    const Eigen::MatrixXcd& right, const Eigen::MatrixXcd& left,
+                                    bool damped, const Eigen::MatrixXd& dq,
+                                    const Eigen::MatrixXd& dlambda,
+                                    std::span<const std::size_t> vars, ContractedDerivative& out) {
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  const std::size_t nm = static_cast<std::size_t>(eigenvalues.size()), nv = vars.size();
+  const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
+  const auto cols = static_cast<Eigen::Index>(nm * nv);
+  auto& w = ws.h;
+  prepare(w, n, m);
+  out.dP.resize(ni, cols);
+  out.dA_right.resize(mi, cols);
+  out.dA_left.resize(mi, cols);
+  // The outer directions of mode j: real and imaginary parts of (phi, lambda phi, lambda^2 phi),
+  // and of (psi, 0, 0) for the constraints' second pass; two columns of n each.
+  auto& dir = ws.directions;
+  dir.resize(8 * n);
+  double* tq = dir.data();
+  double* tqd = tq + 2 * n;
+  double* tqdd = tqd + 2 * n;
+  double* tl = tqdd + 2 * n;
+  for (std::size_t first = 0; first < nv; first += kVarLanes) {
+    const std::size_t count = std::min<std::size_t>(kVarLanes, nv - first);
+    for (std::size_t j = 0; j < nm; ++j) {
+      const auto jj = static_cast<Eigen::Index>(j);
+      const std::complex<double> l = eigenvalues(jj);
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto ii = static_cast<Eigen::Index>(i);
+        const std::complex<double> p = right(ii, jj), lp = l * p, llp = l * lp;
+        tq[i] = p.real();
+        tq[n + i] = p.imag();
+        tqd[i] = lp.real();
+        tqd[n + i] = lp.imag();
+        tqdd[i] = llp.real();
+        tqdd[n + i] = llp.imag();
+        tl[i] = left(ii, jj).real();
+        tl[n + i] = left(ii, jj).imag();
+      }
+      hyper_pass(model, w, params, speed, q, lambda, tq, damped ? tqd : nullptr, tqdd, dq, dlambda,
+                 vars, first, count, j == 0, true);
+      // d/de of d/dt H along t = re + i im is -(l^2 dM + l dC + dK) phi.
+      for (std::size_t r = 0; r < n; ++r) {
+        const Hyper& y = w.out[r];
+        for (std::size_t l2 = 0; l2 < count; ++l2)
+          out.dP(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j * nv + first + l2)) =
+              -std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
+      }
+      if (m == 0) continue;
+      for (std::size_t r = 0; r < m; ++r) {
+        const Hyper& y = w.constraint[r];
+        for (std::size_t l2 = 0; l2 < count; ++l2)
+          out.dA_right(static_cast<Eigen::Index>(r),
+                       static_cast<Eigen::Index>(j * nv + first + l2)) =
+              std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
+      }
+      // dA psi: the cut-joint equations alone, along the left vector.
+      for (std::size_t i = 0; i < n; ++i) {
+        Hyper& x = w.q[i];
+        for (int t = 0; t < 2; ++t) {
+          x.d[static_cast<std::size_t>(t)] = VarFwd(0.0);
+          x.d[static_cast<std::size_t>(t)].v = tl[static_cast<std::size_t>(t) * n + i];
+        }
+      }
+      constraint_residual<Hyper>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
+      for (std::size_t r = 0; r < m; ++r) {
+        const Hyper& y = w.constraint[r];
+        for (std::size_t l2 = 0; l2 < count; ++l2)
+          out.dA_left(static_cast<Eigen::Index>(r),
+                      static_cast<Eigen::Index>(j * nv + first + l2)) =
+              std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
+      }
+    }
+  }
 }
 
 }  // namespace spinvar

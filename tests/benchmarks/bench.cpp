@@ -35,7 +35,9 @@
 #include <string>
 #include <vector>
 
+#include "../../framework/src/instantiate.hpp"
 #include "spinvar/design_study.hpp"
+#include "spinvar/dynamics.hpp"
 #include "spinvar/equilibrium.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
@@ -48,6 +50,7 @@
 #include "spinvar/sensitivity.hpp"
 #include "spinvar/study.hpp"
 #include "spinvar/sweep.hpp"
+#include "spinvar/tangent.hpp"
 #include "spinvar/uncertainty.hpp"
 #include "spinvar/workspace.hpp"
 
@@ -63,8 +66,10 @@ constexpr double kStep = kMaxSpeed / static_cast<double>(kSpeeds - 1);  // 0.05 
 constexpr int kModes[] = {0, 1};                                        // modes 1 and 2, 0-based
 
 // Targets and the paper's timing table (double pendulum).
-constexpr double kTargetPointMicros = 20.0;
-constexpr double kTargetStudySeconds = 30.0;
+// (issue 8: first-order point <= 8 us, Monte Carlo (sample, speed) point <= 3 us, study <= 5 s)
+constexpr double kTargetPointMicros = 8.0;
+constexpr double kTargetMonteCarloPointMicros = 3.0;
+constexpr double kTargetStudySeconds = 5.0;
 constexpr double kPaperFirstOrder = 3.297, kPaperMonteCarlo = 3286.0, kPaperRatio = 997.0;
 
 // The governor: the paper's grid 0..30 rad/s, its one mode, the four paper studies run one
@@ -77,8 +82,10 @@ constexpr double kGovernorStep =
 constexpr int kGovernorModes[] = {0};                              // mode 1, 0-based
 constexpr const char* kGovernorStudies[] = {"governor_spring", "governor_damping", "governor_mass",
                                             "governor_length"};
-constexpr double kTargetGovernorPointMicros = 50.0;
-constexpr double kTargetGovernorStudySeconds = 60.0;
+// (issue 8: point <= 30 us, Monte Carlo point <= 8 us, the four studies <= 25 s)
+constexpr double kTargetGovernorPointMicros = 30.0;
+constexpr double kTargetGovernorMonteCarloPointMicros = 8.0;
+constexpr double kTargetGovernorStudySeconds = 25.0;
 constexpr double kPaperGovernorFirstOrder = 2.188, kPaperGovernorMonteCarlo = 2525.0,
                  kPaperGovernorRatio = 1154.0;
 
@@ -702,6 +709,114 @@ BENCHMARK(BM_ChainMonteCarloSample)
     ->Unit(benchmark::kMillisecond)
     ->Complexity();
 
+// 7. Cost of a first-order point against the number of design variables (1..12; past the
+// plugin's parameter count they repeat, which a study may do and which costs the same): the
+// equilibrium from the previous speed's, linearisation, modes and sensitivities, as in 1 and 5.
+// The summary fits the slope per added variable and states it in residual passes (8).
+template <class E>
+void first_order_variables(benchmark::State& state, const E& e, double speed, double step) {
+  const Model& model = *e.model;
+  Workspace ws;
+  const Equilibrium previous = e.equilibrium_at(ws, speed - step);
+  std::vector<std::size_t> vars;
+  for (std::int64_t i = 0; i < state.range(0); ++i)
+    vars.push_back(static_cast<std::size_t>(i) % e.nominal.size());
+  double f = 0.0;
+  for (auto _ : state) {
+    const Equilibrium eq = solve_equilibrium(model, ws, e.nominal, speed, previous.q, {},
+                                             &previous.tangent, &previous.multipliers);
+    const Linearisation lin = linearise(eq);
+    const ModalResult modal = modal_analysis(lin);
+    const Sensitivity sens = sensitivities(model, ws, e.nominal, speed, eq, lin, modal, vars);
+    f = sens.dfrequency.size() ? sens.dfrequency(0, 0) : 0.0;
+    benchmark::DoNotOptimize(f);
+    benchmark::ClobberMemory();
+  }
+  state.SetComplexityN(state.range(0));
+}
+void BM_FirstOrderVariables_double_pendulum(benchmark::State& state) {
+  if (const Env* e = env_or_skip(state)) first_order_variables(state, *e, 5.0, kStep);
+}
+void BM_FirstOrderVariables_governor(benchmark::State& state) {
+  if (const GovernorEnv* e = env_or_skip<GovernorEnv>(state))
+    first_order_variables(state, *e, 12.0, kGovernorStep);
+}
+BENCHMARK(BM_FirstOrderVariables_double_pendulum)->DenseRange(1, 12)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FirstOrderVariables_governor)->DenseRange(1, 12)->Unit(benchmark::kMicrosecond);
+
+// 8. One residual pass in double at the nominal equilibrium (the unit of the slope above).
+template <class E>
+void residual_pass(benchmark::State& state, const E& e, double speed) {
+  Workspace ws;
+  const Equilibrium eq = e.equilibrium_at(ws, speed);
+  Eigen::VectorXd F;
+  for (auto _ : state) {
+    evaluate_residual(*e.model, ws, e.nominal, speed, eq.q, eq.multipliers, F);
+    benchmark::DoNotOptimize(F.data());
+    benchmark::ClobberMemory();
+  }
+}
+void BM_ResidualPass_double_pendulum(benchmark::State& state) {
+  if (const Env* e = env_or_skip(state)) residual_pass(state, *e, 5.0);
+}
+void BM_ResidualPass_governor(benchmark::State& state) {
+  if (const GovernorEnv* e = env_or_skip<GovernorEnv>(state)) residual_pass(state, *e, 12.0);
+}
+BENCHMARK(BM_ResidualPass_double_pendulum)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ResidualPass_governor)->Unit(benchmark::kMicrosecond);
+
+// 9. The scalar types on the same kernel: one dynamics_residual pass of the double pendulum at
+// its 5 rad/s equilibrium with the 3n = 6 seeds of a full tangent (q, qd, qdd), for the lean
+// Fwd (8 lanes on the stack), Eigen's AutoDiffScalar with fixed-maximum derivatives (AD1, up to
+// 36) and with heap derivatives (AD1X), and Ceres' Jet<double, 6> when built with Ceres.
+template <class S>
+void BM_KernelScalar(benchmark::State& state, int kind) {
+  const Env* e = env_or_skip(state);
+  if (!e) return;
+  const Model& model = *e->model;
+  Workspace ws;
+  const Equilibrium eq = e->equilibrium_at(ws, 5.0);
+  const std::size_t n = model.coordinates();
+  const int seeds = static_cast<int>(3 * n);
+  // kind 0: lean (zero lanes by default); 1: Eigen (a constant needs full-length zero lanes).
+  auto lift = [&](double x) {
+    if constexpr (std::is_same_v<S, Fwd>)
+      return S(x);
+    else
+      return S(x, S::DerType::Zero(seeds));
+  };
+  auto seed = [&](double x, int k) {
+    if constexpr (std::is_same_v<S, Fwd>)
+      return S(x, k, 1.0);
+    else
+      return S(x, seeds, k);
+  };
+  (void)kind;
+  std::vector<S> params, nodes, q(n), qd(n), qdd(n), lambda, out(n);
+  for (double x : e->nominal) params.push_back(lift(x));
+  Mechanism<S> mech;
+  detail::instantiate<S>(model, std::span<const S>(params), nodes, lift, mech);
+  KinematicScratch<S> kin;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int k = static_cast<int>(i);
+    q[i] = seed(eq.q(k), k);
+    qd[i] = seed(0.0, static_cast<int>(n) + k);
+    qdd[i] = seed(0.0, 2 * static_cast<int>(n) + k);
+  }
+  for (auto _ : state) {
+    dynamics_residual<S>(mech, model.topology(), 5.0, q, qd, qdd, lambda, out, kin);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(std::to_string(seeds) + " seeds");
+}
+void BM_KernelScalar_lean_fwd8(benchmark::State& state) { BM_KernelScalar<Fwd>(state, 0); }
+void BM_KernelScalar_eigen_fixed36(benchmark::State& state) { BM_KernelScalar<AD1>(state, 1); }
+void BM_KernelScalar_eigen_dynamic(benchmark::State& state) { BM_KernelScalar<AD1X>(state, 1); }
+BENCHMARK(BM_KernelScalar_lean_fwd8)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KernelScalar_eigen_fixed36)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KernelScalar_eigen_dynamic)->Unit(benchmark::kMicrosecond);
+
 // Forwards to the reporter --benchmark_format asks for and keeps the runs for the summary.
 class Recorder : public benchmark::BenchmarkReporter {
  public:
@@ -815,7 +930,9 @@ void print_summary(const Recorder& rec, std::FILE* out) {
     const auto per_point =
         t ? std::optional<double>(*t / static_cast<double>(kSpeeds)) : std::nullopt;
     line(std::string("Monte Carlo sample, ") + name, cell(t, 1e3, 3), "ms",
-         "per (sample, speed) point " + cell(per_point, 1e6, 2) + " us");
+         "per (sample, speed) point " + cell(per_point, 1e6, 2) + " us, " +
+             vs_target(per_point ? std::optional<double>(*per_point * 1e6) : std::nullopt,
+                       kTargetMonteCarloPointMicros, "us"));
     if (t)
       predicted += 3000.0 * *t;
     else
@@ -856,7 +973,9 @@ void print_summary(const Recorder& rec, std::FILE* out) {
     const auto per_point =
         t ? std::optional<double>(*t / static_cast<double>(kGovernorSpeeds)) : std::nullopt;
     line("Monte Carlo sample, spring_T3", cell(t, 1e3, 3), "ms",
-         "per (sample, speed) point " + cell(per_point, 1e6, 2) + " us");
+         "per (sample, speed) point " + cell(per_point, 1e6, 2) + " us, " +
+             vs_target(per_point ? std::optional<double>(*per_point * 1e6) : std::nullopt,
+                       kTargetGovernorMonteCarloPointMicros, "us"));
     if (t)
       line("  => 4 x 3 x 3000 samples, one thread", fixed(4 * 3 * 3000.0 * *t, 2), "s",
            "(prediction from spring_T3)");
@@ -886,6 +1005,34 @@ void print_summary(const Recorder& rec, std::FILE* out) {
   if (governor[1])
     line("speedup, threads=1 / threads=2",
          governor[2] ? fixed(*governor[1] / *governor[2], 2) : "-", "x", "ideal 2");
+  std::fprintf(out, "%s\n", std::string(100, '-').c_str());
+  std::fprintf(out, "first-order point against design variables: t = a + b N, N = 1..12\n");
+  for (const char* plugin : {"double_pendulum", "governor"}) {
+    // Least squares over the N that ran.
+    double sn = 0, st = 0, snn = 0, snt = 0, count = 0;
+    for (int N = 1; N <= 12; ++N) {
+      const auto t =
+          rec.seconds(std::string("BM_FirstOrderVariables_") + plugin + "/" + std::to_string(N));
+      if (!t) continue;
+      sn += N;
+      st += *t;
+      snn += N * N;
+      snt += N * *t;
+      count += 1;
+    }
+    if (count < 2) continue;
+    const double b = (count * snt - sn * st) / (count * snn - sn * sn), a = (st - b * sn) / count;
+    const auto residual = rec.seconds(std::string("BM_ResidualPass_") + plugin);
+    line(std::string(plugin) + ": slope b per variable", fixed(b * 1e6, 3), "us",
+         "a = " + fixed(a * 1e6, 2) + " us; one residual pass " + cell(residual, 1e6, 3) + " us" +
+             (residual ? " (b = " + fixed(b / *residual, 2) + " passes)" : std::string()));
+  }
+  std::fprintf(out, "scalar types, one 6-seed kernel pass of the double pendulum\n");
+  for (const char* name : {"BM_KernelScalar_lean_fwd8", "BM_KernelScalar_eigen_fixed36",
+                           "BM_KernelScalar_eigen_dynamic", "BM_KernelScalar_ceres_jet6"}) {
+    const auto t = rec.seconds(name);
+    if (t) line(name, fixed(*t * 1e6, 3), "us", "");
+  }
   std::fprintf(out, "%s\n", std::string(100, '-').c_str());
 }
 

@@ -6,6 +6,8 @@
 #include <Eigen/Dense>
 #include <unsupported/Eigen/AutoDiff>
 
+#include "spinvar/lean.hpp"
+
 namespace spinvar {
 
 inline constexpr int kSmallCoordinates = 12;
@@ -25,6 +27,16 @@ using DerivativesX = Eigen::VectorXd;
 using AD1X = Eigen::AutoDiffScalar<DerivativesX>;
 using Derivatives2X = Eigen::Matrix<Dual, Eigen::Dynamic, 1>;
 using AD2X = Eigen::AutoDiffScalar<Derivatives2X>;
+
+// The derivative engine's own scalars (lean.hpp): first derivatives in chunks of kLanes seeds
+// (any number of coordinates, no heap); and hyper-dual numbers for the contracted second
+// derivatives of the sensitivities: the outer two lanes are the real and imaginary parts of one
+// mode's direction, the inner kVarLanes lanes the design variables' directions.
+inline constexpr int kLanes = 8;
+inline constexpr int kVarLanes = 4;
+using Fwd = Lean<double, kLanes>;
+using VarFwd = Lean<double, kVarLanes>;
+using Hyper = Lean<VarFwd, 2>;
 
 inline double value_of(double x) { return x; }
 inline double value_of(const AD1& x) { return x.value(); }

@@ -1,6 +1,7 @@
 #pragma once
 // The multibody kernel: the equations of motion in relative coordinates by the velocity
-// transformation (paper eqs. 1-9, 15). Instantiated for double, AD1 and AD2.
+// transformation (paper eqs. 1-9, 15). Instantiated for double, the
+// lean engine scalars Fwd and Hyper, and (for the tests' reference engine) Eigen's AD1, AD2.
 #include <span>
 
 #include "spinvar/mechanism.hpp"
@@ -40,6 +41,8 @@ SPINVAR_DYNAMICS_EXTERN(AD1)
 SPINVAR_DYNAMICS_EXTERN(AD2)
 SPINVAR_DYNAMICS_EXTERN(AD1X)
 SPINVAR_DYNAMICS_EXTERN(AD2X)
+SPINVAR_DYNAMICS_EXTERN(Fwd)
+SPINVAR_DYNAMICS_EXTERN(Hyper)
 #undef SPINVAR_DYNAMICS_EXTERN
 
 }  // namespace spinvar

@@ -1,5 +1,6 @@
 #pragma once
-// Exact derivatives of the multibody kernel by forward automatic differentiation: the
+// Exact derivatives of the multibody kernel by forward automatic differentiation (the lean
+// scalars of lean.hpp, kLanes seeds a pass, any number of coordinates): the
 // equilibrium residual, its tangent matrices (eqs. 12-14), the cut-joint Jacobian, and the
 // parameter derivatives of all of them.
 #include <Eigen/Dense>
@@ -47,5 +48,25 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
                                  double speed, const Eigen::VectorXd& q,
                                  const Eigen::VectorXd& lambda, const Eigen::VectorXd& dq,
                                  const Eigen::VectorXd& dlambda, std::size_t var, Tangent& out);
+
+// Second derivatives contracted with the modes, for eigenvalue sensitivities without forming
+// dK, dC, dM: column j * vars + k (mode j, variable k) of
+//   dP       = (l_j^2 dM + l_j dC + dK) phi_j   (dC left out unless `damped`),
+//   dA_right = dA phi_j,   dA_left = dA psi_j,
+// the total derivatives along (q + e dq_k, lambda + e dlambda_k, b + e unit(vars[k])), with
+// l_j = eigenvalues(j), phi_j = right.col(j) and psi_j = left.col(j) in all n coordinates.
+// One hyper-dual pass per mode and kVarLanes variables (a second, positions only, along psi for
+// closed loops).
+struct ContractedDerivative {
+  Eigen::MatrixXcd dP, dA_right, dA_left;
+};
+void evaluate_contracted_derivative(const Model& model, Workspace& ws,
+                                    std::span<const double> params, double speed,
+                                    const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                                    const Eigen::VectorXcd& eigenvalues,
+                                    const Eigen::MatrixXcd& right, const Eigen::MatrixXcd& left,
+                                    bool damped, const Eigen::MatrixXd& dq,
+                                    const Eigen::MatrixXd& dlambda,
+                                    std::span<const std::size_t> vars, ContractedDerivative& out);
 
 }  // namespace spinvar

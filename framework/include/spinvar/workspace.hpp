@@ -32,10 +32,9 @@ struct ScalarWorkspace {
 
 struct Workspace {
   ScalarWorkspace<double> d;
-  ScalarWorkspace<AD1> a1;  // models of up to kSmallCoordinates coordinates
-  ScalarWorkspace<AD2> a2;
-  ScalarWorkspace<AD1X> x1;  // larger ones
-  ScalarWorkspace<AD2X> x2;
+  ScalarWorkspace<Fwd> f;          // first derivatives, kLanes seeds a pass
+  ScalarWorkspace<Hyper> h;        // contracted second derivatives
+  std::vector<double> directions;  // their outer seeds
 };
 
 }  // namespace spinvar

@@ -1,0 +1,193 @@
+#pragma once
+// A lean forward-mode scalar: a value and N derivative lanes of compile-time width, kept on the
+// stack (no allocation, no expression templates, no run-time size). Nesting gives higher
+// derivatives: Lean<Lean<double, E>, T> carries, per operation, the value, E first derivatives
+// along the inner directions, T along the outer ones, and the T x E mixed second derivatives
+// (a hyper-dual number). Lanes that no seed reached are zero and simply cost their width.
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <type_traits>
+
+namespace spinvar {
+
+template <class T, int N>
+struct Lean {
+  T v{};
+  std::array<T, N> d{};
+
+  Lean() = default;
+  // Implicit from a constant, as the kernels' S(0), S(1), S(speed) need.
+  Lean(double x) : v(x) {}  // NOLINT(google-explicit-constructor)
+  Lean(const T& x, int lane, const T& slope) : v(x) { d[static_cast<std::size_t>(lane)] = slope; }
+  template <class U = T, class = std::enable_if_t<!std::is_same_v<U, double>>>
+  Lean(const T& x) : v(x) {}  // NOLINT(google-explicit-constructor)
+
+  Lean& operator+=(const Lean& o) {
+    v += o.v;
+    for (int i = 0; i < N; ++i) d[i] += o.d[i];
+    return *this;
+  }
+  Lean& operator-=(const Lean& o) {
+    v -= o.v;
+    for (int i = 0; i < N; ++i) d[i] -= o.d[i];
+    return *this;
+  }
+  Lean& operator*=(const Lean& o) {
+    for (int i = 0; i < N; ++i) d[i] = d[i] * o.v + v * o.d[i];
+    v *= o.v;
+    return *this;
+  }
+  Lean& operator/=(const Lean& o) {
+    // The value divided (as the double kernel does), the lanes by the reciprocal.
+    const T inv = T(1.0) / o.v;
+    v /= o.v;
+    for (int i = 0; i < N; ++i) d[i] = (d[i] - v * o.d[i]) * inv;
+    return *this;
+  }
+  Lean& operator*=(double s) {
+    v *= s;
+    for (int i = 0; i < N; ++i) d[i] *= s;
+    return *this;
+  }
+};
+
+template <class T, int N>
+inline Lean<T, N> operator+(Lean<T, N> a, const Lean<T, N>& b) {
+  return a += b;
+}
+template <class T, int N>
+inline Lean<T, N> operator-(Lean<T, N> a, const Lean<T, N>& b) {
+  return a -= b;
+}
+template <class T, int N>
+inline Lean<T, N> operator-(const Lean<T, N>& a) {
+  Lean<T, N> r;
+  r.v = -a.v;
+  for (int i = 0; i < N; ++i) r.d[i] = -a.d[i];
+  return r;
+}
+template <class T, int N>
+inline Lean<T, N> operator+(const Lean<T, N>& a) {
+  return a;
+}
+template <class T, int N>
+inline Lean<T, N> operator*(const Lean<T, N>& a, const Lean<T, N>& b) {
+  Lean<T, N> r;
+  r.v = a.v * b.v;
+  for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * b.v + a.v * b.d[i];
+  return r;
+}
+template <class T, int N>
+inline Lean<T, N> operator/(const Lean<T, N>& a, const Lean<T, N>& b) {
+  Lean<T, N> r = a;
+  return r /= b;
+}
+template <class T, int N>
+inline Lean<T, N> operator*(double s, Lean<T, N> a) {
+  return a *= s;
+}
+template <class T, int N>
+inline Lean<T, N> operator*(Lean<T, N> a, double s) {
+  return a *= s;
+}
+template <class T, int N>
+inline Lean<T, N> operator+(Lean<T, N> a, double s) {
+  a.v += s;
+  return a;
+}
+template <class T, int N>
+inline Lean<T, N> operator+(double s, Lean<T, N> a) {
+  a.v += s;
+  return a;
+}
+template <class T, int N>
+inline Lean<T, N> operator-(Lean<T, N> a, double s) {
+  a.v -= s;
+  return a;
+}
+template <class T, int N>
+inline Lean<T, N> operator-(double s, const Lean<T, N>& a) {
+  Lean<T, N> r = -a;
+  r.v += s;
+  return r;
+}
+template <class T, int N>
+inline Lean<T, N> operator/(Lean<T, N> a, double s) {
+  a.v /= s;
+  const double inv = 1.0 / s;
+  for (int i = 0; i < N; ++i) a.d[i] *= inv;
+  return a;
+}
+template <class T, int N>
+inline Lean<T, N> operator/(double s, const Lean<T, N>& a) {
+  return Lean<T, N>(s) / a;
+}
+
+// f(a) with f(a.v) = fv and f'(a.v) = dv: the chain rule lane by lane.
+template <class T, int N>
+inline Lean<T, N> chain(const Lean<T, N>& a, const T& fv, const T& dv) {
+  Lean<T, N> r;
+  r.v = fv;
+  for (int i = 0; i < N; ++i) r.d[i] = dv * a.d[i];
+  return r;
+}
+
+template <class T, int N>
+inline Lean<T, N> sin(const Lean<T, N>& a) {
+  using std::cos;
+  using std::sin;
+  return chain(a, T(sin(a.v)), T(cos(a.v)));
+}
+template <class T, int N>
+inline Lean<T, N> cos(const Lean<T, N>& a) {
+  using std::cos;
+  using std::sin;
+  return chain(a, T(cos(a.v)), T(-sin(a.v)));
+}
+template <class T, int N>
+inline Lean<T, N> sqrt(const Lean<T, N>& a) {
+  using std::sqrt;
+  const T s = sqrt(a.v);
+  return chain(a, s, T(0.5 / s));
+}
+template <class T, int N>
+inline Lean<T, N> exp(const Lean<T, N>& a) {
+  using std::exp;
+  const T e = exp(a.v);
+  return chain(a, e, e);
+}
+template <class T, int N>
+inline Lean<T, N> log(const Lean<T, N>& a) {
+  using std::log;
+  return chain(a, T(log(a.v)), T(1.0 / a.v));
+}
+
+template <class T, int N>
+inline double value_of(const Lean<T, N>& x) {
+  if constexpr (std::is_same_v<T, double>)
+    return x.v;
+  else
+    return value_of(x.v);
+}
+
+}  // namespace spinvar
+
+namespace Eigen {
+template <class T, int N>
+struct NumTraits<spinvar::Lean<T, N>> : NumTraits<double> {
+  using Real = spinvar::Lean<T, N>;
+  using NonInteger = spinvar::Lean<T, N>;
+  using Nested = spinvar::Lean<T, N>;
+  using Literal = spinvar::Lean<T, N>;
+  enum {
+    IsComplex = 0,
+    IsInteger = 0,
+    IsSigned = 1,
+    RequireInitialization = 1,
+    ReadCost = N + 1,
+    AddCost = N + 1,
+    MulCost = 2 * N + 1
+  };
+};
+}  // namespace Eigen

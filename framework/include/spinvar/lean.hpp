@@ -4,6 +4,10 @@
 // derivatives: Lean<Lean<double, E>, T> carries, per operation, the value, E first derivatives
 // along the inner directions, T along the outer ones, and the T x E mixed second derivatives
 // (a hyper-dual number). Lanes that no seed reached are zero and simply cost their width.
+// Layout: the lanes first, so that pairs of lanes load and store as one SSE2 register and no
+// copy splits a register across the value and a lane (with the value first, every operation
+// stalled on store forwarding: the kernel took 6 times as long, and longer than Eigen's
+// AutoDiffScalar). Results return by construction, never through a by-value copy.
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
@@ -11,60 +15,67 @@
 
 namespace spinvar {
 
+struct LeanNoInit {};
+
 template <class T, int N>
 struct Lean {
-  T v{};
-  std::array<T, N> d{};
+  std::array<T, N> d;
+  T v;
 
-  Lean() = default;
+  Lean() : d{}, v{} {}
+  explicit Lean(LeanNoInit) {}
   // Implicit from a constant, as the kernels' S(0), S(1), S(speed) need.
-  Lean(double x) : v(x) {}  // NOLINT(google-explicit-constructor)
-  Lean(const T& x, int lane, const T& slope) : v(x) { d[static_cast<std::size_t>(lane)] = slope; }
+  Lean(double x) : d{}, v(x) {}  // NOLINT(google-explicit-constructor)
+  Lean(const T& x, int lane, const T& slope) : d{}, v(x) {
+    d[static_cast<std::size_t>(lane)] = slope;
+  }
   template <class U = T, class = std::enable_if_t<!std::is_same_v<U, double>>>
-  Lean(const T& x) : v(x) {}  // NOLINT(google-explicit-constructor)
+  Lean(const T& x) : d{}, v(x) {}  // NOLINT(google-explicit-constructor)
 
   Lean& operator+=(const Lean& o) {
-    v += o.v;
     for (int i = 0; i < N; ++i) d[i] += o.d[i];
+    v += o.v;
     return *this;
   }
   Lean& operator-=(const Lean& o) {
-    v -= o.v;
     for (int i = 0; i < N; ++i) d[i] -= o.d[i];
+    v -= o.v;
     return *this;
   }
   Lean& operator*=(const Lean& o) {
-    for (int i = 0; i < N; ++i) d[i] = d[i] * o.v + v * o.d[i];
-    v *= o.v;
+    *this = *this * o;
     return *this;
   }
   Lean& operator/=(const Lean& o) {
-    // The value divided (as the double kernel does), the lanes by the reciprocal.
-    const T inv = T(1.0) / o.v;
-    v /= o.v;
-    for (int i = 0; i < N; ++i) d[i] = (d[i] - v * o.d[i]) * inv;
+    *this = *this / o;
     return *this;
   }
   Lean& operator*=(double s) {
-    v *= s;
     for (int i = 0; i < N; ++i) d[i] *= s;
+    v *= s;
     return *this;
   }
 };
 
 template <class T, int N>
-inline Lean<T, N> operator+(Lean<T, N> a, const Lean<T, N>& b) {
-  return a += b;
+inline Lean<T, N> operator+(const Lean<T, N>& a, const Lean<T, N>& b) {
+  Lean<T, N> r{LeanNoInit{}};
+  for (int i = 0; i < N; ++i) r.d[i] = a.d[i] + b.d[i];
+  r.v = a.v + b.v;
+  return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator-(Lean<T, N> a, const Lean<T, N>& b) {
-  return a -= b;
+inline Lean<T, N> operator-(const Lean<T, N>& a, const Lean<T, N>& b) {
+  Lean<T, N> r{LeanNoInit{}};
+  for (int i = 0; i < N; ++i) r.d[i] = a.d[i] - b.d[i];
+  r.v = a.v - b.v;
+  return r;
 }
 template <class T, int N>
 inline Lean<T, N> operator-(const Lean<T, N>& a) {
-  Lean<T, N> r;
-  r.v = -a.v;
+  Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = -a.d[i];
+  r.v = -a.v;
   return r;
 }
 template <class T, int N>
@@ -73,23 +84,30 @@ inline Lean<T, N> operator+(const Lean<T, N>& a) {
 }
 template <class T, int N>
 inline Lean<T, N> operator*(const Lean<T, N>& a, const Lean<T, N>& b) {
-  Lean<T, N> r;
-  r.v = a.v * b.v;
+  Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * b.v + a.v * b.d[i];
+  r.v = a.v * b.v;
   return r;
 }
 template <class T, int N>
 inline Lean<T, N> operator/(const Lean<T, N>& a, const Lean<T, N>& b) {
-  Lean<T, N> r = a;
-  return r /= b;
+  // The value divided (as the double kernel does), the lanes by the reciprocal.
+  Lean<T, N> r{LeanNoInit{}};
+  r.v = a.v / b.v;
+  const T inv = T(1.0) / b.v;
+  for (int i = 0; i < N; ++i) r.d[i] = (a.d[i] - r.v * b.d[i]) * inv;
+  return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator*(double s, Lean<T, N> a) {
-  return a *= s;
+inline Lean<T, N> operator*(double s, const Lean<T, N>& a) {
+  Lean<T, N> r{LeanNoInit{}};
+  for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * s;
+  r.v = a.v * s;
+  return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator*(Lean<T, N> a, double s) {
-  return a *= s;
+inline Lean<T, N> operator*(const Lean<T, N>& a, double s) {
+  return s * a;
 }
 template <class T, int N>
 inline Lean<T, N> operator+(Lean<T, N> a, double s) {
@@ -113,11 +131,12 @@ inline Lean<T, N> operator-(double s, const Lean<T, N>& a) {
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator/(Lean<T, N> a, double s) {
-  a.v /= s;
+inline Lean<T, N> operator/(const Lean<T, N>& a, double s) {
+  Lean<T, N> r{LeanNoInit{}};
   const double inv = 1.0 / s;
-  for (int i = 0; i < N; ++i) a.d[i] *= inv;
-  return a;
+  for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * inv;
+  r.v = a.v / s;
+  return r;
 }
 template <class T, int N>
 inline Lean<T, N> operator/(double s, const Lean<T, N>& a) {
@@ -127,9 +146,9 @@ inline Lean<T, N> operator/(double s, const Lean<T, N>& a) {
 // f(a) with f(a.v) = fv and f'(a.v) = dv: the chain rule lane by lane.
 template <class T, int N>
 inline Lean<T, N> chain(const Lean<T, N>& a, const T& fv, const T& dv) {
-  Lean<T, N> r;
-  r.v = fv;
+  Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = dv * a.d[i];
+  r.v = fv;
   return r;
 }
 

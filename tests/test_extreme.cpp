@@ -561,10 +561,10 @@ TEST_CASE(
       CHECK(mc->mean == 0.0);
     }
   }
-  // The framework's Newton finds no equilibrium of the governor from the plugin's start for
-  // k >= 1e8 (nor for balls of 2 kg or more at rest), as before: the stiffest spring is tested on
-  // the slider below.
-  for (double k : {1e6, 1e7}) {
+  // Up to 1e9 N/m: the equilibrium exists at every speed (the spring holds the collar near its
+  // free length), so every nominal row must have found it. Before the bordered Newton system
+  // was scaled by |K|, k >= 1e8 gave no_equilibrium from the plugin's start.
+  for (double k : {1e6, 1e7, 1e8, 1e9}) {
     std::vector<double> p = base;
     p[gv::kK] = k;
     Study s =
@@ -572,7 +572,16 @@ TEST_CASE(
                    {tolerance_case("T", {gv::kK, gv::kC, gv::kCollarMass}, 0.05, p)}, 200, {1});
     s.parameters = p;
     INFO("k = " << k);
-    check_sound(run_study(model, s));
+    const StudyResult r = run_study(model, s);
+    check_sound(r);
+    for (double w : speeds) {
+      const MomentRow* fo = find_row(r, "T", "first_order", w, 1);
+      REQUIRE(fo);
+      INFO("speed " << w);
+      CHECK(fo->status != Status::no_equilibrium);
+      CHECK(fo->status != Status::not_converged);
+      CHECK(fo->mean > 0.0);
+    }
   }
   for (double collar : {1e-6, 1e-3}) {
     std::vector<double> p = base;

@@ -36,12 +36,15 @@ Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
   return (t.A * t.A.transpose()).ldlt().solve(t.A * t.F);
 }
 
-Eigen::MatrixXd bordered(const Tangent& t) {
+// [K, s A^T; s A, 0]: the constraint rows and the multipliers scaled by s = |K|, so that a very
+// stiff mechanism (k of 1e9 N/m against constraint gradients of order 1) does not look singular
+// to the LU's pivot threshold. Its unknowns are (dq, dlambda / s), its right side (F, -s Phi).
+Eigen::MatrixXd bordered(const Tangent& t, double s) {
   const auto n = t.K.rows(), m = t.A.rows();
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n + m, n + m);
   J.topLeftCorner(n, n) = t.K;
-  J.topRightCorner(n, m) = t.A.transpose();
-  J.bottomLeftCorner(m, n) = t.A;
+  J.topRightCorner(n, m) = s * t.A.transpose();
+  J.bottomLeftCorner(m, n) = s * t.A;
   return J;
 }
 
@@ -63,9 +66,9 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
   double w = 1.0;
   const Eigen::MatrixXd* stiffness = exact ? &t.K : &chord->K;  // for the residual's scale
   if (!exact) {
-    lu.compute(bordered(*chord));
-    exact = !lu.isInvertible();
     w = std::max(1.0, chord->K.norm());
+    lu.compute(bordered(*chord, w));
+    exact = !lu.isInvertible();
   }
   auto trial = [&](const Eigen::VectorXd& qt, const Eigen::VectorXd& lt) {
     evaluate_residual(model, ws, p, speed, qt, lt, Ftry);
@@ -82,7 +85,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       if (!t.K.allFinite() || !t.A.allFinite()) return out;
       stiffness = &t.K;
       w = std::max(1.0, t.K.norm());
-      lu.compute(bordered(t));
+      lu.compute(bordered(t, w));
     } else {
       evaluate_residual(model, ws, p, speed, q, lambda, t.F);
       if (m > 0)
@@ -98,9 +101,12 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     }
     rhs.resize(n + m);
     rhs.head(n) = t.F;
-    if (m > 0) rhs.tail(m) = -t.Phi;
+    if (m > 0) rhs.tail(m) = -w * t.Phi;
     Eigen::VectorXd step;
-    if (lu.isInvertible()) step = lu.solve(rhs);
+    if (lu.isInvertible()) {
+      step = lu.solve(rhs);
+      step.tail(m) *= w;
+    }
     bool accepted = false;
     double taken = 0.0;
     if (step.size() == n + m && step.allFinite()) {

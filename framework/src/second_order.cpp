@@ -207,11 +207,13 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
   }
   ScalarWorkspace<AD3>& w = ws.impl().w;
 
-  // The equilibrium's bordered Jacobian (eq. 16 with the constraints).
+  // The equilibrium's bordered Jacobian (eq. 16 with the constraints), its constraint rows and
+  // multipliers scaled by |K| so that a very stiff mechanism does not look singular.
+  const double scale = std::max(1.0, t.K.norm());
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n + m, n + m);
   J.topLeftCorner(n, n) = t.K;
-  J.topRightCorner(n, m) = t.A.transpose();
-  J.bottomLeftCorner(m, n) = t.A;
+  J.topRightCorner(n, m) = scale * t.A.transpose();
+  J.bottomLeftCorner(m, n) = scale * t.A;
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(J);
   if (!lu.isInvertible()) {
     s.status = Status::near_bifurcation;
@@ -223,10 +225,10 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
                    Eigen::VectorXd& dmu) {
     Eigen::VectorXd rhs(n + m);
     rhs.head(n) = f;
-    rhs.tail(m) = -phi;
+    rhs.tail(m) = -scale * phi;
     const Eigen::VectorXd z = lu.solve(rhs);
     dq = z.head(n);
-    dmu = z.tail(m);
+    dmu = scale * z.tail(m);
   };
 
   // First order: u_i = (z_i, e_i).

@@ -247,7 +247,7 @@ SampleReduction fold(const SampleLayout& layout, bool replicated, std::uint64_t 
 }  // namespace
 
 TEST_CASE("reduce_samples: stopped and resumed anywhere, on any thread count, gives the same bits",
-          "[monte_carlo]") {
+          "[monte_carlo][parallel]") {
   for (const bool replicated : {false, true}) {
     INFO("replicated " << replicated);
     SampleLayout layout;

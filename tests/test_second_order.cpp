@@ -416,7 +416,7 @@ TEST_CASE(
 }
 
 TEST_CASE("second order in a study: the same numbers on one thread and on several",
-          "[second_order]") {
+          "[second_order][parallel]") {
   // The governor (a closed loop) over a few speeds and two cases, one with correlated uniform
   // variables; rows kept by speed index, so the thread count must not change a digit.
   const Model& model = governor_model();

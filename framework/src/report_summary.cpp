@@ -18,6 +18,12 @@ namespace {
 // frequency or critical damping is within three of its standard deviations.
 constexpr double kNonlinearityLimit = 0.1, kMarginLimit = 3.0;
 
+// A margin at the cap (kValidityCap: no spread, or no design standard deviation changes it) is
+// no limit at all: said so rather than printed as a number.
+std::string margin_text(double margin) {
+  return std::abs(margin) >= kValidityCap ? std::string("none") : table_number(margin);
+}
+
 void print_validity_warning(const StudyResult& r, std::ostream& os) {
   std::size_t rows = 0, doubtful = 0;
   const MomentRow* worst = nullptr;
@@ -41,8 +47,8 @@ void print_validity_warning(const StudyResult& r, std::ostream& os) {
      << ", or zero frequency or critical damping within " << table_number(kMarginLimit)
      << " std); worst: case " << worst->case_name << ", mode " << worst->mode << ", speed "
      << table_number(worst->speed) << " rad/s, nonlinearity " << table_number(worst->nonlinearity)
-     << ", bifurcation margin " << table_number(worst->bifurcation_margin) << ", damping margin "
-     << table_number(worst->damping_margin)
+     << ", bifurcation margin " << margin_text(worst->bifurcation_margin) << ", damping margin "
+     << margin_text(worst->damping_margin)
      << " (columns nonlinearity, bifurcation_margin, damping_margin of the CSV)\n";
 }
 

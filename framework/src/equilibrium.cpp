@@ -36,18 +36,6 @@ Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
   return (t.A * t.A.transpose()).ldlt().solve(t.A * t.F);
 }
 
-// [K, s A^T; s A, 0]: the constraint rows and the multipliers scaled by s = |K|, so that a very
-// stiff mechanism (k of 1e9 N/m against constraint gradients of order 1) does not look singular
-// to the LU's pivot threshold. Its unknowns are (dq, dlambda / s), its right side (F, -s Phi).
-Eigen::MatrixXd bordered(const Tangent& t, double s) {
-  const auto n = t.K.rows(), m = t.A.rows();
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n + m, n + m);
-  J.topLeftCorner(n, n) = t.K;
-  J.topRightCorner(n, m) = s * t.A.transpose();
-  J.bottomLeftCorner(m, n) = s * t.A;
-  return J;
-}
-
 // Newton on H(q, lambda) = 0, Phi(q) = 0 (eqs. 10 and 16) with a backtracking line search and
 // a Levenberg-Marquardt fallback. `chord` (the tangent at a nearby point) is used first, so
 // that an iteration costs one residual instead of an autodiff pass, until the iterations stop
@@ -62,13 +50,13 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
   const auto m = static_cast<Eigen::Index>(model.topology().constraints);
   if (lambda.size() != m) lambda = Eigen::VectorXd::Zero(m);
   bool exact = chord == nullptr || chord->K.rows() != n || chord->A.rows() != m;
-  Eigen::FullPivLU<Eigen::MatrixXd> lu;
+  BorderedSystem lu;
   double w = 1.0;
   const Eigen::MatrixXd* stiffness = exact ? &t.K : &chord->K;  // for the residual's scale
   if (!exact) {
-    w = std::max(1.0, chord->K.norm());
-    lu.compute(bordered(*chord, w));
-    exact = !lu.isInvertible();
+    lu.compute(*chord);
+    w = lu.scale();
+    exact = !lu.invertible();
   }
   auto trial = [&](const Eigen::VectorXd& qt, const Eigen::VectorXd& lt) {
     evaluate_residual(model, ws, p, speed, qt, lt, Ftry);
@@ -79,13 +67,12 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
   Phitry.resize(m);
   for (int it = 0; it < opt.max_iterations; ++it) {
     out.iterations = it + 1;
-    Eigen::VectorXd rhs;
     if (exact) {
       evaluate_tangent(model, ws, p, speed, q, lambda, false, t);
       if (!t.K.allFinite() || !t.A.allFinite()) return out;
       stiffness = &t.K;
-      w = std::max(1.0, t.K.norm());
-      lu.compute(bordered(t, w));
+      lu.compute(t);
+      w = lu.scale();
     } else {
       evaluate_residual(model, ws, p, speed, q, lambda, t.F);
       if (m > 0)
@@ -99,14 +86,8 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       out.converged = true;
       break;
     }
-    rhs.resize(n + m);
-    rhs.head(n) = t.F;
-    if (m > 0) rhs.tail(m) = -w * t.Phi;
     Eigen::VectorXd step;
-    if (lu.isInvertible()) {
-      step = lu.solve(rhs);
-      step.tail(m) *= w;
-    }
+    if (lu.invertible()) step = lu.solve(t.F, t.Phi);
     bool accepted = false;
     double taken = 0.0;
     if (step.size() == n + m && step.allFinite()) {
@@ -255,6 +236,26 @@ void EquilibriumOptions::validate() const {
     throw std::invalid_argument("equilibrium tolerances must be positive");
   for (double s : branch_steps)
     if (!(s > 0.0)) throw std::invalid_argument("branch steps must be positive");
+}
+
+void BorderedSystem::compute(const Tangent& t) {
+  n_ = t.K.rows();
+  m_ = t.A.rows();
+  scale_ = std::max(1.0, t.K.norm());
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n_ + m_, n_ + m_);
+  J.topLeftCorner(n_, n_) = t.K;
+  J.topRightCorner(n_, m_) = scale_ * t.A.transpose();
+  J.bottomLeftCorner(m_, n_) = scale_ * t.A;
+  lu_.compute(J);
+}
+
+Eigen::MatrixXd BorderedSystem::solve(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi) const {
+  Eigen::MatrixXd rhs(n_ + m_, F.cols());
+  rhs.topRows(n_) = F;
+  if (m_ > 0) rhs.bottomRows(m_) = -scale_ * Phi;
+  Eigen::MatrixXd z = lu_.solve(rhs);
+  z.bottomRows(m_) *= scale_;
+  return z;
 }
 
 Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p,

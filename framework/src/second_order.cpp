@@ -207,15 +207,9 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
   }
   ScalarWorkspace<AD3>& w = ws.impl().w;
 
-  // The equilibrium's bordered Jacobian (eq. 16 with the constraints), its constraint rows and
-  // multipliers scaled by |K| so that a very stiff mechanism does not look singular.
-  const double scale = std::max(1.0, t.K.norm());
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n + m, n + m);
-  J.topLeftCorner(n, n) = t.K;
-  J.topRightCorner(n, m) = scale * t.A.transpose();
-  J.bottomLeftCorner(m, n) = scale * t.A;
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(J);
-  if (!lu.isInvertible()) {
+  // The equilibrium's bordered Jacobian (eq. 16 with the constraints).
+  const BorderedSystem J(t);
+  if (!J.invertible()) {
     s.status = Status::near_bifurcation;
     std::fill(s.mode_status.begin(), s.mode_status.end(), s.status);
     return s;
@@ -223,12 +217,9 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
   const Eigen::VectorXd zn = Eigen::VectorXd::Zero(n), zm = Eigen::VectorXd::Zero(m);
   auto solve = [&](const Eigen::VectorXd& f, const Eigen::VectorXd& phi, Eigen::VectorXd& dq,
                    Eigen::VectorXd& dmu) {
-    Eigen::VectorXd rhs(n + m);
-    rhs.head(n) = f;
-    rhs.tail(m) = -scale * phi;
-    const Eigen::VectorXd z = lu.solve(rhs);
+    const Eigen::VectorXd z = J.solve(f, phi);
     dq = z.head(n);
-    dmu = scale * z.tail(m);
+    dmu = z.tail(m);
   };
 
   // First order: u_i = (z_i, e_i).

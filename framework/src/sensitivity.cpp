@@ -42,24 +42,14 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   // Jacobian of eq. 16 with the constraints (the implicit function theorem).
   Eigen::MatrixXd Fb, Phib;
   evaluate_parameter_jacobian(model, ws, params, speed, eq.q, eq.multipliers, vars, Fb, Phib);
-  // The constraint rows and the multipliers scaled by |K| (as in the equilibrium's Newton), so
-  // that a very stiff mechanism does not look singular to the LU's pivot threshold.
-  const double w = std::max(1.0, t.K.norm());
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n + m, n + m);
-  J.topLeftCorner(n, n) = t.K;
-  J.topRightCorner(n, m) = w * t.A.transpose();
-  J.bottomLeftCorner(m, n) = w * t.A;
-  Eigen::MatrixXd rhs(n + m, nv);
-  rhs.topRows(n) = Fb;
-  rhs.bottomRows(m) = -w * Phib;
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(J);
-  if (!lu.isInvertible()) {
+  const BorderedSystem J(t);
+  if (!J.invertible()) {
     s.status = Status::near_bifurcation;
     return s;
   }
-  const Eigen::MatrixXd dz = lu.solve(rhs);
+  const Eigen::MatrixXd dz = J.solve(Fb, Phib);
   s.dq = dz.topRows(n);
-  const Eigen::MatrixXd dmult = w * dz.bottomRows(m);
+  const Eigen::MatrixXd dmult = dz.bottomRows(m);
 
   // Denominators psi^T (2 lambda M + C) phi do not depend on the variable.
   std::vector<cd> denom(static_cast<std::size_t>(nm));

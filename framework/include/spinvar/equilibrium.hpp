@@ -27,6 +27,27 @@ struct EquilibriumOptions {
   void validate() const;               // throws std::invalid_argument
 };
 
+// The bordered system of eq. 16 with the constraints, [K A^T; A 0] (dq, dlambda) = (F, -Phi),
+// factorised once: Newton's step, and the equilibrium's move with a design variable (implicit
+// function theorem). The constraint rows and the multipliers are scaled by s = max(1, |K|)
+// inside, so that a very stiff mechanism (k of 1e9 N/m against constraint gradients of order
+// 1) does not look singular to the LU's pivot threshold; solve() returns unscaled dlambda.
+class BorderedSystem {
+ public:
+  BorderedSystem() = default;
+  explicit BorderedSystem(const Tangent& t) { compute(t); }
+  void compute(const Tangent& t);
+  bool invertible() const { return lu_.isInvertible(); }
+  double scale() const { return scale_; }  // s, also the weight of Phi in Newton's merit
+  // (dq; dlambda) stacked, one column per column of F (n rows) and Phi (m rows).
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi) const;
+
+ private:
+  Eigen::FullPivLU<Eigen::MatrixXd> lu_;
+  Eigen::Index n_ = 0, m_ = 0;
+  double scale_ = 1.0;
+};
+
 struct Equilibrium {
   Status status = Status::no_equilibrium;  // ok (stable), unstable, no_equilibrium
   Eigen::VectorXd q;                       // relative coordinates, non-driven joints

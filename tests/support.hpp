@@ -9,6 +9,9 @@
 #include <vector>
 
 #include "../plugins/double_pendulum/closed_form.hpp"
+#include "spinvar/equilibrium.hpp"
+#include "spinvar/linearisation.hpp"
+#include "spinvar/modal.hpp"
 #include "spinvar/model.hpp"
 #include "spinvar/plugin.hpp"
 #include "spinvar/plugin_api.hpp"
@@ -98,6 +101,29 @@ inline std::complex<double> slider_lambda(double m, double k, double c, double s
   const double K = k - m * speed * speed;
   const std::complex<double> disc = std::sqrt(std::complex<double>(c * c - 4 * m * K, 0.0));
   return (-c + disc) / (2 * m);
+}
+
+// The governor loaded as a real plugin, once per test program.
+inline const Model& governor_model() {
+  static const Model model(
+      PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("governor"));
+  return model;
+}
+
+// One point of the pipeline from a guess: equilibrium, linearisation, modes.
+struct Pipeline {
+  Equilibrium eq;
+  Linearisation lin;
+  ModalResult modal;
+};
+
+inline Pipeline run(const Model& model, Workspace& ws, const std::vector<double>& p, double speed,
+                    const Eigen::VectorXd& guess) {
+  Pipeline r;
+  r.eq = solve_equilibrium(model, ws, p, speed, guess);
+  r.lin = linearise(r.eq);
+  r.modal = modal_analysis(r.lin);
+  return r;
 }
 
 }  // namespace spinvar::test

@@ -26,27 +26,6 @@ namespace gv = spinvar::governor;
 
 namespace {
 
-const Model& governor_model() {
-  static const Model model(
-      PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("governor"));
-  return model;
-}
-
-struct Pipeline {
-  Equilibrium eq;
-  Linearisation lin;
-  ModalResult modal;
-};
-
-Pipeline run(const Model& model, Workspace& ws, const std::vector<double>& p, double speed,
-             const Eigen::VectorXd& guess) {
-  Pipeline r;
-  r.eq = solve_equilibrium(model, ws, p, speed, guess);
-  r.lin = linearise(r.eq);
-  r.modal = modal_analysis(r.lin);
-  return r;
-}
-
 Eigen::VectorXd slider_guess() { return Eigen::VectorXd::Constant(1, 0.3); }
 
 // The slider's damped frequency in closed form: sqrt(K/m - c^2/(4 m^2)), 0 once overdamped.

@@ -18,12 +18,6 @@ namespace gv = spinvar::governor;
 
 namespace {
 
-const Model& governor_model() {
-  static const Model model(
-      PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("governor"));
-  return model;
-}
-
 gv::Params closed_params(const std::vector<double>& p) {
   gv::Params c;
   for (int i = 0; i < gv::kParams; ++i) c[i] = p[static_cast<std::size_t>(i)];

@@ -15,16 +15,12 @@
 #include "support.hpp"
 
 namespace spinvar::test {
+using spinvar::test::governor_model;
+
 namespace {
 
 namespace dp = double_pendulum;
 namespace json = boost::json;
-
-const Model& governor_model() {
-  static const Model model(
-      PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("governor"));
-  return model;
-}
 
 // Parameter order of the double pendulum plugin (as its closed form): m1, m2, L1, L2, g.
 constexpr std::size_t kM1 = 0, kM2 = 1, kL1 = 2, kL2 = 3;

@@ -27,18 +27,6 @@ using cd = std::complex<double>;
 
 namespace {
 
-const Model& governor_model() {
-  static const Model model(
-      PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("governor"));
-  return model;
-}
-
-struct Pipeline {
-  Equilibrium eq;
-  Linearisation lin;
-  ModalResult modal;
-};
-
 Pipeline spun_up(const Model& model, const std::vector<double>& p, double speed, Workspace& ws) {
   std::vector<double> speeds;
   const int steps = std::max(2, static_cast<int>(speed / 0.1) + 1);

@@ -12,25 +12,6 @@
 using namespace spinvar;
 using namespace spinvar::test;
 
-namespace {
-
-struct Pipeline {
-  Equilibrium eq;
-  Linearisation lin;
-  ModalResult modal;
-};
-
-Pipeline run(const Model& model, Workspace& ws, const std::vector<double>& p, double speed,
-             const Eigen::VectorXd& guess) {
-  Pipeline r;
-  r.eq = solve_equilibrium(model, ws, p, speed, guess);
-  r.lin = linearise(r.eq);
-  r.modal = modal_analysis(r.lin);
-  return r;
-}
-
-}  // namespace
-
 TEST_CASE("double pendulum sensitivities match central differences of the whole pipeline",
           "[sensitivity]") {
   const Model& model = pendulum_model();

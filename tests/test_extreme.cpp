@@ -54,7 +54,8 @@ void check_sound(const StudyResult& r) {
       CHECK(std::isfinite(row.damping_ratio));
     } else {
       CHECK((row.status == Status::no_equilibrium || row.status == Status::failed ||
-             row.status == Status::unstable || row.status == Status::not_converged));
+             row.status == Status::unstable || row.status == Status::not_converged ||
+             row.status == Status::singular_configuration));
     }
     for (double x :
          {row.overdamped_fraction, row.failed_fraction, row.nonlinearity, row.bifurcation_margin,
@@ -553,13 +554,27 @@ TEST_CASE(
     INFO("k = " << k);
     const StudyResult r = run_study(model, s);
     check_sound(r);
+    gv::Params cp;
+    for (int i = 0; i < gv::kParams; ++i) cp[i] = p[static_cast<std::size_t>(i)];
     for (double w : speeds) {
       const MomentRow* fo = find_row(r, "T", "first_order", w, 1);
+      const MomentRow* mc = find_row(r, "T", "monte_carlo", w, 1);
       REQUIRE(fo);
+      REQUIRE(mc);
       INFO("speed " << w);
       CHECK(fo->status != Status::no_equilibrium);
       CHECK(fo->status != Status::not_converged);
       CHECK(fo->mean > 0.0);
+      // Every sample is a design the plugin accepts (its range reaches past 1e9 N/m) and has
+      // its equilibrium.
+      CHECK(mc->status == Status::ok);
+      CHECK(mc->failed_fraction == 0.0);
+      // The closed form finds the same equilibrium at every speed: its acceptance test scales
+      // with the rounding of k (h - y - l0), not with k times the small extension alone.
+      const gv::Point cf = gv::solve(cp, w);
+      CHECK(cf.converged);
+      CHECK(cf.stable);
+      CHECK(rel_err(fo->mean, cf.frequency) <= 1e-8);
     }
   }
   for (double collar : {1e-6, 1e-3}) {
@@ -573,6 +588,49 @@ TEST_CASE(
     s.parameters = p;
     INFO("ball / collar mass = " << ratio);
     check_sound(run_study(model, s));
+  }
+}
+
+TEST_CASE("governor with heavy balls: the dead centre at rest is a singular configuration",
+          "[extreme]") {
+  // With balls above about 1.3 kg the arms hang at rest in line with the links (the closed
+  // form's stable equilibrium is phi = 0): the two cut joints' gradients are then parallel, the
+  // split of the link forces is not fixed by a rigid model and neither is the stiffness. Newton
+  // closes in on such a pose and must say so, not report that no equilibrium exists.
+  const Model& model = governor_model();
+  for (double ball : {2.0, 5.0}) {
+    std::vector<double> p = model.parameters().nominal();
+    p[gv::kBallMass1] = p[gv::kBallMass2] = ball;
+    INFO("balls of " << ball << " kg");
+    gv::Params cp;
+    for (int i = 0; i < gv::kParams; ++i) cp[i] = p[static_cast<std::size_t>(i)];
+    const gv::Point rest = gv::solve(cp, 0.0);
+    REQUIRE(rest.converged);
+    CHECK(rest.phi == 0.0);
+    Workspace ws;
+    const std::vector<double> speeds{0.0, 10.0};
+    const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds);
+    CHECK(path[0].status == Status::singular_configuration);
+    CHECK(without_equilibrium(path[0].status));
+    // A dead centre: both arms in line with the spindle (phi = 0 or pi).
+    CHECK(std::abs(std::sin(path[0].q(0))) <= 1e-6);
+    CHECK(std::abs(std::sin(path[0].q(1))) <= 1e-6);
+    CHECK(std::isfinite(path[0].scaled_residual));
+    CHECK(linearise(path[0]).status == Status::singular_configuration);
+    // Spinning, the arms lift off the dead centre and the equilibrium is regular again.
+    REQUIRE(path[1].status == Status::ok);
+    const ModalResult mr = modal_analysis(linearise(path[1]));
+    REQUIRE(mr.status == Status::ok);
+    CHECK(rel_err(mr.modes[0].frequency, gv::solve(cp, 10.0).frequency) <= 1e-8);
+    Study s = make_study(model, "governor", {0.0, 5.0, 10.0},
+                         {tolerance_case("T", {gv::kBallMass1, gv::kBallMass2}, 0.03, p)}, 100,
+                         {1});
+    s.parameters = p;
+    const StudyResult r = run_study(model, s);
+    check_sound(r);
+    const MomentRow* fo = find_row(r, "T", "first_order", 0.0, 1);
+    REQUIRE(fo);
+    CHECK(fo->status == Status::singular_configuration);
   }
 }
 

@@ -583,6 +583,9 @@ TEST_CASE("bad tolerance values are reported", "[study]") {
       {R"({"relative": 0.1, "distribution": "unifrom"})", "cases[0].tolerances.m1.distribution",
        "did you mean 'uniform'?"},
       {R"(0.03)", "cases[0].tolerances.m1", "expected an object, got number 0.03"},
+      {R"({"absolute": 4})", "cases[0].tolerances.m1",
+       "the tolerance band [-2, 6] of m1 leaves its valid range"},
+      {R"({"relative": 1})", "cases[0].tolerances.m1", "designs outside it cannot be evaluated"},
   };
   for (const Bad& b : bad) {
     DYNAMIC_SECTION(b.tolerance) {

@@ -218,6 +218,33 @@ Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p,
   return e;
 }
 
+// Newton closing in on a pose where the cut joints' constraint gradients become dependent (a
+// dead centre: two links in line with the arms they drive) stalls there, because the bordered
+// system turns singular. Told apart from a plain failure by its last iterate: A of deficient
+// rank and the forces in balance on the scale Newton's own convergence test uses, loosened to
+// the square root of its tolerance for the slow, linear convergence to a singular root. Marks
+// `e` singular_configuration at that pose.
+void mark_dead_centre(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+                      const Newton& nw, const EquilibriumOptions& opt, Equilibrium& e) {
+  constexpr double kRank = 1e-6;  // relative smallest singular value of A
+  if (model.topology().constraints == 0 ||
+      nw.q.size() != static_cast<Eigen::Index>(model.coordinates()))
+    return;
+  Tangent t;
+  evaluate_tangent(model, ws, p, speed, nw.q, nw.lambda, true, t);
+  if (!t.A.allFinite() || !t.F.allFinite() || !t.K.allFinite() || t.A.rows() == 0) return;
+  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(t.A).singularValues();
+  if (!(sv(0) > 0) || sv(sv.size() - 1) > kRank * sv(0)) return;
+  const double scaled = scaled_residual(t.F, t.Phi, t.K, nw.q);
+  if (!(scaled <= std::sqrt(opt.residual_tolerance))) return;
+  e.status = Status::singular_configuration;
+  e.q = nw.q;
+  e.multipliers = nw.lambda;
+  e.scaled_residual = scaled;
+  e.residual = std::max(t.F.lpNorm<Eigen::Infinity>(), t.Phi.lpNorm<Eigen::Infinity>());
+  e.tangent = std::move(t);
+}
+
 Eigen::VectorXd start_multipliers(const Model& model, Workspace& ws, std::span<const double> p,
                                   double speed, const Eigen::VectorXd& q) {
   if (model.topology().constraints == 0) return {};
@@ -315,6 +342,7 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
   if (!first.converged) {
     best.status = Status::no_equilibrium;
     best.iterations = first.iterations;
+    mark_dead_centre(model, ws, p, speed, first, opt, best);
   }
   return best;
 }

@@ -4,8 +4,8 @@ namespace spinvar {
 
 Linearisation linearise(const Equilibrium& eq) {
   Linearisation lin;
-  if (eq.status == Status::no_equilibrium) {
-    lin.status = Status::no_equilibrium;
+  if (without_equilibrium(eq.status)) {
+    lin.status = eq.status;
     return lin;
   }
   const Tangent& t = eq.tangent;

@@ -246,7 +246,7 @@ int cmd_modal(const std::vector<std::string>& args) {
   // Only what is valid for each status: no equilibrium, no modes; a mode that does not
   // oscillate has no damped frequency and no frequency sensitivities; sensitivities only where
   // they were computed.
-  const bool found = eq.status != Status::no_equilibrium;
+  const bool found = !without_equilibrium(eq.status);
   const bool analysed = found && modal.status == Status::ok;
   const bool have_sens = analysed && sens.status == Status::ok;
   auto oscillates = [](const Mode& m) {
@@ -345,7 +345,7 @@ int cmd_modal(const std::vector<std::string>& args) {
       std::cout << "\n";
     }
   }
-  return eq.status == Status::no_equilibrium ? 3 : 0;
+  return without_equilibrium(eq.status) ? 3 : 0;
 }
 
 int cmd_check(const std::vector<std::string>& args) {

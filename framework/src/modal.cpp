@@ -53,7 +53,7 @@ double mac(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
 
 ModalResult modal_analysis(const Linearisation& lin) {
   ModalResult r;
-  if (lin.status == Status::no_equilibrium || lin.status == Status::failed) {
+  if (without_equilibrium(lin.status) || lin.status == Status::failed) {
     r.status = lin.status;
     return r;
   }

@@ -162,13 +162,15 @@ Analysis analyse(const Model& model, Workspace& ws, std::span<const double> p,
   const std::size_t n = a.path.size();
   a.lin.resize(n);
   a.modal.resize(n);
+  // Modes tracked from the last analysed speed, across failed points, as on the nominal path.
+  std::size_t last = n;
   for (std::size_t i = 0; i < n; ++i) {
     if (a.equilibria[i].status != Status::ok) continue;
     a.lin[i] = linearise(a.equilibria[i]);
     a.modal[i] = modal_analysis(a.lin[i]);
-    if (i > 0 && a.modal[i].status == Status::ok && a.modal[i - 1].status == Status::ok &&
-        a.equilibria[i - 1].status == Status::ok)
-      track_modes(a.modal[i - 1], a.modal[i]);
+    if (a.modal[i].status != Status::ok) continue;
+    if (last < n) track_modes(a.modal[last], a.modal[i]);
+    last = i;
   }
   const std::vector<std::size_t> vars = toleranced(c);
   const Eigen::MatrixXd cov = covariance(c);

@@ -197,9 +197,9 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
   s.d2lambda.assign(static_cast<std::size_t>(nm), Eigen::MatrixXcd::Zero(nv, nv));
   s.d2frequency.assign(static_cast<std::size_t>(nm), Eigen::MatrixXd::Zero(nv, nv));
   s.mode_status.assign(static_cast<std::size_t>(nm), Status::failed);
-  if (eq.status == Status::no_equilibrium || lin.status == Status::no_equilibrium ||
+  if (without_equilibrium(eq.status) || without_equilibrium(lin.status) ||
       lin.status == Status::failed || modal.status != Status::ok || !eq.reduction.valid) {
-    s.status = eq.status == Status::no_equilibrium ? eq.status
+    s.status = without_equilibrium(eq.status) ? eq.status
                : modal.status != Status::ok        ? modal.status
                                                    : Status::failed;
     std::fill(s.mode_status.begin(), s.mode_status.end(), s.status);

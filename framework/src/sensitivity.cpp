@@ -32,8 +32,8 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   s.dfrequency = Eigen::MatrixXd::Zero(nm, nv);
   s.dnatural = Eigen::MatrixXd::Zero(nm, nv);
   s.ddamping = Eigen::MatrixXd::Zero(nm, nv);
-  if (eq.status == Status::no_equilibrium || modal.status != Status::ok) {
-    s.status = eq.status == Status::no_equilibrium ? eq.status : modal.status;
+  if (without_equilibrium(eq.status) || modal.status != Status::ok) {
+    s.status = without_equilibrium(eq.status) ? eq.status : modal.status;
     return s;
   }
   const Tangent& t = eq.tangent;

@@ -388,6 +388,14 @@ Tolerance read_tolerance(const Reader& r, const json::value& v, const std::strin
   } else {
     t.half_width = r.nonnegative(*abs, path + ".absolute");
   }
+  // A design outside the plugin's range cannot be evaluated: a band that leaves it would make
+  // a share of the samples fail for a reason that is not the mechanism's.
+  const double lo = value - t.half_width, hi = value + t.half_width;
+  if (lo < param.lower || hi > param.upper)
+    r.fail(path, "the tolerance band [" + format_number(lo) + ", " + format_number(hi) + "] of " +
+                     param.name + " leaves its valid range [" + format_number(param.lower) +
+                     ", " + format_number(param.upper) +
+                     "]: designs outside it cannot be evaluated; narrow the tolerance");
   if (const json::value* d = o.if_contains("distribution")) {
     const std::string p = path + ".distribution";
     const std::string s = r.string(*d, p);

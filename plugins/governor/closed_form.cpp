@@ -71,9 +71,13 @@ Terms<T> terms(const std::array<T, kParams>& b, T phi, double speed) {
           T(w2) * I * (Cs * Cs - S * S);
   t.M = I + T(2.0) * b[kBallInertia] + mc * t.dy * t.dy;
   t.C = b[kC] * t.dy * t.dy;
+  // The spring's term k (h - y - l0) y' is a difference of lengths times k: its rounding is
+  // k eps (|h| + |y| + |l0|), which a very stiff spring makes far larger than k |ext| itself.
   const double av = std::abs(value(a));
+  const double lengths =
+      std::abs(value(h)) + std::abs(value(t.y)) + std::abs(value(b[kFreeLength]));
   t.scale = T(std::abs(value(g * G)) + std::abs(value(mc * g)) * av +
-              std::abs(value(k * t.ext)) * av + w2 * std::abs(value(I)));
+              std::abs(value(k)) * lengths * av + w2 * std::abs(value(I)));
   return t;
 }
 

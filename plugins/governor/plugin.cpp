@@ -17,13 +17,13 @@ class Plugin final : public ModelPlugin {
   }
 
   void build(ModelBuilder& b) const override {
-    const Value k = b.parameter({"k", "N/m", "spring stiffness", 1000.0, 0.0, 1e9});
-    const Value c = b.parameter({"c", "N s/m", "damping constant", 400.0, 0.0, 1e9});
+    const Value k = b.parameter({"k", "N/m", "spring stiffness", 1000.0, 0.0, 1e12});
+    const Value c = b.parameter({"c", "N s/m", "damping constant", 400.0, 0.0, 1e12});
     const Value l0 = b.parameter({"free_length", "m", "spring free length", 0.15, 0.0, 10.0});
     const Value mb1 =
-        b.parameter({"ball_mass_1", "kg", "ball of pendulum 1 (-x side)", 1.0, 1e-6, 1e6});
+        b.parameter({"ball_mass_1", "kg", "ball of pendulum 1 (-x side)", 1.0, 1e-9, 1e9});
     const Value mb2 =
-        b.parameter({"ball_mass_2", "kg", "ball of pendulum 2 (+x side)", 1.0, 1e-6, 1e6});
+        b.parameter({"ball_mass_2", "kg", "ball of pendulum 2 (+x side)", 1.0, 1e-9, 1e9});
     const Value jb = b.parameter(
         {"ball_inertia", "kg m^2", "each ball, about any axis through its centre", 0.1, 0.0, 1e6});
     const Value l1 =
@@ -34,7 +34,7 @@ class Plugin final : public ModelPlugin {
         {"link_offset", "m", "hinge O1 to the link points P and Q on the arms", 0.08, 1e-6, 10.0});
     const Value L =
         b.parameter({"link_length", "m", "distance links P-O4 and Q-O4", 0.1092, 1e-6, 10.0});
-    const Value mc = b.parameter({"collar_mass", "kg", "collar", 1.0, 1e-6, 1e6});
+    const Value mc = b.parameter({"collar_mass", "kg", "collar", 1.0, 1e-9, 1e9});
     const Value h =
         b.parameter({"hinge_height", "m", "height of the hinge O1 on the spindle", 0.2, 0.0, 10.0});
     const Value g = b.parameter(

@@ -12,8 +12,16 @@ enum class Status {
   overdamped,        // the mode does not oscillate (real eigenvalues)
   near_bifurcation,  // first order is not to be trusted here (3 sigma reaches zero frequency)
   partial,           // Monte Carlo: some samples failed and were left out
-  failed             // anything else numerical (singular matrix, eigen solver failure)
+  // Newton closed in on a dead centre (the cut joints' constraints dependent, say two links in
+  // line), where the rigid model fixes neither the multipliers nor the linearised stiffness.
+  singular_configuration,
+  failed  // anything else numerical (singular matrix, eigen solver failure)
 };
+
+// No equilibrium to linearise: none found, or only a singular one.
+constexpr bool without_equilibrium(Status s) {
+  return s == Status::no_equilibrium || s == Status::singular_configuration;
+}
 
 constexpr std::string_view to_string(Status s) {
   switch (s) {
@@ -31,6 +39,8 @@ constexpr std::string_view to_string(Status s) {
       return "near_bifurcation";
     case Status::partial:
       return "partial";
+    case Status::singular_configuration:
+      return "singular_configuration";
     case Status::failed:
       return "failed";
   }

@@ -65,9 +65,15 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
                                                   : std::numeric_limits<double>::infinity();
   };
   Phitry.resize(m);
+  // Ftry and Phitry hold the residual at q when the last trial was accepted: a chord iteration
+  // takes it instead of evaluating it again (one residual pass an iteration, not two).
+  bool at_trial = false;
   for (int it = 0; it < opt.max_iterations; ++it) {
     out.iterations = it + 1;
-    if (exact) {
+    if (!exact && at_trial) {
+      t.F.swap(Ftry);
+      t.Phi.swap(Phitry);
+    } else if (exact) {
       evaluate_tangent(model, ws, p, speed, q, lambda, false, t);
       if (!t.K.allFinite() || !t.A.allFinite()) return out;
       stiffness = &t.K;
@@ -89,6 +95,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     Eigen::VectorXd step;
     if (lu.invertible()) step = lu.solve(t.F, t.Phi);
     bool accepted = false;
+    at_trial = false;
     double taken = 0.0;
     if (step.size() == n + m && step.allFinite()) {
       const double big = step.head(n).lpNorm<Eigen::Infinity>();
@@ -102,7 +109,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
           if (!exact && (alpha < 1.0 || mt > 0.0625 * phi)) exact = true;
           q = qt;
           lambda = lt;
-          accepted = true;
+          accepted = at_trial = true;
           break;
         }
       }

@@ -15,6 +15,15 @@
 
 namespace spinvar {
 
+// Every operation inlined into the kernel: a hyper-dual product left out of line (as GCC's
+// size heuristics did) was called through the shared library's PLT and took a quarter of a
+// sensitivity's time. Inlining does not change a rounding (no fast-math, no FMA contraction).
+#if defined(__GNUC__)
+#define SPINVAR_LEAN_INLINE inline __attribute__((always_inline))
+#else
+#define SPINVAR_LEAN_INLINE inline
+#endif
+
 struct LeanNoInit {};
 
 template <class T, int N>
@@ -32,25 +41,25 @@ struct Lean {
   template <class U = T, class = std::enable_if_t<!std::is_same_v<U, double>>>
   Lean(const T& x) : d{}, v(x) {}  // NOLINT(google-explicit-constructor)
 
-  Lean& operator+=(const Lean& o) {
+  SPINVAR_LEAN_INLINE Lean& operator+=(const Lean& o) {
     for (int i = 0; i < N; ++i) d[i] += o.d[i];
     v += o.v;
     return *this;
   }
-  Lean& operator-=(const Lean& o) {
+  SPINVAR_LEAN_INLINE Lean& operator-=(const Lean& o) {
     for (int i = 0; i < N; ++i) d[i] -= o.d[i];
     v -= o.v;
     return *this;
   }
-  Lean& operator*=(const Lean& o) {
+  SPINVAR_LEAN_INLINE Lean& operator*=(const Lean& o) {
     *this = *this * o;
     return *this;
   }
-  Lean& operator/=(const Lean& o) {
+  SPINVAR_LEAN_INLINE Lean& operator/=(const Lean& o) {
     *this = *this / o;
     return *this;
   }
-  Lean& operator*=(double s) {
+  SPINVAR_LEAN_INLINE Lean& operator*=(double s) {
     for (int i = 0; i < N; ++i) d[i] *= s;
     v *= s;
     return *this;
@@ -58,39 +67,39 @@ struct Lean {
 };
 
 template <class T, int N>
-inline Lean<T, N> operator+(const Lean<T, N>& a, const Lean<T, N>& b) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator+(const Lean<T, N>& a, const Lean<T, N>& b) {
   Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = a.d[i] + b.d[i];
   r.v = a.v + b.v;
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator-(const Lean<T, N>& a, const Lean<T, N>& b) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator-(const Lean<T, N>& a, const Lean<T, N>& b) {
   Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = a.d[i] - b.d[i];
   r.v = a.v - b.v;
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator-(const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator-(const Lean<T, N>& a) {
   Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = -a.d[i];
   r.v = -a.v;
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator+(const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator+(const Lean<T, N>& a) {
   return a;
 }
 template <class T, int N>
-inline Lean<T, N> operator*(const Lean<T, N>& a, const Lean<T, N>& b) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator*(const Lean<T, N>& a, const Lean<T, N>& b) {
   Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * b.v + a.v * b.d[i];
   r.v = a.v * b.v;
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator/(const Lean<T, N>& a, const Lean<T, N>& b) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator/(const Lean<T, N>& a, const Lean<T, N>& b) {
   // The value divided (as the double kernel does), the lanes by the reciprocal.
   Lean<T, N> r{LeanNoInit{}};
   r.v = a.v / b.v;
@@ -99,39 +108,39 @@ inline Lean<T, N> operator/(const Lean<T, N>& a, const Lean<T, N>& b) {
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator*(double s, const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator*(double s, const Lean<T, N>& a) {
   Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * s;
   r.v = a.v * s;
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator*(const Lean<T, N>& a, double s) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator*(const Lean<T, N>& a, double s) {
   return s * a;
 }
 template <class T, int N>
-inline Lean<T, N> operator+(Lean<T, N> a, double s) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator+(Lean<T, N> a, double s) {
   a.v += s;
   return a;
 }
 template <class T, int N>
-inline Lean<T, N> operator+(double s, Lean<T, N> a) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator+(double s, Lean<T, N> a) {
   a.v += s;
   return a;
 }
 template <class T, int N>
-inline Lean<T, N> operator-(Lean<T, N> a, double s) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator-(Lean<T, N> a, double s) {
   a.v -= s;
   return a;
 }
 template <class T, int N>
-inline Lean<T, N> operator-(double s, const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator-(double s, const Lean<T, N>& a) {
   Lean<T, N> r = -a;
   r.v += s;
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator/(const Lean<T, N>& a, double s) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator/(const Lean<T, N>& a, double s) {
   Lean<T, N> r{LeanNoInit{}};
   const double inv = 1.0 / s;
   for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * inv;
@@ -139,13 +148,13 @@ inline Lean<T, N> operator/(const Lean<T, N>& a, double s) {
   return r;
 }
 template <class T, int N>
-inline Lean<T, N> operator/(double s, const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> operator/(double s, const Lean<T, N>& a) {
   return Lean<T, N>(s) / a;
 }
 
 // f(a) with f(a.v) = fv and f'(a.v) = dv: the chain rule lane by lane.
 template <class T, int N>
-inline Lean<T, N> chain(const Lean<T, N>& a, const T& fv, const T& dv) {
+SPINVAR_LEAN_INLINE Lean<T, N> chain(const Lean<T, N>& a, const T& fv, const T& dv) {
   Lean<T, N> r{LeanNoInit{}};
   for (int i = 0; i < N; ++i) r.d[i] = dv * a.d[i];
   r.v = fv;
@@ -153,37 +162,37 @@ inline Lean<T, N> chain(const Lean<T, N>& a, const T& fv, const T& dv) {
 }
 
 template <class T, int N>
-inline Lean<T, N> sin(const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> sin(const Lean<T, N>& a) {
   using std::cos;
   using std::sin;
   return chain(a, T(sin(a.v)), T(cos(a.v)));
 }
 template <class T, int N>
-inline Lean<T, N> cos(const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> cos(const Lean<T, N>& a) {
   using std::cos;
   using std::sin;
   return chain(a, T(cos(a.v)), T(-sin(a.v)));
 }
 template <class T, int N>
-inline Lean<T, N> sqrt(const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> sqrt(const Lean<T, N>& a) {
   using std::sqrt;
   const T s = sqrt(a.v);
   return chain(a, s, T(0.5 / s));
 }
 template <class T, int N>
-inline Lean<T, N> exp(const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> exp(const Lean<T, N>& a) {
   using std::exp;
   const T e = exp(a.v);
   return chain(a, e, e);
 }
 template <class T, int N>
-inline Lean<T, N> log(const Lean<T, N>& a) {
+SPINVAR_LEAN_INLINE Lean<T, N> log(const Lean<T, N>& a) {
   using std::log;
   return chain(a, T(log(a.v)), T(1.0 / a.v));
 }
 
 template <class T, int N>
-inline double value_of(const Lean<T, N>& x) {
+SPINVAR_LEAN_INLINE double value_of(const Lean<T, N>& x) {
   if constexpr (std::is_same_v<T, double>)
     return x.v;
   else

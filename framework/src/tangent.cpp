@@ -175,7 +175,8 @@ namespace {
 // along (q, qd, qdd) directions tq, tqd, tqdd (n x 2 each), inner lanes e0..e3 along the
 // variables vars[first..first+count) with the equilibrium's moves dq, dlambda (columns
 // first..). Leaves the residual and (when `constraints`) the cut-joint equations in w.
-void hyper_pass(const Model& model, ScalarWorkspace<Hyper>& w, std::span<const double> params,
+template <class H>
+void hyper_pass(const Model& model, ScalarWorkspace<H>& w, std::span<const double> params,
                 double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                 const double* tq, const double* tqd, const double* tqdd, const Eigen::MatrixXd& dq,
                 const Eigen::MatrixXd& dlambda, std::span<const std::size_t> vars,
@@ -183,19 +184,19 @@ void hyper_pass(const Model& model, ScalarWorkspace<Hyper>& w, std::span<const d
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   if (rebuild) {
     w.params.resize(params.size());
-    for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = Hyper(params[j]);
+    for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = H(params[j]);
     for (std::size_t l = 0; l < count; ++l) w.params[vars[first + l]].v.d[l] += 1.0;
     build(model, w);
   }
   for (std::size_t i = 0; i < n; ++i) {
     const auto ii = static_cast<Eigen::Index>(i);
-    Hyper& x = w.q[i];
-    x = Hyper(q(ii));
+    H& x = w.q[i];
+    x = H(q(ii));
     for (std::size_t l = 0; l < count; ++l) x.v.d[l] = dq(ii, static_cast<Eigen::Index>(first + l));
-    Hyper& xd = w.qd[i];
-    Hyper& xdd = w.qdd[i];
-    xd = Hyper(0.0);
-    xdd = Hyper(0.0);
+    H& xd = w.qd[i];
+    H& xdd = w.qdd[i];
+    xd = H(0.0);
+    xdd = H(0.0);
     for (int t = 0; t < 2; ++t) {
       const std::size_t at = static_cast<std::size_t>(t) * n + i;
       x.d[static_cast<std::size_t>(t)].v = tq[at];
@@ -205,14 +206,14 @@ void hyper_pass(const Model& model, ScalarWorkspace<Hyper>& w, std::span<const d
   }
   for (std::size_t i = 0; i < m; ++i) {
     const auto ii = static_cast<Eigen::Index>(i);
-    w.lambda[i] = Hyper(lambda(ii));
+    w.lambda[i] = H(lambda(ii));
     for (std::size_t l = 0; l < count; ++l)
       w.lambda[i].v.d[l] = dlambda(ii, static_cast<Eigen::Index>(first + l));
   }
-  dynamics_residual<Hyper>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
-                           w.kin);
+  dynamics_residual<H>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                       w.kin);
   if (constraints && m > 0)
-    constraint_residual<Hyper>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+    constraint_residual<H>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
 }
 
 }  // namespace
@@ -223,7 +224,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
                                  const Eigen::VectorXd& dlambda, std::size_t var, Tangent& out) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
-  auto& w = ws.h;
+  auto& w = ws.h1;
   prepare(w, n, m);
   out.F.resize(ni);
   out.K.resize(ni, ni);
@@ -248,7 +249,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
     hyper_pass(model, w, params, speed, q, lambda, tq.data(), tqd.data(), tqdd.data(), dqm, dlm,
                vars, 0, 1, start == 0, true);
     for (std::size_t r = 0; r < n; ++r) {
-      const Hyper& y = w.out[r];
+      const Hyper1& y = w.out[r];
       const auto ri = static_cast<Eigen::Index>(r);
       if (start == 0) out.F(ri) = y.v.d[0];
       for (std::size_t t = 0; t < count; ++t) {
@@ -258,7 +259,7 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
       }
     }
     for (std::size_t r = 0; r < m; ++r) {
-      const Hyper& y = w.constraint[r];
+      const Hyper1& y = w.constraint[r];
       const auto ri = static_cast<Eigen::Index>(r);
       if (start == 0) out.Phi(ri) = y.v.d[0];
       for (std::size_t t = 0; t < count; ++t)
@@ -266,6 +267,81 @@ void evaluate_tangent_derivative(const Model& model, Workspace& ws, std::span<co
     }
   }
 }
+
+namespace {
+
+// One chunk of evaluate_contracted_derivative: variables vars[first, first + count) in the
+// inner lanes of H, every mode in turn in the outer two.
+template <class H>
+void contract_chunk(const Model& model, Workspace& ws, std::span<const double> params, double speed,
+                    const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                    const Eigen::VectorXcd& eigenvalues, const Eigen::MatrixXcd& right,
+                    const Eigen::MatrixXcd& left, bool damped, const Eigen::MatrixXd& dq,
+                    const Eigen::MatrixXd& dlambda, std::span<const std::size_t> vars,
+                    std::size_t first, std::size_t count, ContractedDerivative& out) {
+  using Inner = decltype(H{}.v);
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  const std::size_t nm = static_cast<std::size_t>(eigenvalues.size()), nv = vars.size();
+  auto& w = ws.hyper<H>();
+  prepare(w, n, m);
+  // The outer directions of mode j: real and imaginary parts of (phi, lambda phi, lambda^2 phi),
+  // and of (psi, 0, 0) for the constraints' second pass; two columns of n each.
+  auto& dir = ws.directions;
+  dir.resize(8 * n);
+  double* tq = dir.data();
+  double* tqd = tq + 2 * n;
+  double* tqdd = tqd + 2 * n;
+  double* tl = tqdd + 2 * n;
+  for (std::size_t j = 0; j < nm; ++j) {
+    const auto jj = static_cast<Eigen::Index>(j);
+    const std::complex<double> l = eigenvalues(jj);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      const std::complex<double> p = right(ii, jj), lp = l * p, llp = l * lp;
+      tq[i] = p.real();
+      tq[n + i] = p.imag();
+      tqd[i] = lp.real();
+      tqd[n + i] = lp.imag();
+      tqdd[i] = llp.real();
+      tqdd[n + i] = llp.imag();
+      tl[i] = left(ii, jj).real();
+      tl[n + i] = left(ii, jj).imag();
+    }
+    hyper_pass(model, w, params, speed, q, lambda, tq, damped ? tqd : nullptr, tqdd, dq, dlambda,
+               vars, first, count, j == 0, true);
+    // d/de of d/dt H along t = re + i im is -(l^2 dM + l dC + dK) phi.
+    for (std::size_t r = 0; r < n; ++r) {
+      const H& y = w.out[r];
+      for (std::size_t l2 = 0; l2 < count; ++l2)
+        out.dP(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j * nv + first + l2)) =
+            -std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
+    }
+    if (m == 0) continue;
+    for (std::size_t r = 0; r < m; ++r) {
+      const H& y = w.constraint[r];
+      for (std::size_t l2 = 0; l2 < count; ++l2)
+        out.dA_right(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j * nv + first + l2)) =
+            std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
+    }
+    // dA psi: the cut-joint equations alone, along the left vector.
+    for (std::size_t i = 0; i < n; ++i) {
+      H& x = w.q[i];
+      for (int t = 0; t < 2; ++t) {
+        x.d[static_cast<std::size_t>(t)] = Inner(0.0);
+        x.d[static_cast<std::size_t>(t)].v = tl[static_cast<std::size_t>(t) * n + i];
+      }
+    }
+    constraint_residual<H>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
+    for (std::size_t r = 0; r < m; ++r) {
+      const H& y = w.constraint[r];
+      for (std::size_t l2 = 0; l2 < count; ++l2)
+        out.dA_left(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j * nv + first + l2)) =
+            std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
+    }
+  }
+}
+
+}  // namespace
 
 void evaluate_contracted_derivative(const Model& model, Workspace& ws,
                                     std::span<const double> params, double speed,
@@ -277,72 +353,25 @@ void evaluate_contracted_derivative(const Model& model, Workspace& ws,
                                     std::span<const std::size_t> vars, ContractedDerivative& out) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const std::size_t nm = static_cast<std::size_t>(eigenvalues.size()), nv = vars.size();
-  const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
   const auto cols = static_cast<Eigen::Index>(nm * nv);
-  auto& w = ws.h;
-  prepare(w, n, m);
-  out.dP.resize(ni, cols);
-  out.dA_right.resize(mi, cols);
-  out.dA_left.resize(mi, cols);
-  // The outer directions of mode j: real and imaginary parts of (phi, lambda phi, lambda^2 phi),
-  // and of (psi, 0, 0) for the constraints' second pass; two columns of n each.
-  auto& dir = ws.directions;
-  dir.resize(8 * n);
-  double* tq = dir.data();
-  double* tqd = tq + 2 * n;
-  double* tqdd = tqd + 2 * n;
-  double* tl = tqdd + 2 * n;
-  for (std::size_t first = 0; first < nv; first += kVarLanes) {
-    const std::size_t count = std::min<std::size_t>(kVarLanes, nv - first);
-    for (std::size_t j = 0; j < nm; ++j) {
-      const auto jj = static_cast<Eigen::Index>(j);
-      const std::complex<double> l = eigenvalues(jj);
-      for (std::size_t i = 0; i < n; ++i) {
-        const auto ii = static_cast<Eigen::Index>(i);
-        const std::complex<double> p = right(ii, jj), lp = l * p, llp = l * lp;
-        tq[i] = p.real();
-        tq[n + i] = p.imag();
-        tqd[i] = lp.real();
-        tqd[n + i] = lp.imag();
-        tqdd[i] = llp.real();
-        tqdd[n + i] = llp.imag();
-        tl[i] = left(ii, jj).real();
-        tl[n + i] = left(ii, jj).imag();
-      }
-      hyper_pass(model, w, params, speed, q, lambda, tq, damped ? tqd : nullptr, tqdd, dq, dlambda,
-                 vars, first, count, j == 0, true);
-      // d/de of d/dt H along t = re + i im is -(l^2 dM + l dC + dK) phi.
-      for (std::size_t r = 0; r < n; ++r) {
-        const Hyper& y = w.out[r];
-        for (std::size_t l2 = 0; l2 < count; ++l2)
-          out.dP(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j * nv + first + l2)) =
-              -std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
-      }
-      if (m == 0) continue;
-      for (std::size_t r = 0; r < m; ++r) {
-        const Hyper& y = w.constraint[r];
-        for (std::size_t l2 = 0; l2 < count; ++l2)
-          out.dA_right(static_cast<Eigen::Index>(r),
-                       static_cast<Eigen::Index>(j * nv + first + l2)) =
-              std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
-      }
-      // dA psi: the cut-joint equations alone, along the left vector.
-      for (std::size_t i = 0; i < n; ++i) {
-        Hyper& x = w.q[i];
-        for (int t = 0; t < 2; ++t) {
-          x.d[static_cast<std::size_t>(t)] = VarFwd(0.0);
-          x.d[static_cast<std::size_t>(t)].v = tl[static_cast<std::size_t>(t) * n + i];
-        }
-      }
-      constraint_residual<Hyper>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
-      for (std::size_t r = 0; r < m; ++r) {
-        const Hyper& y = w.constraint[r];
-        for (std::size_t l2 = 0; l2 < count; ++l2)
-          out.dA_left(static_cast<Eigen::Index>(r),
-                      static_cast<Eigen::Index>(j * nv + first + l2)) =
-              std::complex<double>(y.d[0].d[l2], y.d[1].d[l2]);
-      }
-    }
+  out.dP.resize(static_cast<Eigen::Index>(n), cols);
+  out.dA_right.resize(static_cast<Eigen::Index>(m), cols);
+  out.dA_left.resize(static_cast<Eigen::Index>(m), cols);
+  // Chunks of four variables, the last of one or two in a narrower scalar (a hyper-dual
+  // operation costs about (inner width + 1) times a double one).
+  for (std::size_t first = 0; first < nv;) {
+    const std::size_t left_over = nv - first;
+    const std::size_t count = std::min<std::size_t>(kVarLanes, left_over);
+    if (count >= 3)
+      contract_chunk<Hyper>(model, ws, params, speed, q, lambda, eigenvalues, right, left, damped,
+                            dq, dlambda, vars, first, count, out);
+    else if (count == 2)
+      contract_chunk<Hyper2>(model, ws, params, speed, q, lambda, eigenvalues, right, left, damped,
+                             dq, dlambda, vars, first, count, out);
+    else
+      contract_chunk<Hyper1>(model, ws, params, speed, q, lambda, eigenvalues, right, left, damped,
+                             dq, dlambda, vars, first, count, out);
+    first += count;
   }
 }
 

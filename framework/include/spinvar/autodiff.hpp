@@ -31,12 +31,18 @@ using AD2X = Eigen::AutoDiffScalar<Derivatives2X>;
 // The derivative engine's own scalars (lean.hpp): first derivatives in chunks of kLanes seeds
 // (any number of coordinates, no heap); and hyper-dual numbers for the contracted second
 // derivatives of the sensitivities: the outer two lanes are the real and imaginary parts of one
-// mode's direction, the inner kVarLanes lanes the design variables' directions.
+// mode's direction, the inner kVarLanes lanes the design variables' directions. A chunk of one
+// or two variables takes the narrower HyperOf<1> or <2>: each lane is computed by itself, so the
+// width changes the cost, never a rounding.
 inline constexpr int kLanes = 8;
 inline constexpr int kVarLanes = 4;
 using Fwd = Lean<double, kLanes>;
 using VarFwd = Lean<double, kVarLanes>;
-using Hyper = Lean<VarFwd, 2>;
+template <int V>
+using HyperOf = Lean<Lean<double, V>, 2>;
+using Hyper = HyperOf<kVarLanes>;
+using Hyper2 = HyperOf<2>;
+using Hyper1 = HyperOf<1>;
 
 inline double value_of(double x) { return x; }
 inline double value_of(const AD1& x) { return x.value(); }

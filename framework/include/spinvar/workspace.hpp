@@ -1,6 +1,7 @@
 #pragma once
 // Per-thread scratch: mechanisms for each scalar, so a sweep allocates nothing per point.
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "spinvar/autodiff.hpp"
@@ -33,8 +34,20 @@ struct ScalarWorkspace {
 struct Workspace {
   ScalarWorkspace<double> d;
   ScalarWorkspace<Fwd> f;          // first derivatives, kLanes seeds a pass
-  ScalarWorkspace<Hyper> h;        // contracted second derivatives
+  ScalarWorkspace<Hyper> h;        // contracted second derivatives, four variables a pass
+  ScalarWorkspace<Hyper2> h2;      // two
+  ScalarWorkspace<Hyper1> h1;      // one
   std::vector<double> directions;  // their outer seeds
+
+  template <class H>
+  ScalarWorkspace<H>& hyper() {
+    if constexpr (std::is_same_v<H, Hyper>)
+      return h;
+    else if constexpr (std::is_same_v<H, Hyper2>)
+      return h2;
+    else
+      return h1;
+  }
 };
 
 }  // namespace spinvar

@@ -114,3 +114,41 @@ TEST_CASE("track_modes restores the previous order by MAC", "[modal]") {
   CHECK(mac(a.modes[0].right, b.modes[0].right) > 0.99);
   CHECK(mac(a.modes[0].right, a.modes[0].right) == Approx(1.0));
 }
+
+TEST_CASE("the modal analysis reuses the stability check's decomposition, to the bit", "[modal]") {
+  Workspace ws;
+  struct Case {
+    const Model* model;
+    double speed;
+    bool symmetric;  // which decomposition the check keeps
+  };
+  const Case cases[] = {{&pendulum_model(), 5.0, true},
+                        {&pendulum_model(), 2.0, true},
+                        {&governor_model(), 12.0, false},
+                        {&governor_model(), 25.0, false}};
+  for (const Case& c : cases) {
+    CAPTURE(c.speed);
+    const auto p = c.model->parameters().nominal();
+    const Eigen::VectorXd guess = Eigen::VectorXd::Constant(
+        static_cast<Eigen::Index>(c.model->coordinates()), 0.5);
+    const Pipeline r = run(*c.model, ws, p, c.speed, guess);
+    REQUIRE(r.eq.status == Status::ok);
+    const Spectrum* known = spectrum_of(r.lin);
+    REQUIRE(known != nullptr);
+    CHECK(known->symmetric == c.symmetric);
+    // The same analysis without it: every eigenvalue and vector bit for bit.
+    Linearisation fresh = r.lin;
+    fresh.spectrum.reset();
+    const ModalResult m = modal_analysis(fresh);
+    REQUIRE(m.modes.size() == r.modal.modes.size());
+    for (std::size_t j = 0; j < m.modes.size(); ++j) {
+      CHECK(m.modes[j].eigenvalue == r.modal.modes[j].eigenvalue);
+      CHECK(m.modes[j].right == r.modal.modes[j].right);
+      CHECK(m.modes[j].left == r.modal.modes[j].left);
+    }
+    // Changed matrices never take a stale decomposition.
+    Linearisation changed = r.lin;
+    changed.K(0, 0) *= 1.5;
+    CHECK(spectrum_of(changed) == nullptr);
+  }
+}

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "spinvar/linearisation.hpp"
+
 namespace spinvar {
 namespace {
 
@@ -162,14 +164,18 @@ struct StabilityCheck {
   bool stable = false;
   double min_stiffness = 0.0;
   std::vector<Eigen::VectorXd> unstable_directions;
+  std::shared_ptr<Spectrum> spectrum;  // what the modal analysis can reuse
 };
 
 StabilityCheck check_stability(const Tangent& full, const Reduction& red, double tol) {
   StabilityCheck s;
   if (!red.valid) return s;
   const Eigen::MatrixXd& R = red.R;
-  const Eigen::MatrixXd K = R.transpose() * full.K * R, M = R.transpose() * full.M * R,
-                        C = R.transpose() * full.C * R;
+  // The matrices linearise() will give the modal analysis, so that it can reuse the
+  // decompositions made here.
+  const Linearisation lin = reduce_tangent(full, R);
+  if (lin.status != Status::ok) return s;
+  const Eigen::MatrixXd &K = lin.K, &M = lin.M, &C = lin.C;
   const Eigen::MatrixXd Ks = 0.5 * (K + K.transpose());
   Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(Ks, M);
   if (es.info() != Eigen::Success) return s;
@@ -187,23 +193,33 @@ StabilityCheck check_stability(const Tangent& full, const Reduction& red, double
       }
     s.unstable_directions.push_back(v);
   }
+  s.spectrum = std::make_shared<Spectrum>();
+  Spectrum& sp = *s.spectrum;
+  sp.K = K;
+  sp.C = C;
+  sp.M = M;
   const bool conservative = C.squaredNorm() <= 1e-24 * K.norm() * M.norm() &&
                             (K - K.transpose()).norm() <= 1e-10 * (K.norm() + 1e-300);
   if (conservative) {
     s.stable = s.unstable_directions.empty();
+    // The modal analysis's symmetric-definite path solves (lin.K, lin.M): the same as (Ks, M)
+    // only where linearise symmetrised K (0.5 (K + K^T) of a symmetric K is K exactly).
+    if (!lin.damped && lin.symmetric) {
+      sp.symmetric = true;
+      sp.values = mu;
+      sp.vectors = es.eigenvectors();
+    }
     return s;
   }
   // Damping or gyroscopic terms: judge by the eigenvalues of the first-order form.
-  const auto n = K.rows();
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(M);
-  A.topRightCorner(n, n).setIdentity();
-  A.bottomLeftCorner(n, n) = -lu.solve(K);
-  A.bottomRightCorner(n, n) = -lu.solve(C);
-  Eigen::EigenSolver<Eigen::MatrixXd> ev(A, false);
-  if (ev.info() != Eigen::Success) return s;
-  const double lscale = 1.0 + ev.eigenvalues().cwiseAbs().maxCoeff();
-  s.stable = ev.eigenvalues().real().maxCoeff() <= tol * 1e2 * lscale;
+  Eigen::EigenSolver<Eigen::MatrixXd> ev(first_order_matrix(lin), false);
+  if (ev.info() != Eigen::Success) {
+    s.spectrum.reset();
+    return s;
+  }
+  sp.first_order = ev.eigenvalues();
+  const double lscale = 1.0 + sp.first_order.cwiseAbs().maxCoeff();
+  s.stable = sp.first_order.real().maxCoeff() <= tol * 1e2 * lscale;
   return s;
 }
 
@@ -221,6 +237,7 @@ Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p,
   sc = check_stability(e.tangent, e.reduction, opt.stability_tolerance);
   e.min_stiffness = sc.min_stiffness;
   e.stable = sc.stable;
+  e.spectrum = sc.spectrum;
   e.status = !e.reduction.valid ? Status::failed : sc.stable ? Status::ok : Status::unstable;
   return e;
 }
@@ -371,8 +388,7 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
     if (prev && i >= 2 && path[i - 2].status == Status::ok && !prev->switched_branch) {
       const double s0 = speeds[i], s1 = speeds[i - 1], s2 = speeds[i - 2];
       const bool three = i >= 3 && path[i - 3].status == Status::ok &&
-                         !path[i - 2].switched_branch && speeds[i - 3] != s2 &&
-                         speeds[i - 3] != s1;
+                         !path[i - 2].switched_branch && speeds[i - 3] != s2 && speeds[i - 3] != s1;
       if (three) {
         const double s3 = speeds[i - 3];
         const double l1 = (s0 - s2) * (s0 - s3) / ((s1 - s2) * (s1 - s3));

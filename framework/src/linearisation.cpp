@@ -2,20 +2,10 @@
 
 namespace spinvar {
 
-Linearisation linearise(const Equilibrium& eq) {
+Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
   Linearisation lin;
-  if (without_equilibrium(eq.status)) {
-    lin.status = eq.status;
-    return lin;
-  }
-  const Tangent& t = eq.tangent;
-  if (!eq.reduction.valid) {
-    lin.status = Status::failed;
-    return lin;
-  }
   // On the constraint manifold (eqs. 22-24): t.K already holds the multipliers' curvature
   // terms, so R^T K R is the Hessian of the effective potential along the manifold.
-  const Eigen::MatrixXd& R = eq.reduction.R;
   lin.R = R;
   lin.M = R.transpose() * t.M * R;
   lin.C = R.transpose() * t.C * R;
@@ -33,8 +23,46 @@ Linearisation linearise(const Equilibrium& eq) {
     lin.K = 0.5 * (lin.K + lin.K.transpose()).eval();
     lin.M = 0.5 * (lin.M + lin.M.transpose()).eval();
   }
-  lin.status = eq.status;
+  lin.status = Status::ok;
   return lin;
+}
+
+Linearisation linearise(const Equilibrium& eq) {
+  Linearisation lin;
+  if (without_equilibrium(eq.status)) {
+    lin.status = eq.status;
+    return lin;
+  }
+  if (!eq.reduction.valid) {
+    lin.status = Status::failed;
+    return lin;
+  }
+  lin = reduce_tangent(eq.tangent, eq.reduction.R);
+  if (lin.status == Status::failed) return lin;
+  lin.status = eq.status;
+  lin.spectrum = eq.spectrum;
+  return lin;
+}
+
+Eigen::MatrixXd first_order_matrix(const Linearisation& lin) {
+  const auto n = lin.K.rows();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(lin.M);
+  A.topRightCorner(n, n).setIdentity();
+  A.bottomLeftCorner(n, n) = -lu.solve(lin.K);
+  A.bottomRightCorner(n, n) = -lu.solve(lin.C);
+  return A;
+}
+
+const Spectrum* spectrum_of(const Linearisation& lin) {
+  const Spectrum* s = lin.spectrum.get();
+  if (!s || s->K.rows() != lin.K.rows() || s->K.cols() != lin.K.cols() ||
+      s->C.rows() != lin.C.rows() || s->C.cols() != lin.C.cols() || s->M.rows() != lin.M.rows() ||
+      s->M.cols() != lin.M.cols())
+    return nullptr;
+  // Exact equality: a caller that changed the matrices gets a fresh decomposition.
+  if (s->K != lin.K || s->C != lin.C || s->M != lin.M) return nullptr;
+  return s;
 }
 
 }  // namespace spinvar

@@ -58,18 +58,25 @@ ModalResult modal_analysis(const Linearisation& lin) {
     return r;
   }
   const auto n = lin.K.rows();
+  // The stability check's decomposition of these very matrices, where it made one.
+  const Spectrum* known = spectrum_of(lin);
   if (!lin.damped && lin.symmetric) {
     r.symmetric_path = true;
-    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(lin.K, lin.M);
-    if (es.info() != Eigen::Success) {
-      r.status = Status::failed;
-      return r;
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es;
+    if (!known || !known->symmetric) {
+      es.compute(lin.K, lin.M);
+      if (es.info() != Eigen::Success) {
+        r.status = Status::failed;
+        return r;
+      }
     }
-    const double scale = es.eigenvalues().cwiseAbs().maxCoeff() + 1e-300;
+    const Eigen::VectorXd& values = known && known->symmetric ? known->values : es.eigenvalues();
+    const Eigen::MatrixXd& vectors = known && known->symmetric ? known->vectors : es.eigenvectors();
+    const double scale = values.cwiseAbs().maxCoeff() + 1e-300;
     for (Eigen::Index i = 0; i < n; ++i) {
-      const double mu = es.eigenvalues()(i);
+      const double mu = values(i);
       Mode m;
-      m.right = es.eigenvectors().col(i).cast<cd>();  // M-normalised
+      m.right = vectors.col(i).cast<cd>();  // M-normalised
       m.left = m.right;
       if (mu > 0) {
         m.eigenvalue = cd(0.0, std::sqrt(mu));
@@ -87,17 +94,17 @@ ModalResult modal_analysis(const Linearisation& lin) {
   }
 
   // General C: the first-order form x' = A x with x = (q, qd).
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(lin.M);
-  A.topRightCorner(n, n).setIdentity();
-  A.bottomLeftCorner(n, n) = -lu.solve(lin.K);
-  A.bottomRightCorner(n, n) = -lu.solve(lin.C);
-  Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
-  if (es.info() != Eigen::Success) {
-    r.status = Status::failed;
-    return r;
+  Eigen::VectorXcd ev;
+  if (known && known->first_order.size() == 2 * n) {
+    ev = known->first_order;
+  } else {
+    Eigen::EigenSolver<Eigen::MatrixXd> es(first_order_matrix(lin), false);
+    if (es.info() != Eigen::Success) {
+      r.status = Status::failed;
+      return r;
+    }
+    ev = es.eigenvalues();
   }
-  const Eigen::VectorXcd ev = es.eigenvalues();
   const double scale = ev.cwiseAbs().maxCoeff() + 1e-300;
   std::vector<cd> complex_roots, real_roots;
   for (Eigen::Index i = 0; i < ev.size(); ++i) {

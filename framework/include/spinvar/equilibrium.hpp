@@ -3,6 +3,7 @@
 // on the linearised motion, branch switching where the equilibrium has lost stability, and
 // continuation along the speed.
 #include <Eigen/Dense>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -48,6 +49,16 @@ class BorderedSystem {
   double scale_ = 1.0;
 };
 
+// The eigen-decomposition the stability check made of the linearised motion, kept so that the
+// modal analysis of the very same matrices (compared entry by entry) need not repeat it.
+struct Spectrum {
+  Eigen::MatrixXd K, C, M;  // the reduced matrices it was computed from (linearise's)
+  bool symmetric = false;   // (K, M) symmetric-definite: values and vectors below
+  Eigen::VectorXd values;   // ascending, with M-normalised vectors
+  Eigen::MatrixXd vectors;
+  Eigen::VectorXcd first_order;  // otherwise: the eigenvalues of x' = A x, x = (v, vd)
+};
+
 struct Equilibrium {
   Status status = Status::no_equilibrium;  // ok (stable), unstable, no_equilibrium
   Eigen::VectorXd q;                       // relative coordinates, non-driven joints
@@ -62,6 +73,7 @@ struct Equilibrium {
   double scaled_residual = 0.0;
   double min_stiffness = 0.0;  // smallest eigenvalue of (sym K, M): where it crosses 0, a branch
   Tangent tangent;             // F, K, C, M (and Phi, A) at q, all coordinates
+  std::shared_ptr<const Spectrum> spectrum;  // from the stability check, if it got that far
 };
 
 // The stable equilibrium at `speed` reached from `guess`; if Newton lands on an unstable

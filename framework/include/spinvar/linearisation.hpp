@@ -16,9 +16,21 @@ struct Linearisation {
   Eigen::MatrixXd R;
   bool damped = false;     // C matters (damping or gyroscopic terms)
   bool symmetric = false;  // M and K symmetric: with C = 0 the symmetric-definite path applies
+  std::shared_ptr<const Spectrum> spectrum;  // the equilibrium's (spectrum_of checks it)
 };
 
 // Decides the kind of problem by scale-free tests: C is negligible when |C|^2 <= 1e-24 |K||M|.
+// Carries the equilibrium's spectrum along (Linearisation::spectrum).
 Linearisation linearise(const Equilibrium& eq);
+
+// R^T (M, C, K) R with linearise's tests and symmetrisation; status ok, or failed if not
+// finite. The stability check and linearise both build on it, so their matrices are the same.
+Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R);
+
+// The first-order form x' = A x, x = (v, vd), of lin.
+Eigen::MatrixXd first_order_matrix(const Linearisation& lin);
+
+// The spectrum if it was computed from exactly lin's matrices, else null.
+const Spectrum* spectrum_of(const Linearisation& lin);
 
 }  // namespace spinvar

@@ -288,3 +288,53 @@ TEST_CASE("governor: a sensitivity asked alone equals its column among all varia
     }
   }
 }
+
+TEST_CASE("governor: the reduced tangent of a Monte Carlo sample gives the full tangent's modes",
+          "[governor]") {
+  // C R and M R seeded along the reduction's columns against R^T C R and R^T M R from the full
+  // matrices: the same numbers up to the order of the sums, so 1e-13, not bit for bit.
+  const Model& model = governor_model();
+  Workspace ws;
+  std::vector<double> p = model.parameters().nominal();
+  p[gv::kBallMass2] *= 1.2;  // asymmetric: a general R
+  const Point full = at(p, 12.0, ws);
+  REQUIRE(full.eq.status == Status::ok);
+  EquilibriumOptions opt;
+  opt.reduced_tangent = true;
+  const Equilibrium eq = solve_equilibrium(model, ws, p, 12.0, full.eq.q, opt, &full.eq.tangent,
+                                           &full.eq.multipliers);
+  REQUIRE(eq.status == Status::ok);
+  CHECK(eq.tangent.C.size() == 0);
+  CHECK(eq.tangent.M.size() == 0);
+  REQUIRE(eq.tangent.MR.cols() == 1);
+  CHECK(rel_err(eq.tangent.MR, full.eq.tangent.M * full.eq.reduction.R) <= 1e-13);
+  CHECK(rel_err(eq.tangent.CR, full.eq.tangent.C * full.eq.reduction.R) <= 1e-13);
+  CHECK(rel_err(eq.tangent.K, full.eq.tangent.K) <= 1e-13);
+  const Linearisation lin = linearise(eq);
+  CHECK(rel_err(lin.M, full.lin.M) <= 1e-13);
+  CHECK(rel_err(lin.C, full.lin.C) <= 1e-13);
+  const ModalResult modal = modal_analysis(lin);
+  REQUIRE(modal.modes.size() == full.modal.modes.size());
+  for (std::size_t j = 0; j < modal.modes.size(); ++j)
+    CHECK(std::abs(modal.modes[j].eigenvalue - full.modal.modes[j].eigenvalue) <=
+          1e-12 * std::abs(full.modal.modes[j].eigenvalue));
+  // Sensitivities of such an equilibrium evaluate the full tangent for themselves.
+  const std::vector<std::size_t> vars = model.parameters().design_variables();
+  const Sensitivity a = sensitivities(model, ws, p, 12.0, eq, lin, modal, vars);
+  const Sensitivity b = sensitivities(model, ws, p, 12.0, full.eq, full.lin, full.modal, vars);
+  REQUIRE(a.status == Status::ok);
+  CHECK(rel_err(a.dfrequency, b.dfrequency) <= 1e-10);
+  // And a whole Monte Carlo sample's path against the nominal path's frequencies.
+  const std::vector<double> speeds{0.0, 5.0, 10.0, 12.0, 20.0, 30.0};
+  const std::vector<int> modes{0};
+  std::vector<double> f(speeds.size()), z(speeds.size());
+  REQUIRE(evaluate_sample(model, ws, p, speeds, modes, {}, f, z));
+  const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds);
+  for (std::size_t i = 0; i < speeds.size(); ++i) {
+    CAPTURE(speeds[i]);
+    const ModalResult m = modal_analysis(linearise(path[i]));
+    REQUIRE(m.status == Status::ok);
+    CHECK(std::abs(f[i] - m.modes[0].frequency) <= 1e-12 * std::max(1.0, m.modes[0].frequency));
+    CHECK(std::abs(z[i] - m.modes[0].damping_ratio) <= 1e-12);
+  }
+}

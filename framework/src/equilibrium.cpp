@@ -229,11 +229,16 @@ Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p,
   e.q = nw.q;
   e.multipliers = nw.lambda;
   e.iterations = nw.iterations;
-  evaluate_tangent(model, ws, p, speed, e.q, e.multipliers, true, e.tangent);
+  if (opt.reduced_tangent)
+    evaluate_reduced_tangent(model, ws, p, speed, e.q, e.multipliers, model.preferred_independent(),
+                             e.tangent, e.reduction);
+  else
+    evaluate_tangent(model, ws, p, speed, e.q, e.multipliers, true, e.tangent);
   e.residual = std::max(e.tangent.F.lpNorm<Eigen::Infinity>(),
                         e.tangent.Phi.size() ? e.tangent.Phi.lpNorm<Eigen::Infinity>() : 0.0);
   e.scaled_residual = scaled_residual(e.tangent.F, e.tangent.Phi, e.tangent.K, e.q);
-  e.reduction = reduce(e.tangent.A, model.coordinates(), model.preferred_independent());
+  if (!opt.reduced_tangent)
+    e.reduction = reduce(e.tangent.A, model.coordinates(), model.preferred_independent());
   sc = check_stability(e.tangent, e.reduction, opt.stability_tolerance);
   e.min_stiffness = sc.min_stiffness;
   e.stable = sc.stable;

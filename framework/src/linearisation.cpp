@@ -7,8 +7,16 @@ Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
   // On the constraint manifold (eqs. 22-24): t.K already holds the multipliers' curvature
   // terms, so R^T K R is the Hessian of the effective potential along the manifold.
   lin.R = R;
-  lin.M = R.transpose() * t.M * R;
-  lin.C = R.transpose() * t.C * R;
+  // A reduced tangent (evaluate_reduced_tangent) holds C R and M R only.
+  const bool reduced = t.M.size() == 0 && t.MR.rows() == t.K.rows() && t.MR.cols() == R.cols() &&
+                       t.CR.rows() == t.K.rows() && t.CR.cols() == R.cols();
+  if (reduced) {
+    lin.M = R.transpose() * t.MR;
+    lin.C = R.transpose() * t.CR;
+  } else {
+    lin.M = R.transpose() * t.M * R;
+    lin.C = R.transpose() * t.C * R;
+  }
   lin.K = R.transpose() * t.K * R;
   if (!lin.M.allFinite() || !lin.C.allFinite() || !lin.K.allFinite()) {
     lin.status = Status::failed;

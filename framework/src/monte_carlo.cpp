@@ -328,7 +328,10 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
     return false;
   }
   const std::size_t nm = modes.size();
-  const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds, eq);
+  // Only what the sample reports: frequencies and damping ratios, no sensitivities.
+  EquilibriumOptions opt = eq;
+  opt.reduced_tangent = true;
+  const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds, opt);
   ModalResult previous;
   for (std::size_t i = 0; i < speeds.size(); ++i) {
     ModalResult mr = modal_analysis(linearise(path[i]));

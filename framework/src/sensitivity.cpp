@@ -36,7 +36,11 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
     s.status = without_equilibrium(eq.status) ? eq.status : modal.status;
     return s;
   }
-  const Tangent& t = eq.tangent;
+  // A reduced tangent (a Monte Carlo sample's) lacks the full C and M that eq. 27 takes.
+  Tangent full;
+  if (eq.tangent.M.rows() != eq.tangent.K.rows())
+    evaluate_tangent(model, ws, params, speed, eq.q, eq.multipliers, true, full);
+  const Tangent& t = eq.tangent.M.rows() != eq.tangent.K.rows() ? full : eq.tangent;
   const auto n = t.K.rows(), m = t.A.rows();
   // The move of the equilibrium: J d(q, lambda)/db = (dF/db, -dPhi/db), J the bordered
   // Jacobian of eq. 16 with the constraints (the implicit function theorem).

@@ -133,6 +133,85 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
   }
 }
 
+void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const double> params,
+                              double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                              const std::vector<int>& preferred, Tangent& out, Reduction& red) {
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  if (m == 0) {
+    evaluate_tangent(model, ws, params, speed, q, lambda, true, out);
+    out.CR.resize(0, 0);
+    out.MR.resize(0, 0);
+    red = reduce(out.A, n, preferred);
+    return;
+  }
+  const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
+  auto& w = ws.f;
+  prepare(w, n, m);
+  build_at(model, w, params);
+  // A first, from the cut-joint equations alone, for the reduction that the rates and
+  // accelerations are seeded along.
+  out.Phi.resize(mi);
+  out.A.resize(mi, ni);
+  for (std::size_t start = 0; start < n; start += kLanes) {
+    const std::size_t count = std::min<std::size_t>(kLanes, n - start);
+    for (std::size_t i = 0; i < n; ++i) w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
+    for (std::size_t l = 0; l < count; ++l) w.q[start + l].d[l] = 1.0;
+    constraint_residual<Fwd>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
+    for (std::size_t r = 0; r < m; ++r) {
+      const auto ri = static_cast<Eigen::Index>(r);
+      if (start == 0) out.Phi(ri) = w.constraint[r].v;
+      for (std::size_t l = 0; l < count; ++l)
+        out.A(ri, static_cast<Eigen::Index>(start + l)) = w.constraint[r].d[l];
+    }
+  }
+  red = reduce(out.A, n, preferred);
+  const std::size_t d = red.valid ? static_cast<std::size_t>(red.R.cols()) : 0;
+  const auto di = static_cast<Eigen::Index>(d);
+  out.F.resize(ni);
+  out.K.resize(ni, ni);
+  out.C.resize(0, 0);
+  out.M.resize(0, 0);
+  out.CR.resize(ni, di);
+  out.MR.resize(ni, di);
+  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
+  // Seeds: the n coordinates (K), then qd along each column of R (C R), then qdd (M R).
+  const std::size_t seeds = n + 2 * d;
+  for (std::size_t start = 0; start < seeds; start += kLanes) {
+    const std::size_t count = std::min<std::size_t>(kLanes, seeds - start);
+    for (std::size_t i = 0; i < n; ++i) {
+      w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
+      w.qd[i] = Fwd(0.0);
+      w.qdd[i] = Fwd(0.0);
+    }
+    for (std::size_t l = 0; l < count; ++l) {
+      const std::size_t s = start + l;
+      if (s < n) {
+        w.q[s].d[l] = 1.0;
+        continue;
+      }
+      const auto j = static_cast<Eigen::Index>(s < n + d ? s - n : s - n - d);
+      std::vector<Fwd>& x = s < n + d ? w.qd : w.qdd;
+      for (std::size_t i = 0; i < n; ++i) x[i].d[l] = red.R(static_cast<Eigen::Index>(i), j);
+    }
+    dynamics_residual<Fwd>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                           w.kin);
+    for (std::size_t r = 0; r < n; ++r) {
+      const Fwd& y = w.out[r];
+      const auto ri = static_cast<Eigen::Index>(r);
+      if (start == 0) out.F(ri) = y.v;
+      for (std::size_t l = 0; l < count; ++l) {
+        const std::size_t s = start + l;
+        if (s < n)
+          out.K(ri, static_cast<Eigen::Index>(s)) = -y.d[l];
+        else if (s < n + d)
+          out.CR(ri, static_cast<Eigen::Index>(s - n)) = -y.d[l];
+        else
+          out.MR(ri, static_cast<Eigen::Index>(s - n - d)) = -y.d[l];
+      }
+    }
+  }
+}
+
 void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,
                                  double speed, const Eigen::VectorXd& q,
                                  const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,

@@ -25,7 +25,11 @@ struct EquilibriumOptions {
   // Trial distances along an unstable mode when stepping off a lost equilibrium.
   std::vector<double> branch_steps{0.05, 0.15, 0.4, 1.0};
   double stability_tolerance = 1e-10;  // relative; marginal (zero) eigenvalues count as stable
-  void validate() const;               // throws std::invalid_argument
+  // Keep of a closed loop's C and M only C R and M R (evaluate_reduced_tangent): what the
+  // stability check and the modes need, not the sensitivities (which then evaluate the full
+  // tangent themselves). Monte Carlo samples set it.
+  bool reduced_tangent = false;
+  void validate() const;  // throws std::invalid_argument
 };
 
 // The bordered system of eq. 16 with the constraints, [K A^T; A 0] (dq, dlambda) = (F, -Phi),
@@ -72,7 +76,7 @@ struct Equilibrium {
   // stiffness makes over the coordinates' size (and the constraint violation likewise).
   double scaled_residual = 0.0;
   double min_stiffness = 0.0;  // smallest eigenvalue of (sym K, M): where it crosses 0, a branch
-  Tangent tangent;             // F, K, C, M (and Phi, A) at q, all coordinates
+  Tangent tangent;  // F, K, C, M (and Phi, A) at q, all coordinates (or C R, M R: reduced_tangent)
   std::shared_ptr<const Spectrum> spectrum;  // from the stability check, if it got that far
 };
 

@@ -7,6 +7,7 @@
 #include <span>
 
 #include "spinvar/model.hpp"
+#include "spinvar/reduction.hpp"
 #include "spinvar/workspace.hpp"
 
 namespace spinvar {
@@ -19,6 +20,8 @@ struct Tangent {
   Eigen::MatrixXd K, C, M;
   Eigen::VectorXd Phi;
   Eigen::MatrixXd A;
+  // From evaluate_reduced_tangent: C R and M R along the reduction's columns, C and M empty.
+  Eigen::MatrixXd CR, MR;
 };
 
 // F only, in double.
@@ -34,6 +37,14 @@ void evaluate_constraints(const Model& model, Workspace& ws, std::span<const dou
 void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
                       double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                       bool full, Tangent& out);
+
+// What a Monte Carlo sample needs of a closed loop: F, K, Phi and A in full, the reduction
+// (made from A, `preferred` as for reduce()), and C and M only along R's d columns (Tangent::CR,
+// MR; C and M left empty): n + 2d seeds instead of 3n, after a positions-only pass of the
+// cut-joint equations for A. An open tree gets evaluate_tangent's full tangent (R = I).
+void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const double> params,
+                              double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                              const std::vector<int>& preferred, Tangent& out, Reduction& red);
 
 // dF/db and dPhi/db for the listed parameters at fixed (q, lambda), one column each.
 void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,

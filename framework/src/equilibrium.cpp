@@ -388,22 +388,12 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
     Eigen::VectorXd guess = start;
     const Equilibrium* prev = i >= 1 && path[i - 1].status == Status::ok ? &path[i - 1] : nullptr;
     if (prev) guess = prev->q;
-    // Polynomial predictor through the last two or three equilibria (Lagrange in speed), but
-    // not across a branch switch: one to two Newton iterations fewer than the secant alone.
+    // Secant predictor, but not across a branch switch. (A quadratic one through three
+    // equilibria saved 0.2-0.6 Newton iterations a point but moved the converged equilibria within
+    // Newton's tolerance: near the bifurcation the frequencies by up to 3e-12 relative.)
     if (prev && i >= 2 && path[i - 2].status == Status::ok && !prev->switched_branch) {
-      const double s0 = speeds[i], s1 = speeds[i - 1], s2 = speeds[i - 2];
-      const bool three = i >= 3 && path[i - 3].status == Status::ok &&
-                         !path[i - 2].switched_branch && speeds[i - 3] != s2 && speeds[i - 3] != s1;
-      if (three) {
-        const double s3 = speeds[i - 3];
-        const double l1 = (s0 - s2) * (s0 - s3) / ((s1 - s2) * (s1 - s3));
-        const double l2 = (s0 - s1) * (s0 - s3) / ((s2 - s1) * (s2 - s3));
-        const double l3 = (s0 - s1) * (s0 - s2) / ((s3 - s1) * (s3 - s2));
-        if (s1 != s2) guess = l1 * prev->q + l2 * path[i - 2].q + l3 * path[i - 3].q;
-      } else {
-        const double h0 = s1 - s2;
-        if (h0 != 0.0) guess += (prev->q - path[i - 2].q) * ((s0 - s1) / h0);
-      }
+      const double h0 = speeds[i - 1] - speeds[i - 2];
+      if (h0 != 0.0) guess += (prev->q - path[i - 2].q) * ((speeds[i] - speeds[i - 1]) / h0);
     }
     const Tangent* chord = prev ? &prev->tangent : nullptr;
     const Eigen::VectorXd* lambda = prev ? &prev->multipliers : nullptr;

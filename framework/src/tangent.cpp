@@ -75,25 +75,25 @@ void evaluate_constraints(const Model& model, Workspace& ws, std::span<const dou
   Phi = Eigen::Map<const Eigen::VectorXd>(w.constraint.data(), static_cast<Eigen::Index>(m));
 }
 
-void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
-                      double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                      bool full, Tangent& out) {
+namespace {
+
+// The seeded passes both tangents share, kLanes seeds a pass: q (F, K and, with `constraints`,
+// Phi and A), then qd and qdd along `d` directions, the columns of *B or (B null) the unit
+// vectors, giving C B and M B in CB and MB. w holds the mechanism and the multipliers.
+void tangent_passes(const Model& model, ScalarWorkspace<Fwd>& w, double speed,
+                    const Eigen::VectorXd& q, std::size_t d, const Eigen::MatrixXd* B,
+                    bool constraints, Tangent& out, Eigen::MatrixXd& CB, Eigen::MatrixXd& MB) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
-  const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
-  auto& w = ws.f;
-  prepare(w, n, m);
-  build_at(model, w, params);
+  const auto ni = static_cast<Eigen::Index>(n), di = static_cast<Eigen::Index>(d);
   out.F.resize(ni);
   out.K.resize(ni, ni);
-  if (full) {
-    out.C.resize(ni, ni);
-    out.M.resize(ni, ni);
+  CB.resize(ni, di);
+  MB.resize(ni, di);
+  if (constraints) {
+    out.Phi.resize(static_cast<Eigen::Index>(m));
+    out.A.resize(static_cast<Eigen::Index>(m), ni);
   }
-  out.Phi.resize(mi);
-  out.A.resize(mi, ni);
-  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
-  // Seeds: q (K and A), then with `full` qd (C) and qdd (M), kLanes of them a pass.
-  const std::size_t seeds = full ? 3 * n : n;
+  const std::size_t seeds = n + 2 * d;
   for (std::size_t start = 0; start < seeds; start += kLanes) {
     const std::size_t count = std::min<std::size_t>(kLanes, seeds - start);
     for (std::size_t i = 0; i < n; ++i) {
@@ -101,12 +101,20 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
       w.qd[i] = Fwd(0.0);
       w.qdd[i] = Fwd(0.0);
     }
-    bool q_seeded = false;
     for (std::size_t l = 0; l < count; ++l) {
-      const std::size_t s = start + l, k = s % n;
-      std::vector<Fwd>& x = s < n ? w.q : s < 2 * n ? w.qd : w.qdd;
-      x[k].d[l] = 1.0;
-      q_seeded = q_seeded || s < n;
+      const std::size_t s = start + l;
+      if (s < n) {
+        w.q[s].d[l] = 1.0;
+        continue;
+      }
+      const std::size_t j = s < n + d ? s - n : s - n - d;
+      std::vector<Fwd>& x = s < n + d ? w.qd : w.qdd;
+      if (!B) {
+        x[j].d[l] = 1.0;
+        continue;
+      }
+      for (std::size_t i = 0; i < n; ++i)
+        x[i].d[l] = (*B)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
     }
     dynamics_residual<Fwd>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
                            w.kin);
@@ -116,12 +124,15 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
       if (start == 0) out.F(ri) = y.v;
       for (std::size_t l = 0; l < count; ++l) {
         const std::size_t s = start + l;
-        const auto k = static_cast<Eigen::Index>(s % n);
-        Eigen::MatrixXd& X = s < n ? out.K : s < 2 * n ? out.C : out.M;
-        X(ri, k) = -y.d[l];
+        if (s < n)
+          out.K(ri, static_cast<Eigen::Index>(s)) = -y.d[l];
+        else if (s < n + d)
+          CB(ri, static_cast<Eigen::Index>(s - n)) = -y.d[l];
+        else
+          MB(ri, static_cast<Eigen::Index>(s - n - d)) = -y.d[l];
       }
     }
-    if (m == 0 || !q_seeded) continue;
+    if (!constraints || m == 0 || start >= n) continue;
     constraint_residual<Fwd>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
     for (std::size_t r = 0; r < m; ++r) {
       const Fwd& y = w.constraint[r];
@@ -131,6 +142,22 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
         out.A(ri, static_cast<Eigen::Index>(start + l)) = y.d[l];
     }
   }
+}
+
+}  // namespace
+
+void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
+                      double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                      bool full, Tangent& out) {
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  auto& w = ws.f;
+  prepare(w, n, m);
+  build_at(model, w, params);
+  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
+  // Without `full`, C and M are left as they were.
+  Eigen::MatrixXd none_c, none_m;
+  tangent_passes(model, w, speed, q, full ? n : 0, nullptr, true, out, full ? out.C : none_c,
+                 full ? out.M : none_m);
 }
 
 void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const double> params,
@@ -165,51 +192,12 @@ void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const
     }
   }
   red = reduce(out.A, n, preferred);
-  const std::size_t d = red.valid ? static_cast<std::size_t>(red.R.cols()) : 0;
-  const auto di = static_cast<Eigen::Index>(d);
-  out.F.resize(ni);
-  out.K.resize(ni, ni);
   out.C.resize(0, 0);
   out.M.resize(0, 0);
-  out.CR.resize(ni, di);
-  out.MR.resize(ni, di);
   for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
   // Seeds: the n coordinates (K), then qd along each column of R (C R), then qdd (M R).
-  const std::size_t seeds = n + 2 * d;
-  for (std::size_t start = 0; start < seeds; start += kLanes) {
-    const std::size_t count = std::min<std::size_t>(kLanes, seeds - start);
-    for (std::size_t i = 0; i < n; ++i) {
-      w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
-      w.qd[i] = Fwd(0.0);
-      w.qdd[i] = Fwd(0.0);
-    }
-    for (std::size_t l = 0; l < count; ++l) {
-      const std::size_t s = start + l;
-      if (s < n) {
-        w.q[s].d[l] = 1.0;
-        continue;
-      }
-      const auto j = static_cast<Eigen::Index>(s < n + d ? s - n : s - n - d);
-      std::vector<Fwd>& x = s < n + d ? w.qd : w.qdd;
-      for (std::size_t i = 0; i < n; ++i) x[i].d[l] = red.R(static_cast<Eigen::Index>(i), j);
-    }
-    dynamics_residual<Fwd>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
-                           w.kin);
-    for (std::size_t r = 0; r < n; ++r) {
-      const Fwd& y = w.out[r];
-      const auto ri = static_cast<Eigen::Index>(r);
-      if (start == 0) out.F(ri) = y.v;
-      for (std::size_t l = 0; l < count; ++l) {
-        const std::size_t s = start + l;
-        if (s < n)
-          out.K(ri, static_cast<Eigen::Index>(s)) = -y.d[l];
-        else if (s < n + d)
-          out.CR(ri, static_cast<Eigen::Index>(s - n)) = -y.d[l];
-        else
-          out.MR(ri, static_cast<Eigen::Index>(s - n - d)) = -y.d[l];
-      }
-    }
-  }
+  tangent_passes(model, w, speed, q, red.valid ? static_cast<std::size_t>(red.R.cols()) : 0, &red.R,
+                 false, out, out.CR, out.MR);
 }
 
 void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,

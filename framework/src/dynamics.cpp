@@ -8,8 +8,8 @@ namespace spinvar {
 namespace {
 
 // Rodrigues with K^2 = u u^T - I for a unit axis: fewer operations on autodiff scalars.
-template <class S>
-Mat3<S> rotation(const Vec3<S>& u, const S& angle) {
+template <class S, class P>
+Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
   using std::cos;
   using std::sin;
   const S s = sin(angle);
@@ -27,15 +27,15 @@ Mat3<S> rotation(const Vec3<S>& u, const S& angle) {
 }
 
 // Positions (and, when `motion`, velocities and accelerations) of every body frame, world axes.
-template <class S>
-void kinematics(const Mechanism<S>& m, const Topology& t, double speed, std::span<const S> q,
+template <class S, class P>
+void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
                 std::span<const S> qd, std::span<const S> qdd, bool motion,
                 KinematicScratch<S>& k) {
   const std::size_t nb = m.bodies.size();
   k.resize(nb);
   const Vec3<S> zero = Vec3<S>::Zero();
   for (std::size_t i = 0; i < nb; ++i) {
-    const Body<S>& b = m.bodies[i];
+    const Body<P>& b = m.bodies[i];
     const bool ground = b.parent == kGround;
     const auto p = static_cast<std::size_t>(b.parent);
     const Mat3<S> Rp = ground ? Mat3<S>::Identity() : k.R[p];
@@ -75,9 +75,9 @@ void kinematics(const Mechanism<S>& m, const Topology& t, double speed, std::spa
   }
 }
 
-template <class S>
-Vec3<S> point_world(const KinematicScratch<S>& k, int body, const Vec3<S>& local) {
-  if (body == kGround) return local;
+template <class S, class P>
+Vec3<S> point_world(const KinematicScratch<S>& k, int body, const Vec3<P>& local) {
+  if (body == kGround) return local.template cast<S>();
   const auto b = static_cast<std::size_t>(body);
   return k.r[b] + k.R[b] * local;
 }
@@ -99,15 +99,15 @@ void apply_point_force(KinematicScratch<S>& k, int body, const Vec3<S>& x, const
 
 }  // namespace
 
-template <class S>
-void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, std::span<const S> q,
+template <class S, class P>
+void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
                        std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
                        std::span<S> out, KinematicScratch<S>& k) {
   using std::sqrt;
   kinematics(m, t, speed, q, qd, qdd, true, k);
   const std::size_t nb = m.bodies.size();
   for (std::size_t i = 0; i < nb; ++i) {
-    const Body<S>& b = m.bodies[i];
+    const Body<P>& b = m.bodies[i];
     const Vec3<S> e = k.c[i] - k.r[i];
     const Vec3<S> ac = k.a[i] + k.alpha[i].cross(e) + k.w[i].cross(k.w[i].cross(e));
     k.F[i] = b.mass * (m.gravity - ac);
@@ -116,7 +116,7 @@ void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, s
     const Vec3<S> ab = k.R[i].transpose() * k.alpha[i];
     k.N[i] = k.R[i] * Vec3<S>(-(b.inertia * ab) - wb.cross(b.inertia * wb));
   }
-  for (const SpringDamper<S>& f : m.forces) {
+  for (const SpringDamper<P>& f : m.forces) {
     const Vec3<S> xa = point_world(k, f.body_a, f.point_a);
     const Vec3<S> xb = point_world(k, f.body_b, f.point_b);
     const Vec3<S> d = xb - xa;
@@ -129,7 +129,7 @@ void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, s
   }
   // -Phi_q^T lambda: a distance multiplier acts as a tension pulling the two points together.
   std::size_t row = 0;
-  for (const CutJoint<S>& c : m.cut_joints) {
+  for (const CutJoint<P>& c : m.cut_joints) {
     if (lambda.empty()) break;
     const Vec3<S> xa = point_world(k, c.body_a, c.point_a);
     const Vec3<S> xb = point_world(k, c.body_b, c.point_b);
@@ -152,14 +152,14 @@ void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, s
   }
   for (std::size_t c = 0; c < t.coordinates(); ++c) {
     const auto i = static_cast<std::size_t>(t.coordinate_body[c]);
-    const Body<S>& b = m.bodies[i];
+    const Body<P>& b = m.bodies[i];
     const int p = b.parent;
-    const Vec3<S> axis =
-        p == kGround ? b.joint_axis : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
+    const Vec3<S> axis = p == kGround ? Vec3<S>(b.joint_axis.template cast<S>())
+                                      : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
     out[c] = b.joint == JointType::revolute ? axis.dot(k.N[i]) : axis.dot(k.F[i]);
   }
   // Joint spring-dampers act on their coordinate directly.
-  for (const JointSpring<S>& f : m.joint_springs) {
+  for (const JointSpring<P>& f : m.joint_springs) {
     const auto c = static_cast<std::size_t>(t.body_coordinate[static_cast<std::size_t>(f.body)]);
     out[c] -= f.stiffness * (q[c] - f.free_position) + f.damping * qd[c];
   }
@@ -174,34 +174,43 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
   }
 }
 
-template <class S>
-void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<const S> q,
+template <class S, class P>
+void constraint_residual(const Mechanism<P>& m, const Topology& t, std::span<const S> q,
                          std::span<S> out, KinematicScratch<S>& k, bool reuse) {
   using std::sqrt;
   if (!reuse) kinematics(m, t, 0.0, q, q, q, false, k);
   std::size_t row = 0;
-  for (const CutJoint<S>& c : m.cut_joints) {
+  for (const CutJoint<P>& c : m.cut_joints) {
     const Vec3<S> d = point_world(k, c.body_b, c.point_b) - point_world(k, c.body_a, c.point_a);
     out[row] = sqrt(d.dot(d)) - c.length;
     row += static_cast<std::size_t>(constraint_count(c.type));
   }
 }
 
-#define SPINVAR_DYNAMICS_INSTANTIATE(S)                                                          \
-  template void dynamics_residual<S>(const Mechanism<S>&, const Topology&, double,               \
-                                     std::span<const S>, std::span<const S>, std::span<const S>, \
-                                     std::span<const S>, std::span<S>, KinematicScratch<S>&);    \
-  template void constraint_residual<S>(const Mechanism<S>&, const Topology&, std::span<const S>, \
-                                       std::span<S>, KinematicScratch<S>&, bool);
-SPINVAR_DYNAMICS_INSTANTIATE(double)
-SPINVAR_DYNAMICS_INSTANTIATE(AD1)
-SPINVAR_DYNAMICS_INSTANTIATE(AD2)
-SPINVAR_DYNAMICS_INSTANTIATE(AD1X)
-SPINVAR_DYNAMICS_INSTANTIATE(AD2X)
-SPINVAR_DYNAMICS_INSTANTIATE(AD3)
-SPINVAR_DYNAMICS_INSTANTIATE(Fwd)
-SPINVAR_DYNAMICS_INSTANTIATE(Hyper)
-SPINVAR_DYNAMICS_INSTANTIATE(Hyper2)
-SPINVAR_DYNAMICS_INSTANTIATE(Hyper1)
+#define SPINVAR_DYNAMICS_INSTANTIATE(S, P)                                                   \
+  template void dynamics_residual<S, P>(const Mechanism<P>&, const Topology&, double,            \
+                                        std::span<const S>, std::span<const S>,                  \
+                                        std::span<const S>, std::span<const S>, std::span<S>,    \
+                                        KinematicScratch<S>&);                                   \
+  template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,                  \
+                                          std::span<const S>, std::span<S>, KinematicScratch<S>&, \
+                                          bool);
+SPINVAR_DYNAMICS_INSTANTIATE(double, double)
+SPINVAR_DYNAMICS_INSTANTIATE(AD1, AD1)
+SPINVAR_DYNAMICS_INSTANTIATE(AD2, AD2)
+SPINVAR_DYNAMICS_INSTANTIATE(AD1X, AD1X)
+SPINVAR_DYNAMICS_INSTANTIATE(AD2X, AD2X)
+SPINVAR_DYNAMICS_INSTANTIATE(AD3, AD3)
+SPINVAR_DYNAMICS_INSTANTIATE(Fwd, Fwd)
+SPINVAR_DYNAMICS_INSTANTIATE(Fwd, double)
+SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<4>, double)
+SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<2>, double)
+SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<1>, double)
+SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<4>, FwdOf<4>)
+SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<2>, FwdOf<2>)
+SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<1>, FwdOf<1>)
+SPINVAR_DYNAMICS_INSTANTIATE(Hyper, VarOf<kVarLanes>)
+SPINVAR_DYNAMICS_INSTANTIATE(Hyper2, VarOf<2>)
+SPINVAR_DYNAMICS_INSTANTIATE(Hyper1, VarOf<1>)
 
 }  // namespace spinvar

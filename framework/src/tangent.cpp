@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <complex>
+#include <type_traits>
 #include <vector>
 
 #include "instantiate.hpp"
@@ -10,8 +11,8 @@
 namespace spinvar {
 namespace {
 
-template <class S>
-void prepare(ScalarWorkspace<S>& w, std::size_t n, std::size_t m) {
+template <class W>
+void prepare(W& w, std::size_t n, std::size_t m) {
   w.q.resize(n);
   w.qd.resize(n);
   w.qdd.resize(n);
@@ -20,26 +21,53 @@ void prepare(ScalarWorkspace<S>& w, std::size_t n, std::size_t m) {
   w.constraint.resize(m);
 }
 
-// The mechanism at the parameters in w.params (constants lifted to S with zero lanes).
-template <class S>
-void build(const Model& model, ScalarWorkspace<S>& w) {
-  detail::instantiate<S>(
-      model, std::span<const S>(w.params), w.nodes, [](double x) { return S(x); }, w.mechanism);
+// The mechanism at the parameters in w.params (constants lifted to the parameter scalar with
+// zero lanes).
+template <class W>
+void build(const Model& model, W& w) {
+  using P = typename W::Param;
+  detail::instantiate<P>(
+      model, std::span<const P>(w.params), w.nodes, [](double x) { return P(x); }, w.mechanism);
   w.built_model = 0;  // possibly seeded parameters: not reusable
 }
 
 // The mechanism at constant parameters p (no parameter seeds), built only if the workspace does
 // not hold it already.
-template <class S>
-void build_at(const Model& model, ScalarWorkspace<S>& w, std::span<const double> p) {
+template <class W>
+void build_at(const Model& model, W& w, std::span<const double> p) {
+  using P = typename W::Param;
   if (w.built_model == model.id() &&
       std::equal(p.begin(), p.end(), w.built_params.begin(), w.built_params.end()))
     return;
   w.params.resize(p.size());
-  for (std::size_t j = 0; j < p.size(); ++j) w.params[j] = S(p[j]);
+  for (std::size_t j = 0; j < p.size(); ++j) w.params[j] = P(p[j]);
   build(model, w);
   w.built_model = model.id();
   w.built_params.assign(p.begin(), p.end());
+}
+
+// The lanes of the next first-derivative pass over `left` seeds: a pass costs about (lanes + 1)
+// double evaluations, so 5 or 6 seeds take 4 + 1 or 4 + 2 rather than 8.
+int pass_width(std::size_t left) {
+  return left >= 7 ? 8 : left >= 3 ? 4 : left == 2 ? 2 : 1;
+}
+
+// f(std::integral_constant<int, W>) for the pass width w.
+template <class F>
+void with_width(int w, F&& f) {
+  switch (w) {
+    case 8:
+      f(std::integral_constant<int, 8>{});
+      break;
+    case 4:
+      f(std::integral_constant<int, 4>{});
+      break;
+    case 2:
+      f(std::integral_constant<int, 2>{});
+      break;
+    default:
+      f(std::integral_constant<int, 1>{});
+  }
 }
 
 std::size_t constraints_of(const Model& model) {
@@ -77,12 +105,73 @@ void evaluate_constraints(const Model& model, Workspace& ws, std::span<const dou
 
 namespace {
 
-// The seeded passes both tangents share, kLanes seeds a pass: q (F, K and, with `constraints`,
-// Phi and A), then qd and qdd along `d` directions, the columns of *B or (B null) the unit
-// vectors, giving C B and M B in CB and MB. w holds the mechanism and the multipliers.
-void tangent_passes(const Model& model, ScalarWorkspace<Fwd>& w, double speed,
-                    const Eigen::VectorXd& q, std::size_t d, const Eigen::MatrixXd* B,
-                    bool constraints, Tangent& out, Eigen::MatrixXd& CB, Eigen::MatrixXd& MB) {
+// One pass of the seeds [start, start + W) of tangent_passes, in W lanes.
+template <int W>
+void tangent_pass(const Model& model, Workspace& ws, std::span<const double> params, double speed,
+                  const Eigen::VectorXd& q, const Eigen::VectorXd& lambda, std::size_t start,
+                  std::size_t count, std::size_t d, const Eigen::MatrixXd* B, bool constraints,
+                  Tangent& out, Eigen::MatrixXd& CB, Eigen::MatrixXd& MB) {
+  using F = FwdOf<W>;
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  auto& w = ws.forward<W>();
+  prepare(w, n, m);
+  build_at(model, w, params);
+  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = F(lambda(static_cast<Eigen::Index>(i)));
+  for (std::size_t i = 0; i < n; ++i) {
+    w.q[i] = F(q(static_cast<Eigen::Index>(i)));
+    w.qd[i] = F(0.0);
+    w.qdd[i] = F(0.0);
+  }
+  for (std::size_t l = 0; l < count; ++l) {
+    const std::size_t s = start + l;
+    if (s < n) {
+      w.q[s].d[l] = 1.0;
+      continue;
+    }
+    const std::size_t j = s < n + d ? s - n : s - n - d;
+    std::vector<F>& x = s < n + d ? w.qd : w.qdd;
+    if (!B) {
+      x[j].d[l] = 1.0;
+      continue;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      x[i].d[l] = (*B)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+  }
+  dynamics_residual<F, double>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda,
+                               w.out, w.kin);
+  for (std::size_t r = 0; r < n; ++r) {
+    const F& y = w.out[r];
+    const auto ri = static_cast<Eigen::Index>(r);
+    if (start == 0) out.F(ri) = y.v;
+    for (std::size_t l = 0; l < count; ++l) {
+      const std::size_t s = start + l;
+      if (s < n)
+        out.K(ri, static_cast<Eigen::Index>(s)) = -y.d[l];
+      else if (s < n + d)
+        CB(ri, static_cast<Eigen::Index>(s - n)) = -y.d[l];
+      else
+        MB(ri, static_cast<Eigen::Index>(s - n - d)) = -y.d[l];
+    }
+  }
+  if (!constraints || m == 0 || start >= n) return;
+  constraint_residual<F, double>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+  for (std::size_t r = 0; r < m; ++r) {
+    const F& y = w.constraint[r];
+    const auto ri = static_cast<Eigen::Index>(r);
+    if (start == 0) out.Phi(ri) = y.v;
+    for (std::size_t l = 0; l < count && start + l < n; ++l)
+      out.A(ri, static_cast<Eigen::Index>(start + l)) = y.d[l];
+  }
+}
+
+// The seeded passes both tangents share, at constant parameters: q (F, K and, with
+// `constraints`, Phi and A), then qd and qdd along `d` directions, the columns of *B or (B null)
+// the unit vectors, giving C B and M B in CB and MB. Each lane is computed on its own, so the
+// passes' widths change the cost, never a rounding.
+void tangent_passes(const Model& model, Workspace& ws, std::span<const double> params,
+                    double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                    std::size_t d, const Eigen::MatrixXd* B, bool constraints, Tangent& out,
+                    Eigen::MatrixXd& CB, Eigen::MatrixXd& MB) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const auto ni = static_cast<Eigen::Index>(n), di = static_cast<Eigen::Index>(d);
   out.F.resize(ni);
@@ -94,53 +183,34 @@ void tangent_passes(const Model& model, ScalarWorkspace<Fwd>& w, double speed,
     out.A.resize(static_cast<Eigen::Index>(m), ni);
   }
   const std::size_t seeds = n + 2 * d;
-  for (std::size_t start = 0; start < seeds; start += kLanes) {
-    const std::size_t count = std::min<std::size_t>(kLanes, seeds - start);
-    for (std::size_t i = 0; i < n; ++i) {
-      w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
-      w.qd[i] = Fwd(0.0);
-      w.qdd[i] = Fwd(0.0);
-    }
-    for (std::size_t l = 0; l < count; ++l) {
-      const std::size_t s = start + l;
-      if (s < n) {
-        w.q[s].d[l] = 1.0;
-        continue;
-      }
-      const std::size_t j = s < n + d ? s - n : s - n - d;
-      std::vector<Fwd>& x = s < n + d ? w.qd : w.qdd;
-      if (!B) {
-        x[j].d[l] = 1.0;
-        continue;
-      }
-      for (std::size_t i = 0; i < n; ++i)
-        x[i].d[l] = (*B)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
-    }
-    dynamics_residual<Fwd>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
-                           w.kin);
-    for (std::size_t r = 0; r < n; ++r) {
-      const Fwd& y = w.out[r];
-      const auto ri = static_cast<Eigen::Index>(r);
-      if (start == 0) out.F(ri) = y.v;
-      for (std::size_t l = 0; l < count; ++l) {
-        const std::size_t s = start + l;
-        if (s < n)
-          out.K(ri, static_cast<Eigen::Index>(s)) = -y.d[l];
-        else if (s < n + d)
-          CB(ri, static_cast<Eigen::Index>(s - n)) = -y.d[l];
-        else
-          MB(ri, static_cast<Eigen::Index>(s - n - d)) = -y.d[l];
-      }
-    }
-    if (!constraints || m == 0 || start >= n) continue;
-    constraint_residual<Fwd>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
-    for (std::size_t r = 0; r < m; ++r) {
-      const Fwd& y = w.constraint[r];
-      const auto ri = static_cast<Eigen::Index>(r);
-      if (start == 0) out.Phi(ri) = y.v;
-      for (std::size_t l = 0; l < count && start + l < n; ++l)
-        out.A(ri, static_cast<Eigen::Index>(start + l)) = y.d[l];
-    }
+  for (std::size_t start = 0; start < seeds;) {
+    const int width = pass_width(seeds - start);
+    const std::size_t count = std::min<std::size_t>(static_cast<std::size_t>(width), seeds - start);
+    with_width(width, [&](auto w) {
+      tangent_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, start, count, d, B,
+                                       constraints, out, CB, MB);
+    });
+    start += count;
+  }
+}
+
+// Phi and A = dPhi/dq, from the cut-joint equations alone, seeds [start, start + count).
+template <int W>
+void constraint_pass(const Model& model, Workspace& ws, std::span<const double> params,
+                     const Eigen::VectorXd& q, std::size_t start, std::size_t count, Tangent& out) {
+  using F = FwdOf<W>;
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  auto& w = ws.forward<W>();
+  prepare(w, n, m);
+  build_at(model, w, params);
+  for (std::size_t i = 0; i < n; ++i) w.q[i] = F(q(static_cast<Eigen::Index>(i)));
+  for (std::size_t l = 0; l < count; ++l) w.q[start + l].d[l] = 1.0;
+  constraint_residual<F, double>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
+  for (std::size_t r = 0; r < m; ++r) {
+    const auto ri = static_cast<Eigen::Index>(r);
+    if (start == 0) out.Phi(ri) = w.constraint[r].v;
+    for (std::size_t l = 0; l < count; ++l)
+      out.A(ri, static_cast<Eigen::Index>(start + l)) = w.constraint[r].d[l];
   }
 }
 
@@ -149,15 +219,11 @@ void tangent_passes(const Model& model, ScalarWorkspace<Fwd>& w, double speed,
 void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double> params,
                       double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                       bool full, Tangent& out) {
-  const std::size_t n = model.coordinates(), m = constraints_of(model);
-  auto& w = ws.f;
-  prepare(w, n, m);
-  build_at(model, w, params);
-  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
+  const std::size_t n = model.coordinates();
   // Without `full`, C and M are left as they were.
   Eigen::MatrixXd none_c, none_m;
-  tangent_passes(model, w, speed, q, full ? n : 0, nullptr, true, out, full ? out.C : none_c,
-                 full ? out.M : none_m);
+  tangent_passes(model, ws, params, speed, q, lambda, full ? n : 0, nullptr, true, out,
+                 full ? out.C : none_c, full ? out.M : none_m);
 }
 
 void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const double> params,
@@ -171,68 +237,80 @@ void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const
     red = reduce(out.A, n, preferred);
     return;
   }
-  const auto ni = static_cast<Eigen::Index>(n), mi = static_cast<Eigen::Index>(m);
-  auto& w = ws.f;
-  prepare(w, n, m);
-  build_at(model, w, params);
-  // A first, from the cut-joint equations alone, for the reduction that the rates and
-  // accelerations are seeded along.
-  out.Phi.resize(mi);
-  out.A.resize(mi, ni);
-  for (std::size_t start = 0; start < n; start += kLanes) {
-    const std::size_t count = std::min<std::size_t>(kLanes, n - start);
-    for (std::size_t i = 0; i < n; ++i) w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
-    for (std::size_t l = 0; l < count; ++l) w.q[start + l].d[l] = 1.0;
-    constraint_residual<Fwd>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
-    for (std::size_t r = 0; r < m; ++r) {
-      const auto ri = static_cast<Eigen::Index>(r);
-      if (start == 0) out.Phi(ri) = w.constraint[r].v;
-      for (std::size_t l = 0; l < count; ++l)
-        out.A(ri, static_cast<Eigen::Index>(start + l)) = w.constraint[r].d[l];
-    }
+  // A first, for the reduction that the rates and accelerations are seeded along.
+  out.Phi.resize(static_cast<Eigen::Index>(m));
+  out.A.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n));
+  for (std::size_t start = 0; start < n;) {
+    const int width = pass_width(n - start);
+    const std::size_t count = std::min<std::size_t>(static_cast<std::size_t>(width), n - start);
+    with_width(width, [&](auto w) {
+      constraint_pass<decltype(w)::value>(model, ws, params, q, start, count, out);
+    });
+    start += count;
   }
   red = reduce(out.A, n, preferred);
   out.C.resize(0, 0);
   out.M.resize(0, 0);
-  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
   // Seeds: the n coordinates (K), then qd along each column of R (C R), then qdd (M R).
-  tangent_passes(model, w, speed, q, red.valid ? static_cast<std::size_t>(red.R.cols()) : 0, &red.R,
-                 false, out, out.CR, out.MR);
+  tangent_passes(model, ws, params, speed, q, lambda,
+                 red.valid ? static_cast<std::size_t>(red.R.cols()) : 0, &red.R, false, out, out.CR,
+                 out.MR);
 }
+
+namespace {
+
+// Columns [start, start + count) of evaluate_parameter_jacobian, in W lanes.
+template <int W>
+void parameter_pass(const Model& model, Workspace& ws, std::span<const double> params,
+                    double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                    std::span<const std::size_t> vars, std::size_t start, std::size_t count,
+                    Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
+  using F = FwdOf<W>;
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  auto& w = ws.forward_params<W>();
+  prepare(w, n, m);
+  w.params.resize(params.size());
+  for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = F(params[j]);
+  // Added, not assigned: a variable listed twice gets both seeds (both columns).
+  for (std::size_t l = 0; l < count; ++l) w.params[vars[start + l]].d[l] += 1.0;
+  build(model, w);
+  for (std::size_t i = 0; i < n; ++i) {
+    w.q[i] = F(q(static_cast<Eigen::Index>(i)));
+    w.qd[i] = F(0.0);
+    w.qdd[i] = F(0.0);
+  }
+  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = F(lambda(static_cast<Eigen::Index>(i)));
+  dynamics_residual<F>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                       w.kin);
+  for (std::size_t r = 0; r < n; ++r)
+    for (std::size_t l = 0; l < count; ++l)
+      Fb(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + l)) = w.out[r].d[l];
+  if (m == 0) return;
+  constraint_residual<F>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+  for (std::size_t r = 0; r < m; ++r)
+    for (std::size_t l = 0; l < count; ++l)
+      Phib(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + l)) =
+          w.constraint[r].d[l];
+}
+
+}  // namespace
 
 void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<const double> params,
                                  double speed, const Eigen::VectorXd& q,
                                  const Eigen::VectorXd& lambda, std::span<const std::size_t> vars,
                                  Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
-  auto& w = ws.f;
-  prepare(w, n, m);
-  w.params.resize(params.size());
   Fb.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(vars.size()));
   Phib.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(vars.size()));
-  for (std::size_t start = 0; start < vars.size(); start += kLanes) {
-    const std::size_t count = std::min<std::size_t>(kLanes, vars.size() - start);
-    for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = Fwd(params[j]);
-    // Added, not assigned: a variable listed twice gets both seeds (both columns).
-    for (std::size_t l = 0; l < count; ++l) w.params[vars[start + l]].d[l] += 1.0;
-    build(model, w);
-    for (std::size_t i = 0; i < n; ++i) {
-      w.q[i] = Fwd(q(static_cast<Eigen::Index>(i)));
-      w.qd[i] = Fwd(0.0);
-      w.qdd[i] = Fwd(0.0);
-    }
-    for (std::size_t i = 0; i < m; ++i) w.lambda[i] = Fwd(lambda(static_cast<Eigen::Index>(i)));
-    dynamics_residual<Fwd>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
-                           w.kin);
-    for (std::size_t r = 0; r < n; ++r)
-      for (std::size_t l = 0; l < count; ++l)
-        Fb(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + l)) = w.out[r].d[l];
-    if (m == 0) continue;
-    constraint_residual<Fwd>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
-    for (std::size_t r = 0; r < m; ++r)
-      for (std::size_t l = 0; l < count; ++l)
-        Phib(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(start + l)) =
-            w.constraint[r].d[l];
+  for (std::size_t start = 0; start < vars.size();) {
+    const int width = pass_width(vars.size() - start);
+    const std::size_t count =
+        std::min<std::size_t>(static_cast<std::size_t>(width), vars.size() - start);
+    with_width(width, [&](auto w) {
+      parameter_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, vars, start, count,
+                                         Fb, Phib);
+    });
+    start += count;
   }
 }
 
@@ -242,17 +320,19 @@ namespace {
 // along (q, qd, qdd) directions tq, tqd, tqdd (n x 2 each), inner lanes e0..e3 along the
 // variables vars[first..first+count) with the equilibrium's moves dq, dlambda (columns
 // first..). Leaves the residual and (when `constraints`) the cut-joint equations in w.
-template <class H>
-void hyper_pass(const Model& model, ScalarWorkspace<H>& w, std::span<const double> params,
+template <class W>
+void hyper_pass(const Model& model, W& w, std::span<const double> params,
                 double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                 const double* tq, const double* tqd, const double* tqdd, const Eigen::MatrixXd& dq,
                 const Eigen::MatrixXd& dlambda, std::span<const std::size_t> vars,
                 std::size_t first, std::size_t count, bool rebuild, bool constraints) {
+  using H = typename W::Scalar;
+  using P = typename W::Param;
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   if (rebuild) {
     w.params.resize(params.size());
-    for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = H(params[j]);
-    for (std::size_t l = 0; l < count; ++l) w.params[vars[first + l]].v.d[l] += 1.0;
+    for (std::size_t j = 0; j < params.size(); ++j) w.params[j] = P(params[j]);
+    for (std::size_t l = 0; l < count; ++l) w.params[vars[first + l]].d[l] += 1.0;
     build(model, w);
   }
   for (std::size_t i = 0; i < n; ++i) {
@@ -277,10 +357,10 @@ void hyper_pass(const Model& model, ScalarWorkspace<H>& w, std::span<const doubl
     for (std::size_t l = 0; l < count; ++l)
       w.lambda[i].v.d[l] = dlambda(ii, static_cast<Eigen::Index>(first + l));
   }
-  dynamics_residual<H>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
-                       w.kin);
+  dynamics_residual<H, P>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
+                          w.kin);
   if (constraints && m > 0)
-    constraint_residual<H>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+    constraint_residual<H, P>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
 }
 
 }  // namespace
@@ -346,7 +426,7 @@ void contract_chunk(const Model& model, Workspace& ws, std::span<const double> p
                     const Eigen::MatrixXcd& left, bool damped, const Eigen::MatrixXd& dq,
                     const Eigen::MatrixXd& dlambda, std::span<const std::size_t> vars,
                     std::size_t first, std::size_t count, ContractedDerivative& out) {
-  using Inner = decltype(H{}.v);
+  using Inner = decltype(H{}.v);  // the parameters' scalar too
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const std::size_t nm = static_cast<std::size_t>(eigenvalues.size()), nv = vars.size();
   auto& w = ws.hyper<H>();
@@ -398,7 +478,7 @@ void contract_chunk(const Model& model, Workspace& ws, std::span<const double> p
         x.d[static_cast<std::size_t>(t)].v = tl[static_cast<std::size_t>(t) * n + i];
       }
     }
-    constraint_residual<H>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
+    constraint_residual<H, Inner>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, false);
     for (std::size_t r = 0; r < m; ++r) {
       const H& y = w.constraint[r];
       for (std::size_t l2 = 0; l2 < count; ++l2)

@@ -36,10 +36,14 @@ using AD2X = Eigen::AutoDiffScalar<Derivatives2X>;
 // width changes the cost, never a rounding.
 inline constexpr int kLanes = 8;
 inline constexpr int kVarLanes = 4;
-using Fwd = Lean<double, kLanes>;
-using VarFwd = Lean<double, kVarLanes>;
+template <int W>
+using FwdOf = Lean<double, W>;
+using Fwd = FwdOf<kLanes>;
 template <int V>
-using HyperOf = Lean<Lean<double, V>, 2>;
+using VarOf = Lean<double, V>;  // a hyper-dual's parameters: the variables' lanes only
+using VarFwd = VarOf<kVarLanes>;
+template <int V>
+using HyperOf = Lean<VarOf<V>, 2>;
 using Hyper = HyperOf<kVarLanes>;
 using Hyper2 = HyperOf<2>;
 using Hyper1 = HyperOf<1>;

@@ -1,7 +1,9 @@
 #pragma once
 // The multibody kernel: the equations of motion in relative coordinates by the velocity
-// transformation (paper eqs. 1-9, 15). Instantiated for double, the
-// lean engine scalars Fwd and Hyper, and (for the tests' reference engine) Eigen's AD1, AD2.
+// transformation (paper eqs. 1-9, 15). Templated on the coordinates' scalar S and the
+// parameters' P separately (P = S unless given): instantiated for double, the lean engine
+// scalars (Fwd of 8, 4, 2, 1 lanes over double parameters, Fwd over Fwd parameters, Hyper over
+// the variables' lanes), AD3, and (for the tests' reference engine) Eigen's AD1, AD2.
 #include <span>
 
 #include "spinvar/mechanism.hpp"
@@ -14,37 +16,44 @@ namespace spinvar {
 // - M xdd)), with the driven joint at constant `speed`. G = 0 is the equation of motion; at qd =
 // qdd = 0 it is the dynamic equilibrium (eqs. 10, 16). `lambda` holds one multiplier per cut-joint
 // equation, or is empty for an open tree; a distance multiplier is the link's tension in N.
-template <class S>
-void dynamics_residual(const Mechanism<S>& m, const Topology& t, double speed, std::span<const S> q,
+template <class S, class P = S>
+void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
                        std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
                        std::span<S> out, KinematicScratch<S>& ks);
 
 // out = Phi(q), the cut-joint equations (distance: |x_b - x_a| - length). With `reuse`, the
 // positions already in `ks` (from dynamics_residual at the same q) are used.
-template <class S>
-void constraint_residual(const Mechanism<S>& m, const Topology& t, std::span<const S> q,
+template <class S, class P = S>
+void constraint_residual(const Mechanism<P>& m, const Topology& t, std::span<const S> q,
                          std::span<S> out, KinematicScratch<S>& ks, bool reuse = false);
 
 // out[i] = the length of point-to-point force element i at q (out: one entry per force).
 void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<const double> q,
                     std::span<double> out, KinematicScratch<double>& ks);
 
-#define SPINVAR_DYNAMICS_EXTERN(S)                                                          \
-  extern template void dynamics_residual<S>(                                                \
-      const Mechanism<S>&, const Topology&, double, std::span<const S>, std::span<const S>, \
-      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);          \
-  extern template void constraint_residual<S>(const Mechanism<S>&, const Topology&,         \
-                                              std::span<const S>, std::span<S>,             \
-                                              KinematicScratch<S>&, bool);
-SPINVAR_DYNAMICS_EXTERN(double)
-SPINVAR_DYNAMICS_EXTERN(AD1)
-SPINVAR_DYNAMICS_EXTERN(AD2)
-SPINVAR_DYNAMICS_EXTERN(AD1X)
-SPINVAR_DYNAMICS_EXTERN(AD2X)
-SPINVAR_DYNAMICS_EXTERN(Fwd)
-SPINVAR_DYNAMICS_EXTERN(Hyper)
-SPINVAR_DYNAMICS_EXTERN(Hyper2)
-SPINVAR_DYNAMICS_EXTERN(Hyper1)
+#define SPINVAR_DYNAMICS_EXTERN(S, P)                                                        \
+  extern template void dynamics_residual<S, P>(                                               \
+      const Mechanism<P>&, const Topology&, double, std::span<const S>, std::span<const S>,   \
+      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);            \
+  extern template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,        \
+                                                 std::span<const S>, std::span<S>,            \
+                                                 KinematicScratch<S>&, bool);
+SPINVAR_DYNAMICS_EXTERN(double, double)
+SPINVAR_DYNAMICS_EXTERN(AD1, AD1)
+SPINVAR_DYNAMICS_EXTERN(AD2, AD2)
+SPINVAR_DYNAMICS_EXTERN(AD1X, AD1X)
+SPINVAR_DYNAMICS_EXTERN(AD2X, AD2X)
+SPINVAR_DYNAMICS_EXTERN(Fwd, Fwd)
+SPINVAR_DYNAMICS_EXTERN(Fwd, double)
+SPINVAR_DYNAMICS_EXTERN(FwdOf<4>, double)
+SPINVAR_DYNAMICS_EXTERN(FwdOf<2>, double)
+SPINVAR_DYNAMICS_EXTERN(FwdOf<1>, double)
+SPINVAR_DYNAMICS_EXTERN(FwdOf<4>, FwdOf<4>)
+SPINVAR_DYNAMICS_EXTERN(FwdOf<2>, FwdOf<2>)
+SPINVAR_DYNAMICS_EXTERN(FwdOf<1>, FwdOf<1>)
+SPINVAR_DYNAMICS_EXTERN(Hyper, VarOf<kVarLanes>)
+SPINVAR_DYNAMICS_EXTERN(Hyper2, VarOf<2>)
+SPINVAR_DYNAMICS_EXTERN(Hyper1, VarOf<1>)
 #undef SPINVAR_DYNAMICS_EXTERN
 
 }  // namespace spinvar

@@ -152,6 +152,56 @@ SPINVAR_LEAN_INLINE Lean<T, N> operator/(double s, const Lean<T, N>& a) {
   return Lean<T, N>(s) / a;
 }
 
+// The same with the lane type T as the constant, for a kernel whose parameters are T (the
+// design variables' directions) and coordinates Lean<T, N>: the operations a constant Lean<T, N>
+// would do, less its zero lanes, so every rounding is the same.
+template <class T>
+inline constexpr bool kNested = !std::is_same_v<T, double>;
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator*(const T& s, const Lean<T, N>& a) {
+  Lean<T, N> r{LeanNoInit{}};
+  for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * s;
+  r.v = a.v * s;
+  return r;
+}
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator*(const Lean<T, N>& a, const T& s) {
+  return s * a;
+}
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator+(Lean<T, N> a, const T& s) {
+  a.v += s;
+  return a;
+}
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator+(const T& s, Lean<T, N> a) {
+  a.v += s;
+  return a;
+}
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator-(Lean<T, N> a, const T& s) {
+  a.v -= s;
+  return a;
+}
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator-(const T& s, const Lean<T, N>& a) {
+  Lean<T, N> r = -a;
+  r.v += s;
+  return r;
+}
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator/(const Lean<T, N>& a, const T& s) {
+  Lean<T, N> r{LeanNoInit{}};
+  const T inv = T(1.0) / s;
+  for (int i = 0; i < N; ++i) r.d[i] = a.d[i] * inv;
+  r.v = a.v / s;
+  return r;
+}
+template <class T, int N, class = std::enable_if_t<kNested<T>>>
+SPINVAR_LEAN_INLINE Lean<T, N> operator/(const T& s, const Lean<T, N>& a) {
+  return Lean<T, N>(s) / a;
+}
+
 // f(a) with f(a.v) = fv and f'(a.v) = dv: the chain rule lane by lane.
 template <class T, int N>
 SPINVAR_LEAN_INLINE Lean<T, N> chain(const Lean<T, N>& a, const T& fv, const T& dv) {
@@ -217,5 +267,15 @@ struct NumTraits<spinvar::Lean<T, N>> : NumTraits<double> {
     AddCost = N + 1,
     MulCost = 2 * N + 1
   };
+};
+// A Lean<T, N> and its lane type T (double, or the inner Lean of a hyper-dual) combine: the
+// kernel's constants stay T beside Lean<T, N> coordinates.
+template <class T, int N, typename BinaryOp>
+struct ScalarBinaryOpTraits<spinvar::Lean<T, N>, T, BinaryOp> {
+  using ReturnType = spinvar::Lean<T, N>;
+};
+template <class T, int N, typename BinaryOp>
+struct ScalarBinaryOpTraits<T, spinvar::Lean<T, N>, BinaryOp> {
+  using ReturnType = spinvar::Lean<T, N>;
 };
 }  // namespace Eigen

@@ -19,10 +19,16 @@ struct KinematicScratch {
   }
 };
 
-template <class S>
+// Coordinates, rates, accelerations and multipliers in S; the parameters and with them the
+// mechanism's constants in P (double where no parameter is seeded), so that a constant carries
+// no derivative lanes of its own.
+template <class S, class P = S>
 struct ScalarWorkspace {
-  Mechanism<S> mechanism;
-  std::vector<S> params, nodes, q, qd, qdd, lambda, out, constraint;
+  using Scalar = S;
+  using Param = P;
+  Mechanism<P> mechanism;
+  std::vector<P> params, nodes;
+  std::vector<S> q, qd, qdd, lambda, out, constraint;
   KinematicScratch<S> kin;
   // What `mechanism` was last built for (model id, parameter values, seed count), so that
   // repeated evaluations at the same parameters (a Newton solve) build it once.
@@ -33,14 +39,47 @@ struct ScalarWorkspace {
 
 struct Workspace {
   ScalarWorkspace<double> d;
-  ScalarWorkspace<Fwd> f;          // first derivatives, kLanes seeds a pass
-  ScalarWorkspace<Hyper> h;        // contracted second derivatives, four variables a pass
-  ScalarWorkspace<Hyper2> h2;      // two
-  ScalarWorkspace<Hyper1> h1;      // one
+  // First derivatives along coordinates, rates and accelerations, at constant parameters: a pass
+  // of 8, 4, 2 or 1 seeds.
+  ScalarWorkspace<Fwd, double> f;
+  ScalarWorkspace<FwdOf<4>, double> f4;
+  ScalarWorkspace<FwdOf<2>, double> f2;
+  ScalarWorkspace<FwdOf<1>, double> f1;
+  // Along parameters, as many lanes.
+  ScalarWorkspace<Fwd> fp;
+  ScalarWorkspace<FwdOf<4>> fp4;
+  ScalarWorkspace<FwdOf<2>> fp2;
+  ScalarWorkspace<FwdOf<1>> fp1;
+  // Contracted second derivatives, four, two or one variable a pass.
+  ScalarWorkspace<Hyper, VarOf<kVarLanes>> h;
+  ScalarWorkspace<Hyper2, VarOf<2>> h2;
+  ScalarWorkspace<Hyper1, VarOf<1>> h1;
   std::vector<double> directions;  // their outer seeds
 
+  template <int W>
+  auto& forward() {
+    if constexpr (W == 8)
+      return f;
+    else if constexpr (W == 4)
+      return f4;
+    else if constexpr (W == 2)
+      return f2;
+    else
+      return f1;
+  }
+  template <int W>
+  auto& forward_params() {
+    if constexpr (W == 8)
+      return fp;
+    else if constexpr (W == 4)
+      return fp4;
+    else if constexpr (W == 2)
+      return fp2;
+    else
+      return fp1;
+  }
   template <class H>
-  ScalarWorkspace<H>& hyper() {
+  auto& hyper() {
     if constexpr (std::is_same_v<H, Hyper>)
       return h;
     else if constexpr (std::is_same_v<H, Hyper2>)

@@ -3,7 +3,7 @@
 set -euo pipefail
 pkgs=(cmake g++ make libeigen3-dev libnlopt-cxx-dev libboost1.81-dev libboost-json1.81-dev
       libboost-program-options1.81-dev libboost-filesystem1.81-dev libtbb-dev catch2
-      libbenchmark-dev gnuplot-nox)
+      libbenchmark-dev gnuplot-nox libceres-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -75,6 +75,12 @@ if(SPINVAR_BUILD_BENCHMARKS)
   if(benchmark_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/bench.cpp)
     add_executable(spinvar_bench benchmarks/bench.cpp)
     target_link_libraries(spinvar_bench PRIVATE spinvar_core benchmark::benchmark)
+    # Ceres' Jet for the scalar comparison: header-only, so only its include path is needed.
+    find_path(SPINVAR_CERES_JET_INCLUDE ceres/jet.h)
+    if(SPINVAR_CERES_JET_INCLUDE)
+      target_include_directories(spinvar_bench SYSTEM PRIVATE ${SPINVAR_CERES_JET_INCLUDE})
+      target_compile_definitions(spinvar_bench PRIVATE SPINVAR_HAVE_CERES_JET)
+    endif()
     add_dependencies(spinvar_bench spinvar)  # the plugins it loads
   endif()
 endif()

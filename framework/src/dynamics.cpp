@@ -1,198 +1,26 @@
 #include "spinvar/dynamics.hpp"
 
-#include <cmath>
-
+#include "dynamics_kernel.hpp"
 #include "hyper_dual.hpp"  // AD3, for the exact second derivatives (second_order.cpp)
 
 namespace spinvar {
-namespace {
-
-// Rodrigues with K^2 = u u^T - I for a unit axis: fewer operations on autodiff scalars.
-template <class S, class P>
-Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
-  using std::cos;
-  using std::sin;
-  const S s = sin(angle);
-  const S c1 = S(1) - cos(angle);
-  Mat3<S> r = (c1 * u) * u.transpose();
-  for (int i = 0; i < 3; ++i) r(i, i) += S(1) - c1;
-  const Vec3<S> su = s * u;
-  r(0, 1) -= su(2);
-  r(1, 0) += su(2);
-  r(0, 2) += su(1);
-  r(2, 0) -= su(1);
-  r(1, 2) -= su(0);
-  r(2, 1) += su(0);
-  return r;
-}
-
-// Positions (and, when `motion`, velocities and accelerations) of every body frame, world axes.
-template <class S, class P>
-void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
-                std::span<const S> qd, std::span<const S> qdd, bool motion,
-                KinematicScratch<S>& k) {
-  const std::size_t nb = m.bodies.size();
-  k.resize(nb);
-  const Vec3<S> zero = Vec3<S>::Zero();
-  for (std::size_t i = 0; i < nb; ++i) {
-    const Body<P>& b = m.bodies[i];
-    const bool ground = b.parent == kGround;
-    const auto p = static_cast<std::size_t>(b.parent);
-    const Mat3<S> Rp = ground ? Mat3<S>::Identity() : k.R[p];
-    const Vec3<S> rp = ground ? zero : k.r[p];
-    const int ci = t.body_coordinate[i];
-    // The driven joint sits at angle 0: gravity along its axis makes the state autonomous.
-    const S qi = ci >= 0 ? q[static_cast<std::size_t>(ci)] : S(0);
-    Vec3<S> d = Rp * b.joint_point;
-    const Vec3<S> axis = Rp * b.joint_axis;
-    if (b.joint == JointType::prismatic) d += axis * qi;
-    k.R[i] = b.joint == JointType::revolute ? Mat3<S>(Rp * rotation(b.joint_axis, qi)) : Rp;
-    k.r[i] = rp + d;
-    k.c[i] = k.r[i] + k.R[i] * b.com;
-    if (!motion) continue;
-
-    const Vec3<S> wp = ground ? zero : k.w[p];
-    const Vec3<S> vp = ground ? zero : k.v[p];
-    const Vec3<S> alp = ground ? zero : k.alpha[p];
-    const Vec3<S> ap = ground ? zero : k.a[p];
-    S rate = b.driven ? S(speed) : S(0);
-    S accel = S(0);
-    if (ci >= 0) {
-      rate = qd[static_cast<std::size_t>(ci)];
-      accel = qdd[static_cast<std::size_t>(ci)];
-    }
-    k.w[i] = wp;
-    k.alpha[i] = alp;
-    k.v[i] = vp + wp.cross(d);
-    k.a[i] = ap + alp.cross(d) + wp.cross(wp.cross(d));
-    if (b.joint == JointType::revolute) {
-      k.w[i] += axis * rate;
-      k.alpha[i] += axis * accel + wp.cross(axis * rate);
-    } else if (b.joint == JointType::prismatic) {
-      k.v[i] += axis * rate;
-      k.a[i] += axis * accel + S(2) * wp.cross(axis * rate);
-    }
-  }
-}
-
-template <class S, class P>
-Vec3<S> point_world(const KinematicScratch<S>& k, int body, const Vec3<P>& local) {
-  if (body == kGround) return local.template cast<S>();
-  const auto b = static_cast<std::size_t>(body);
-  return k.r[b] + k.R[b] * local;
-}
-
-template <class S>
-Vec3<S> point_velocity(const KinematicScratch<S>& k, int body, const Vec3<S>& world) {
-  if (body == kGround) return Vec3<S>::Zero();
-  const auto b = static_cast<std::size_t>(body);
-  return k.v[b] + k.w[b].cross(world - k.r[b]);
-}
-
-template <class S>
-void apply_point_force(KinematicScratch<S>& k, int body, const Vec3<S>& x, const Vec3<S>& f) {
-  if (body == kGround) return;
-  const auto b = static_cast<std::size_t>(body);
-  k.F[b] += f;
-  k.N[b] += (x - k.c[b]).cross(f);
-}
-
-}  // namespace
-
-template <class S, class P>
-void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
-                       std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
-                       std::span<S> out, KinematicScratch<S>& k) {
-  using std::sqrt;
-  kinematics(m, t, speed, q, qd, qdd, true, k);
-  const std::size_t nb = m.bodies.size();
-  for (std::size_t i = 0; i < nb; ++i) {
-    const Body<P>& b = m.bodies[i];
-    const Vec3<S> e = k.c[i] - k.r[i];
-    const Vec3<S> ac = k.a[i] + k.alpha[i].cross(e) + k.w[i].cross(k.w[i].cross(e));
-    k.F[i] = b.mass * (m.gravity - ac);
-    // Euler's equations in body axes, where the inertia tensor is constant.
-    const Vec3<S> wb = k.R[i].transpose() * k.w[i];
-    const Vec3<S> ab = k.R[i].transpose() * k.alpha[i];
-    k.N[i] = k.R[i] * Vec3<S>(-(b.inertia * ab) - wb.cross(b.inertia * wb));
-  }
-  for (const SpringDamper<P>& f : m.forces) {
-    const Vec3<S> xa = point_world(k, f.body_a, f.point_a);
-    const Vec3<S> xb = point_world(k, f.body_b, f.point_b);
-    const Vec3<S> d = xb - xa;
-    const S len = sqrt(d.dot(d));
-    const Vec3<S> u = d / len;
-    const S rate = u.dot(point_velocity(k, f.body_b, xb) - point_velocity(k, f.body_a, xa));
-    const S tension = f.stiffness * (len - f.free_length) + f.damping * rate;
-    apply_point_force(k, f.body_a, xa, Vec3<S>(u * tension));
-    apply_point_force(k, f.body_b, xb, Vec3<S>(-u * tension));
-  }
-  // -Phi_q^T lambda: a distance multiplier acts as a tension pulling the two points together.
-  std::size_t row = 0;
-  for (const CutJoint<P>& c : m.cut_joints) {
-    if (lambda.empty()) break;
-    const Vec3<S> xa = point_world(k, c.body_a, c.point_a);
-    const Vec3<S> xb = point_world(k, c.body_b, c.point_b);
-    const Vec3<S> d = xb - xa;
-    const Vec3<S> u = d / sqrt(d.dot(d));
-    const S& tension = lambda[row];
-    apply_point_force(k, c.body_a, xa, Vec3<S>(u * tension));
-    apply_point_force(k, c.body_b, xb, Vec3<S>(-u * tension));
-    row += static_cast<std::size_t>(constraint_count(c.type));
-  }
-  // Accumulate wrenches from the leaves inward: F becomes the subtree's force, N its moment
-  // about the body frame origin.
-  for (std::size_t i = nb; i-- > 0;) k.N[i] += (k.c[i] - k.r[i]).cross(k.F[i]);
-  for (std::size_t i = nb; i-- > 0;) {
-    const int p = m.bodies[i].parent;
-    if (p == kGround) continue;
-    const auto pp = static_cast<std::size_t>(p);
-    k.F[pp] += k.F[i];
-    k.N[pp] += k.N[i] + (k.r[i] - k.r[pp]).cross(k.F[i]);
-  }
-  for (std::size_t c = 0; c < t.coordinates(); ++c) {
-    const auto i = static_cast<std::size_t>(t.coordinate_body[c]);
-    const Body<P>& b = m.bodies[i];
-    const int p = b.parent;
-    const Vec3<S> axis = p == kGround ? Vec3<S>(b.joint_axis.template cast<S>())
-                                      : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
-    out[c] = b.joint == JointType::revolute ? axis.dot(k.N[i]) : axis.dot(k.F[i]);
-  }
-  // Joint spring-dampers act on their coordinate directly.
-  for (const JointSpring<P>& f : m.joint_springs) {
-    const auto c = static_cast<std::size_t>(t.body_coordinate[static_cast<std::size_t>(f.body)]);
-    out[c] -= f.stiffness * (q[c] - f.free_position) + f.damping * qd[c];
-  }
-}
 
 void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<const double> q,
                     std::span<double> out, KinematicScratch<double>& k) {
-  kinematics(m, t, 0.0, q, q, q, false, k);
+  kernel_detail::kinematics(m, t, 0.0, q, q, q, false, k);
   for (std::size_t i = 0; i < m.forces.size(); ++i) {
     const SpringDamper<double>& f = m.forces[i];
-    out[i] = (point_world(k, f.body_b, f.point_b) - point_world(k, f.body_a, f.point_a)).norm();
+    out[i] = (kernel_detail::point_world(k, f.body_b, f.point_b) -
+              kernel_detail::point_world(k, f.body_a, f.point_a))
+                 .norm();
   }
 }
 
-template <class S, class P>
-void constraint_residual(const Mechanism<P>& m, const Topology& t, std::span<const S> q,
-                         std::span<S> out, KinematicScratch<S>& k, bool reuse) {
-  using std::sqrt;
-  if (!reuse) kinematics(m, t, 0.0, q, q, q, false, k);
-  std::size_t row = 0;
-  for (const CutJoint<P>& c : m.cut_joints) {
-    const Vec3<S> d = point_world(k, c.body_b, c.point_b) - point_world(k, c.body_a, c.point_a);
-    out[row] = sqrt(d.dot(d)) - c.length;
-    row += static_cast<std::size_t>(constraint_count(c.type));
-  }
-}
-
-#define SPINVAR_DYNAMICS_INSTANTIATE(S, P)                                                   \
-  template void dynamics_residual<S, P>(const Mechanism<P>&, const Topology&, double,            \
-                                        std::span<const S>, std::span<const S>,                  \
-                                        std::span<const S>, std::span<const S>, std::span<S>,    \
-                                        KinematicScratch<S>&);                                   \
-  template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,                  \
+#define SPINVAR_DYNAMICS_INSTANTIATE(S, P)                                                        \
+  template void dynamics_residual<S, P>(                                                          \
+      const Mechanism<P>&, const Topology&, double, std::span<const S>, std::span<const S>,       \
+      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);                \
+  template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,                   \
                                           std::span<const S>, std::span<S>, KinematicScratch<S>&, \
                                           bool);
 SPINVAR_DYNAMICS_INSTANTIATE(double, double)

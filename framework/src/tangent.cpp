@@ -48,9 +48,7 @@ void build_at(const Model& model, W& w, std::span<const double> p) {
 
 // The lanes of the next first-derivative pass over `left` seeds: a pass costs about (lanes + 1)
 // double evaluations, so 5 or 6 seeds take 4 + 1 or 4 + 2 rather than 8.
-int pass_width(std::size_t left) {
-  return left >= 7 ? 8 : left >= 3 ? 4 : left == 2 ? 2 : 1;
-}
+int pass_width(std::size_t left) { return left >= 7 ? 8 : left >= 3 ? 4 : left == 2 ? 2 : 1; }
 
 // f(std::integral_constant<int, W>) for the pass width w.
 template <class F>
@@ -168,10 +166,10 @@ void tangent_pass(const Model& model, Workspace& ws, std::span<const double> par
 // `constraints`, Phi and A), then qd and qdd along `d` directions, the columns of *B or (B null)
 // the unit vectors, giving C B and M B in CB and MB. Each lane is computed on its own, so the
 // passes' widths change the cost, never a rounding.
-void tangent_passes(const Model& model, Workspace& ws, std::span<const double> params,
-                    double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                    std::size_t d, const Eigen::MatrixXd* B, bool constraints, Tangent& out,
-                    Eigen::MatrixXd& CB, Eigen::MatrixXd& MB) {
+void tangent_passes(const Model& model, Workspace& ws, std::span<const double> params, double speed,
+                    const Eigen::VectorXd& q, const Eigen::VectorXd& lambda, std::size_t d,
+                    const Eigen::MatrixXd* B, bool constraints, Tangent& out, Eigen::MatrixXd& CB,
+                    Eigen::MatrixXd& MB) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   const auto ni = static_cast<Eigen::Index>(n), di = static_cast<Eigen::Index>(d);
   out.F.resize(ni);
@@ -261,8 +259,8 @@ namespace {
 
 // Columns [start, start + count) of evaluate_parameter_jacobian, in W lanes.
 template <int W>
-void parameter_pass(const Model& model, Workspace& ws, std::span<const double> params,
-                    double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+void parameter_pass(const Model& model, Workspace& ws, std::span<const double> params, double speed,
+                    const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                     std::span<const std::size_t> vars, std::size_t start, std::size_t count,
                     Eigen::MatrixXd& Fb, Eigen::MatrixXd& Phib) {
   using F = FwdOf<W>;
@@ -321,9 +319,9 @@ namespace {
 // variables vars[first..first+count) with the equilibrium's moves dq, dlambda (columns
 // first..). Leaves the residual and (when `constraints`) the cut-joint equations in w.
 template <class W>
-void hyper_pass(const Model& model, W& w, std::span<const double> params,
-                double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
-                const double* tq, const double* tqd, const double* tqdd, const Eigen::MatrixXd& dq,
+void hyper_pass(const Model& model, W& w, std::span<const double> params, double speed,
+                const Eigen::VectorXd& q, const Eigen::VectorXd& lambda, const double* tq,
+                const double* tqd, const double* tqdd, const Eigen::MatrixXd& dq,
                 const Eigen::MatrixXd& dlambda, std::span<const std::size_t> vars,
                 std::size_t first, std::size_t count, bool rebuild, bool constraints) {
   using H = typename W::Scalar;

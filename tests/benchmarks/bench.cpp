@@ -15,6 +15,9 @@
 // <binary dir>/plugins); the study files from $SPINVAR_SOURCE_DIR/studies, else
 // <binary dir>/../studies.
 #include <benchmark/benchmark.h>
+#ifdef SPINVAR_HAVE_CERES_JET
+#include <ceres/jet.h>  // header-only: no Ceres library is linked
+#endif
 #include <unistd.h>
 
 #include <algorithm>
@@ -35,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "../../framework/src/dynamics_kernel.hpp"  // the kernel, for scalars the library lacks
 #include "../../framework/src/instantiate.hpp"
 #include "spinvar/design_study.hpp"
 #include "spinvar/dynamics.hpp"
@@ -767,10 +771,16 @@ BENCHMARK(BM_ResidualPass_governor)->Unit(benchmark::kMicrosecond);
 
 // 9. The scalar types on the same kernel: one dynamics_residual pass of the double pendulum at
 // its 5 rad/s equilibrium with the 3n = 6 seeds of a full tangent (q, qd, qdd), for the lean
-// Fwd (8 lanes on the stack), Eigen's AutoDiffScalar with fixed-maximum derivatives (AD1, up to
-// 36) and with heap derivatives (AD1X), and Ceres' Jet<double, 6> when built with Ceres.
+// Lean<double, 8> (8 lanes on the stack, the engine's), Eigen's AutoDiffScalar with
+// fixed-maximum derivatives (AD1, up to 36) and with heap derivatives (AD1X), and Ceres' Jet
+// (6 and 8 lanes, when Ceres' headers are found). Each with the mechanism's constants in P:
+// double (as the engine runs it) or the derivative scalar itself (every constant carrying zero
+// lanes, as Eigen's AutoDiffScalar needs: its lanes must all have one length).
 template <class S>
-void BM_KernelScalar(benchmark::State& state, int kind) {
+constexpr bool kEigenAD = std::is_same_v<S, AD1> || std::is_same_v<S, AD1X>;
+
+template <class S, class P>
+void BM_KernelScalar(benchmark::State& state) {
   const Env* e = env_or_skip(state);
   if (!e) return;
   const Model& model = *e->model;
@@ -778,24 +788,25 @@ void BM_KernelScalar(benchmark::State& state, int kind) {
   const Equilibrium eq = e->equilibrium_at(ws, 5.0);
   const std::size_t n = model.coordinates();
   const int seeds = static_cast<int>(3 * n);
-  // kind 0: lean (zero lanes by default); 1: Eigen (a constant needs full-length zero lanes).
   auto lift = [&](double x) {
-    if constexpr (std::is_same_v<S, Fwd>)
-      return S(x);
+    if constexpr (kEigenAD<P>)
+      return P(x, P::DerType::Zero(seeds));
     else
-      return S(x, S::DerType::Zero(seeds));
+      return P(x);
   };
   auto seed = [&](double x, int k) {
-    if constexpr (std::is_same_v<S, Fwd>)
+    if constexpr (kEigenAD<S>)
+      return S(x, seeds, k);
+    else if constexpr (std::is_same_v<S, Fwd>)
       return S(x, k, 1.0);
     else
-      return S(x, seeds, k);
+      return S(x, k);  // Ceres' Jet
   };
-  (void)kind;
-  std::vector<S> params, nodes, q(n), qd(n), qdd(n), lambda, out(n);
+  std::vector<P> params, nodes;
+  std::vector<S> q(n), qd(n), qdd(n), lambda, out(n);
   for (double x : e->nominal) params.push_back(lift(x));
-  Mechanism<S> mech;
-  detail::instantiate<S>(model, std::span<const S>(params), nodes, lift, mech);
+  Mechanism<P> mech;
+  detail::instantiate<P>(model, std::span<const P>(params), nodes, lift, mech);
   KinematicScratch<S> kin;
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);
@@ -804,18 +815,40 @@ void BM_KernelScalar(benchmark::State& state, int kind) {
     qdd[i] = seed(0.0, 2 * static_cast<int>(n) + k);
   }
   for (auto _ : state) {
-    dynamics_residual<S>(mech, model.topology(), 5.0, q, qd, qdd, lambda, out, kin);
+    dynamics_residual<S, P>(mech, model.topology(), 5.0, q, qd, qdd, lambda, out, kin);
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
   state.SetLabel(std::to_string(seeds) + " seeds");
 }
-void BM_KernelScalar_lean_fwd8(benchmark::State& state) { BM_KernelScalar<Fwd>(state, 0); }
-void BM_KernelScalar_eigen_fixed36(benchmark::State& state) { BM_KernelScalar<AD1>(state, 1); }
-void BM_KernelScalar_eigen_dynamic(benchmark::State& state) { BM_KernelScalar<AD1X>(state, 1); }
-BENCHMARK(BM_KernelScalar_lean_fwd8)->Unit(benchmark::kMicrosecond);
+void BM_KernelScalar_lean8_double_constants(benchmark::State& state) {
+  BM_KernelScalar<Fwd, double>(state);
+}
+void BM_KernelScalar_lean8_lean_constants(benchmark::State& state) {
+  BM_KernelScalar<Fwd, Fwd>(state);
+}
+void BM_KernelScalar_eigen_fixed36(benchmark::State& state) { BM_KernelScalar<AD1, AD1>(state); }
+void BM_KernelScalar_eigen_dynamic(benchmark::State& state) { BM_KernelScalar<AD1X, AD1X>(state); }
+BENCHMARK(BM_KernelScalar_lean8_double_constants)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KernelScalar_lean8_lean_constants)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_KernelScalar_eigen_fixed36)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_KernelScalar_eigen_dynamic)->Unit(benchmark::kMicrosecond);
+#ifdef SPINVAR_HAVE_CERES_JET
+template <int N>
+using Jet = ceres::Jet<double, N>;
+void BM_KernelScalar_jet6_double_constants(benchmark::State& state) {
+  BM_KernelScalar<Jet<6>, double>(state);
+}
+void BM_KernelScalar_jet6_jet_constants(benchmark::State& state) {
+  BM_KernelScalar<Jet<6>, Jet<6>>(state);
+}
+void BM_KernelScalar_jet8_double_constants(benchmark::State& state) {
+  BM_KernelScalar<Jet<8>, double>(state);
+}
+BENCHMARK(BM_KernelScalar_jet6_double_constants)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KernelScalar_jet6_jet_constants)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KernelScalar_jet8_double_constants)->Unit(benchmark::kMicrosecond);
+#endif
 
 // Forwards to the reporter --benchmark_format asks for and keeps the runs for the summary.
 class Recorder : public benchmark::BenchmarkReporter {
@@ -1028,8 +1061,11 @@ void print_summary(const Recorder& rec, std::FILE* out) {
              (residual ? " (b = " + fixed(b / *residual, 2) + " passes)" : std::string()));
   }
   std::fprintf(out, "scalar types, one 6-seed kernel pass of the double pendulum\n");
-  for (const char* name : {"BM_KernelScalar_lean_fwd8", "BM_KernelScalar_eigen_fixed36",
-                           "BM_KernelScalar_eigen_dynamic", "BM_KernelScalar_ceres_jet6"}) {
+  for (const char* name :
+       {"BM_KernelScalar_lean8_double_constants", "BM_KernelScalar_lean8_lean_constants",
+        "BM_KernelScalar_eigen_fixed36", "BM_KernelScalar_eigen_dynamic",
+        "BM_KernelScalar_jet6_double_constants", "BM_KernelScalar_jet6_jet_constants",
+        "BM_KernelScalar_jet8_double_constants"}) {
     const auto t = rec.seconds(name);
     if (t) line(name, fixed(*t * 1e6, 3), "us", "");
   }

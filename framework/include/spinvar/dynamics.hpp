@@ -31,12 +31,12 @@ void constraint_residual(const Mechanism<P>& m, const Topology& t, std::span<con
 void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<const double> q,
                     std::span<double> out, KinematicScratch<double>& ks);
 
-#define SPINVAR_DYNAMICS_EXTERN(S, P)                                                        \
-  extern template void dynamics_residual<S, P>(                                               \
-      const Mechanism<P>&, const Topology&, double, std::span<const S>, std::span<const S>,   \
-      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);            \
-  extern template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,        \
-                                                 std::span<const S>, std::span<S>,            \
+#define SPINVAR_DYNAMICS_EXTERN(S, P)                                                       \
+  extern template void dynamics_residual<S, P>(                                             \
+      const Mechanism<P>&, const Topology&, double, std::span<const S>, std::span<const S>, \
+      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);          \
+  extern template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,      \
+                                                 std::span<const S>, std::span<S>,          \
                                                  KinematicScratch<S>&, bool);
 SPINVAR_DYNAMICS_EXTERN(double, double)
 SPINVAR_DYNAMICS_EXTERN(AD1, AD1)

@@ -42,17 +42,28 @@ Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
 // a Levenberg-Marquardt fallback. `chord` (the tangent at a nearby point) is used first, so
 // that an iteration costs one residual instead of an autodiff pass, until the iterations stop
 // contracting; then exact Newton.
+// Newton's buffers, kept in the thread's workspace so that an iteration allocates nothing once
+// they have their sizes. No value survives from one solve to the next.
+struct NewtonScratch {
+  Tangent t;
+  Eigen::VectorXd Ftry, Phitry, step, qt, lt;
+  Eigen::MatrixXd rhs, c;
+  BorderedSystem lu;
+};
+
 Newton newton(const Model& model, Workspace& ws, std::span<const double> p, double speed,
               Eigen::VectorXd q, Eigen::VectorXd lambda, const EquilibriumOptions& opt,
               const Tangent* chord = nullptr) {
   Newton out;
-  Tangent t;
-  Eigen::VectorXd Ftry, Phitry;
+  NewtonScratch& scratch = ws.equilibrium.get<NewtonScratch>();
+  Tangent& t = scratch.t;
+  Eigen::VectorXd &Ftry = scratch.Ftry, &Phitry = scratch.Phitry;
   const auto n = q.size();
   const auto m = static_cast<Eigen::Index>(model.topology().constraints);
   if (lambda.size() != m) lambda = Eigen::VectorXd::Zero(m);
   bool exact = chord == nullptr || chord->K.rows() != n || chord->A.rows() != m;
-  BorderedSystem lu;
+  BorderedSystem& lu = scratch.lu;
+  lu.reset();
   double w = 1.0;
   const Eigen::MatrixXd* stiffness = exact ? &t.K : &chord->K;  // for the residual's scale
   if (!exact) {
@@ -94,17 +105,19 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       out.converged = true;
       break;
     }
-    Eigen::VectorXd step;
-    if (lu.invertible()) step = lu.solve(t.F, t.Phi);
+    Eigen::VectorXd& step = scratch.step;
+    step.resize(0);
+    if (lu.invertible()) lu.solve_into(t.F, t.Phi, scratch.rhs, scratch.c, step);
     bool accepted = false;
     at_trial = false;
     double taken = 0.0;
     if (step.size() == n + m && step.allFinite()) {
       const double big = step.head(n).lpNorm<Eigen::Infinity>();
       if (big > opt.max_step) step *= opt.max_step / big;
+      Eigen::VectorXd &qt = scratch.qt, &lt = scratch.lt;
       for (double alpha = 1.0; alpha >= 1.0 / 64.0; alpha *= 0.5) {
-        const Eigen::VectorXd qt = q + alpha * step.head(n);
-        const Eigen::VectorXd lt = lambda + alpha * step.tail(m);
+        qt = q + alpha * step.head(n);
+        lt = lambda + alpha * step.tail(m);
         const double mt = trial(qt, lt);
         if (mt <= (1.0 - 1e-4 * alpha) * phi) {
           taken = alpha * step.head(n).lpNorm<Eigen::Infinity>();
@@ -298,11 +311,41 @@ void BorderedSystem::compute(const Tangent& t) {
   n_ = t.K.rows();
   m_ = t.A.rows();
   scale_ = std::max(1.0, t.K.norm());
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n_ + m_, n_ + m_);
-  J.topLeftCorner(n_, n_) = t.K;
-  J.topRightCorner(n_, m_) = scale_ * t.A.transpose();
-  J.bottomLeftCorner(m_, n_) = scale_ * t.A;
-  lu_.compute(J);
+  J_.setZero(n_ + m_, n_ + m_);
+  J_.topLeftCorner(n_, n_) = t.K;
+  J_.topRightCorner(n_, m_) = scale_ * t.A.transpose();
+  J_.bottomLeftCorner(m_, n_) = scale_ * t.A;
+  lu_.compute(J_);
+  computed_ = true;
+}
+
+void BorderedSystem::solve_into(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi,
+                                Eigen::MatrixXd& rhs, Eigen::MatrixXd& c,
+                                Eigen::VectorXd& out) const {
+  rhs.resize(n_ + m_, 1);
+  rhs.topRows(n_) = F;
+  if (m_ > 0) rhs.bottomRows(m_) = -scale_ * Phi;
+  // FullPivLU::solve's own steps (Eigen 3.4, FullPivLU::_solve_impl), into c kept by the caller
+  // instead of a temporary of its own: the same operations, so the same step to the last bit.
+  const Eigen::Index rows = lu_.rows(), cols = lu_.cols(), pivots = lu_.rank();
+  const Eigen::Index small = std::min(rows, cols);
+  out.resize(cols);
+  if (pivots == 0) {
+    out.setZero();
+  } else {
+    c.resize(rhs.rows(), rhs.cols());
+    c = lu_.permutationP() * rhs;
+    const auto& lu = lu_.matrixLU();
+    lu.topLeftCorner(small, small)
+        .triangularView<Eigen::UnitLower>()
+        .solveInPlace(c.topRows(small));
+    if (rows > cols) c.bottomRows(rows - cols) -= lu.bottomRows(rows - cols) * c.topRows(cols);
+    lu.topLeftCorner(pivots, pivots).triangularView<Eigen::Upper>().solveInPlace(c.topRows(pivots));
+    for (Eigen::Index i = 0; i < pivots; ++i) out(lu_.permutationQ().indices().coeff(i)) = c(i, 0);
+    for (Eigen::Index i = pivots; i < lu.cols(); ++i)
+      out(lu_.permutationQ().indices().coeff(i)) = 0.0;
+  }
+  out.tail(m_) *= scale_;
 }
 
 Eigen::MatrixXd BorderedSystem::solve(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi) const {

@@ -10,14 +10,22 @@ Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
   // A reduced tangent (evaluate_reduced_tangent) holds C R and M R only.
   const bool reduced = t.M.size() == 0 && t.MR.rows() == t.K.rows() && t.MR.cols() == R.cols() &&
                        t.CR.rows() == t.K.rows() && t.CR.cols() == R.cols();
-  if (reduced) {
-    lin.M = R.transpose() * t.MR;
-    lin.C = R.transpose() * t.CR;
+  // An open tree's R is the identity: its products are exact copies (x 1 + 0), so take them.
+  const bool identity = R.rows() == R.cols() && R.rows() == t.K.rows() && R.isIdentity(0.0);
+  if (identity && !reduced && t.M.rows() == R.rows() && t.C.rows() == R.rows()) {
+    lin.M = t.M;
+    lin.C = t.C;
+    lin.K = t.K;
   } else {
-    lin.M = R.transpose() * t.M * R;
-    lin.C = R.transpose() * t.C * R;
+    if (reduced) {
+      lin.M = R.transpose() * t.MR;
+      lin.C = R.transpose() * t.CR;
+    } else {
+      lin.M = R.transpose() * t.M * R;
+      lin.C = R.transpose() * t.C * R;
+    }
+    lin.K = R.transpose() * t.K * R;
   }
-  lin.K = R.transpose() * t.K * R;
   if (!lin.M.allFinite() || !lin.C.allFinite() || !lin.K.allFinite()) {
     lin.status = Status::failed;
     return lin;

@@ -42,15 +42,27 @@ class BorderedSystem {
   BorderedSystem() = default;
   explicit BorderedSystem(const Tangent& t) { compute(t); }
   void compute(const Tangent& t);
-  bool invertible() const { return lu_.isInvertible(); }
+  bool invertible() const { return computed_ && lu_.isInvertible(); }
   double scale() const { return scale_; }  // s, also the weight of Phi in Newton's merit
   // (dq; dlambda) stacked, one column per column of F (n rows) and Phi (m rows).
   Eigen::MatrixXd solve(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi) const;
+  // The same for one column, into `out`, with the caller's buffers rhs and c: no allocation
+  // once they have their sizes.
+  void solve_into(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi, Eigen::MatrixXd& rhs,
+                  Eigen::MatrixXd& c, Eigen::VectorXd& out) const;
+  // As if just constructed (not invertible), keeping the buffers.
+  void reset() {
+    computed_ = false;
+    n_ = m_ = 0;
+    scale_ = 1.0;
+  }
 
  private:
+  Eigen::MatrixXd J_;
   Eigen::FullPivLU<Eigen::MatrixXd> lu_;
   Eigen::Index n_ = 0, m_ = 0;
   double scale_ = 1.0;
+  bool computed_ = false;
 };
 
 // The eigen-decomposition the stability check made of the linearised motion, kept so that the

@@ -1,6 +1,7 @@
 #pragma once
 // Per-thread scratch: mechanisms for each scalar, so a sweep allocates nothing per point.
 #include <cstdint>
+#include <memory>
 #include <type_traits>
 #include <vector>
 
@@ -37,6 +38,27 @@ struct ScalarWorkspace {
   std::vector<double> built_params;
 };
 
+// Scratch of a later step of the flow, of a type only that step knows, made on first use. A
+// copy starts empty: scratch is never shared between workspaces.
+class StepScratch {
+ public:
+  StepScratch() = default;
+  StepScratch(const StepScratch&) {}
+  StepScratch& operator=(const StepScratch&) { return *this; }
+  StepScratch(StepScratch&&) noexcept = default;
+  StepScratch& operator=(StepScratch&&) noexcept = default;
+  ~StepScratch() = default;
+  template <class T>
+  T& get() {
+    if (!p_) p_ = Holder(new T(), [](void* x) { delete static_cast<T*>(x); });
+    return *static_cast<T*>(p_.get());
+  }
+
+ private:
+  using Holder = std::unique_ptr<void, void (*)(void*)>;
+  Holder p_{nullptr, [](void*) {}};
+};
+
 struct Workspace {
   ScalarWorkspace<double> d;
   // First derivatives along coordinates, rates and accelerations, at constant parameters: a pass
@@ -55,6 +77,7 @@ struct Workspace {
   ScalarWorkspace<Hyper2, VarOf<2>> h2;
   ScalarWorkspace<Hyper1, VarOf<1>> h1;
   std::vector<double> directions;  // their outer seeds
+  StepScratch equilibrium;         // Newton's buffers (equilibrium.cpp)
 
   template <int W>
   auto& forward() {

@@ -72,8 +72,10 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     exact = !lu.invertible();
   }
   auto trial = [&](const Eigen::VectorXd& qt, const Eigen::VectorXd& lt) {
-    evaluate_residual(model, ws, p, speed, qt, lt, Ftry);
-    if (m > 0) evaluate_constraints(model, ws, p, qt, Phitry);
+    if (m > 0)
+      evaluate_residual(model, ws, p, speed, qt, lt, Ftry, Phitry);
+    else
+      evaluate_residual(model, ws, p, speed, qt, lt, Ftry);
     return Ftry.allFinite() && Phitry.allFinite() ? merit(Ftry, Phitry, w)
                                                   : std::numeric_limits<double>::infinity();
   };
@@ -93,11 +95,12 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       lu.compute(t);
       w = lu.scale();
     } else {
-      evaluate_residual(model, ws, p, speed, q, lambda, t.F);
-      if (m > 0)
-        evaluate_constraints(model, ws, p, q, t.Phi);
-      else
+      if (m > 0) {
+        evaluate_residual(model, ws, p, speed, q, lambda, t.F, t.Phi);
+      } else {
+        evaluate_residual(model, ws, p, speed, q, lambda, t.F);
         t.Phi.resize(0);
+      }
     }
     if (!t.F.allFinite() || !t.Phi.allFinite()) return out;
     const double phi = merit(t.F, t.Phi, w);

@@ -90,6 +90,18 @@ void evaluate_residual(const Model& model, Workspace& ws, std::span<const double
   F = Eigen::Map<const Eigen::VectorXd>(w.out.data(), static_cast<Eigen::Index>(n));
 }
 
+void evaluate_residual(const Model& model, Workspace& ws, std::span<const double> params,
+                       double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                       Eigen::VectorXd& F, Eigen::VectorXd& Phi) {
+  evaluate_residual(model, ws, params, speed, q, lambda, F);
+  const std::size_t m = constraints_of(model);
+  auto& w = ws.d;
+  prepare(w, model.coordinates(), m);
+  // The positions of the residual's pass at this very q.
+  constraint_residual<double>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+  Phi = Eigen::Map<const Eigen::VectorXd>(w.constraint.data(), static_cast<Eigen::Index>(m));
+}
+
 void evaluate_constraints(const Model& model, Workspace& ws, std::span<const double> params,
                           const Eigen::VectorXd& q, Eigen::VectorXd& Phi) {
   const std::size_t n = model.coordinates(), m = constraints_of(model);

@@ -29,6 +29,11 @@ void evaluate_residual(const Model& model, Workspace& ws, std::span<const double
                        double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                        Eigen::VectorXd& F);
 
+// F and Phi, in double, from one pass of the kinematics.
+void evaluate_residual(const Model& model, Workspace& ws, std::span<const double> params,
+                       double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                       Eigen::VectorXd& F, Eigen::VectorXd& Phi);
+
 // Phi only, in double.
 void evaluate_constraints(const Model& model, Workspace& ws, std::span<const double> params,
                           const Eigen::VectorXd& q, Eigen::VectorXd& Phi);

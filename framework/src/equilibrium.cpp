@@ -422,34 +422,48 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
   return best;
 }
 
+Continuation::Continuation(const Model& model, Workspace& ws, std::span<const double> params,
+                           const EquilibriumOptions& opt)
+    : model_(model), ws_(ws), params_(params), opt_(opt) {
+  start_.resize(static_cast<Eigen::Index>(model.coordinates()));
+  model.initial_coordinates(params, std::span<double>(start_.data(), start_.size()));
+}
+
+const Equilibrium& Continuation::next(double speed) {
+  guess_ = start_;
+  const Equilibrium* prev = count_ >= 1 && last_.status == Status::ok ? &last_ : nullptr;
+  if (prev) guess_ = prev->q;
+  // Secant predictor, but not across a branch switch. (A quadratic one through three
+  // equilibria saved 0.2-0.6 Newton iterations a point but moved the converged equilibria within
+  // Newton's tolerance: near the bifurcation the frequencies by up to 3e-12 relative.)
+  if (prev && count_ >= 2 && before_.status == Status::ok && !prev->switched_branch) {
+    const double h0 = last_speed_ - before_speed_;
+    if (h0 != 0.0) guess_ += (prev->q - before_.q) * ((speed - last_speed_) / h0);
+  }
+  const Tangent* chord = prev ? &prev->tangent : nullptr;
+  const Eigen::VectorXd* lambda = prev ? &prev->multipliers : nullptr;
+  Equilibrium e = solve_equilibrium(model_, ws_, params_, speed, guess_, opt_, chord, lambda);
+  if (e.status != Status::ok && prev && guess_ != prev->q) {
+    Equilibrium again =
+        solve_equilibrium(model_, ws_, params_, speed, prev->q, opt_, chord, lambda);
+    if (again.status == Status::ok || e.status == Status::no_equilibrium) e = std::move(again);
+  }
+  before_ = std::move(last_);
+  before_speed_ = last_speed_;
+  last_ = std::move(e);
+  last_speed_ = speed;
+  ++count_;
+  return last_;
+}
+
 std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
                                             std::span<const double> p,
                                             std::span<const double> speeds,
                                             const EquilibriumOptions& opt) {
   std::vector<Equilibrium> path;
   path.reserve(speeds.size());
-  Eigen::VectorXd start(static_cast<Eigen::Index>(model.coordinates()));
-  model.initial_coordinates(p, std::span<double>(start.data(), start.size()));
-  for (std::size_t i = 0; i < speeds.size(); ++i) {
-    Eigen::VectorXd guess = start;
-    const Equilibrium* prev = i >= 1 && path[i - 1].status == Status::ok ? &path[i - 1] : nullptr;
-    if (prev) guess = prev->q;
-    // Secant predictor, but not across a branch switch. (A quadratic one through three
-    // equilibria saved 0.2-0.6 Newton iterations a point but moved the converged equilibria within
-    // Newton's tolerance: near the bifurcation the frequencies by up to 3e-12 relative.)
-    if (prev && i >= 2 && path[i - 2].status == Status::ok && !prev->switched_branch) {
-      const double h0 = speeds[i - 1] - speeds[i - 2];
-      if (h0 != 0.0) guess += (prev->q - path[i - 2].q) * ((speeds[i] - speeds[i - 1]) / h0);
-    }
-    const Tangent* chord = prev ? &prev->tangent : nullptr;
-    const Eigen::VectorXd* lambda = prev ? &prev->multipliers : nullptr;
-    Equilibrium e = solve_equilibrium(model, ws, p, speeds[i], guess, opt, chord, lambda);
-    if (e.status != Status::ok && prev && guess != prev->q) {
-      Equilibrium again = solve_equilibrium(model, ws, p, speeds[i], prev->q, opt, chord, lambda);
-      if (again.status == Status::ok || e.status == Status::no_equilibrium) e = std::move(again);
-    }
-    path.push_back(std::move(e));
-  }
+  Continuation c(model, ws, p, opt);
+  for (double s : speeds) path.push_back(c.next(s));
   return path;
 }
 
@@ -458,7 +472,9 @@ Equilibrium equilibrium_at(const Model& model, Workspace& ws, std::span<const do
   const auto steps = static_cast<int>(std::clamp(std::ceil(speed / step) + 1.0, 2.0, 2001.0));
   std::vector<double> speeds(static_cast<std::size_t>(steps));
   for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
-  return follow_equilibrium(model, ws, p, speeds, opt).back();
+  Continuation c(model, ws, p, opt);
+  for (std::size_t i = 0; i + 1 < speeds.size(); ++i) c.next(speeds[i]);
+  return c.next(speeds.back());
 }
 
 double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> p, double lo,

@@ -331,13 +331,15 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
   // Only what the sample reports: frequencies and damping ratios, no sensitivities.
   EquilibriumOptions opt = eq;
   opt.reduced_tangent = true;
-  const std::vector<Equilibrium> path = follow_equilibrium(model, ws, p, speeds, opt);
+  // One speed at a time: no tangents of the other speeds are kept.
+  Continuation path(model, ws, p, opt);
   ModalResult previous;
   for (std::size_t i = 0; i < speeds.size(); ++i) {
-    ModalResult mr = modal_analysis(linearise(path[i]));
+    const Equilibrium& eq = path.next(speeds[i]);
+    ModalResult mr = modal_analysis(linearise(eq));
     if (mr.status != Status::ok) continue;
     if (!previous.modes.empty()) track_modes(previous, mr);
-    for (std::size_t m = 0; m < nm && path[i].status == Status::ok; ++m) {
+    for (std::size_t m = 0; m < nm && eq.status == Status::ok; ++m) {
       const auto mi = static_cast<std::size_t>(modes[m]);
       if (mi >= mr.modes.size()) continue;
       // An overdamped mode has damped frequency 0; a mode at the bifurcation its small one.

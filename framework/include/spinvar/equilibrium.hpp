@@ -102,6 +102,28 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
                               const EquilibriumOptions& opt = {}, const Tangent* chord = nullptr,
                               const Eigen::VectorXd* multipliers = nullptr);
 
+// Continuation one speed at a time from the plugin's initial coordinates, with a secant
+// predictor through the last two equilibria, which are all it keeps: for a caller that uses each
+// point and moves on (a Monte Carlo sample stores no tangents of its other speeds). The model,
+// workspace and parameters must outlive it.
+class Continuation {
+ public:
+  Continuation(const Model& model, Workspace& ws, std::span<const double> params,
+               const EquilibriumOptions& opt);
+  // The equilibrium at the next speed of the sequence; valid until the next call.
+  const Equilibrium& next(double speed);
+
+ private:
+  const Model& model_;
+  Workspace& ws_;
+  std::span<const double> params_;
+  EquilibriumOptions opt_;
+  Eigen::VectorXd start_, guess_;
+  Equilibrium last_, before_;
+  double last_speed_ = 0.0, before_speed_ = 0.0;
+  int count_ = 0;
+};
+
 // Continuation along `speeds` (in the given order) from the plugin's initial coordinates,
 // with a secant predictor. One result per speed.
 std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,

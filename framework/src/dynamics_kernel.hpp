@@ -9,6 +9,13 @@
 namespace spinvar {
 namespace kernel_detail {
 
+// a x b in the order Eigen's cross computes it, forced inline: left to the compiler, Eigen's
+// cross of lean vectors stayed out of line and took a tenth of a tangent pass.
+template <class S>
+SPINVAR_LEAN_INLINE Vec3<S> cross(const Vec3<S>& a, const Vec3<S>& b) {
+  return Vec3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
+}
+
 // Rodrigues with K^2 = u u^T - I for a unit axis: fewer operations on autodiff scalars.
 template <class S, class P>
 Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
@@ -65,38 +72,41 @@ void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::spa
     }
     k.w[i] = wp;
     k.alpha[i] = alp;
-    k.v[i] = vp + wp.cross(d);
-    k.a[i] = ap + alp.cross(d) + wp.cross(wp.cross(d));
+    k.v[i] = vp + cross(wp, d);
+    k.a[i] = ap + cross(alp, d) + cross(wp, cross(wp, d));
     if (b.joint == JointType::revolute) {
       k.w[i] += axis * rate;
-      k.alpha[i] += axis * accel + wp.cross(axis * rate);
+      k.alpha[i] += axis * accel + cross(wp, Vec3<S>(axis * rate));
     } else if (b.joint == JointType::prismatic) {
       k.v[i] += axis * rate;
-      k.a[i] += axis * accel + S(2) * wp.cross(axis * rate);
+      k.a[i] += axis * accel + S(2) * cross(wp, Vec3<S>(axis * rate));
     }
   }
 }
 
 template <class S, class P>
-Vec3<S> point_world(const KinematicScratch<S>& k, int body, const Vec3<P>& local) {
+SPINVAR_LEAN_INLINE Vec3<S> point_world(const KinematicScratch<S>& k, int body,
+                                        const Vec3<P>& local) {
   if (body == kGround) return local.template cast<S>();
   const auto b = static_cast<std::size_t>(body);
   return k.r[b] + k.R[b] * local;
 }
 
 template <class S>
-Vec3<S> point_velocity(const KinematicScratch<S>& k, int body, const Vec3<S>& world) {
+SPINVAR_LEAN_INLINE Vec3<S> point_velocity(const KinematicScratch<S>& k, int body,
+                                           const Vec3<S>& world) {
   if (body == kGround) return Vec3<S>::Zero();
   const auto b = static_cast<std::size_t>(body);
-  return k.v[b] + k.w[b].cross(world - k.r[b]);
+  return k.v[b] + cross(k.w[b], Vec3<S>(world - k.r[b]));
 }
 
 template <class S>
-void apply_point_force(KinematicScratch<S>& k, int body, const Vec3<S>& x, const Vec3<S>& f) {
+SPINVAR_LEAN_INLINE void apply_point_force(KinematicScratch<S>& k, int body, const Vec3<S>& x,
+                                           const Vec3<S>& f) {
   if (body == kGround) return;
   const auto b = static_cast<std::size_t>(body);
   k.F[b] += f;
-  k.N[b] += (x - k.c[b]).cross(f);
+  k.N[b] += cross(Vec3<S>(x - k.c[b]), f);
 }
 
 }  // namespace kernel_detail
@@ -111,12 +121,14 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
   for (std::size_t i = 0; i < nb; ++i) {
     const Body<P>& b = m.bodies[i];
     const Vec3<S> e = k.c[i] - k.r[i];
-    const Vec3<S> ac = k.a[i] + k.alpha[i].cross(e) + k.w[i].cross(k.w[i].cross(e));
+    const Vec3<S> ac = k.a[i] + kernel_detail::cross(k.alpha[i], e) +
+                       kernel_detail::cross(k.w[i], kernel_detail::cross(k.w[i], e));
     k.F[i] = b.mass * (m.gravity - ac);
     // Euler's equations in body axes, where the inertia tensor is constant.
     const Vec3<S> wb = k.R[i].transpose() * k.w[i];
     const Vec3<S> ab = k.R[i].transpose() * k.alpha[i];
-    k.N[i] = k.R[i] * Vec3<S>(-(b.inertia * ab) - wb.cross(b.inertia * wb));
+    k.N[i] =
+        k.R[i] * Vec3<S>(-(b.inertia * ab) - kernel_detail::cross(wb, Vec3<S>(b.inertia * wb)));
   }
   for (const SpringDamper<P>& f : m.forces) {
     const Vec3<S> xa = kernel_detail::point_world(k, f.body_a, f.point_a);
@@ -145,13 +157,14 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
   }
   // Accumulate wrenches from the leaves inward: F becomes the subtree's force, N its moment
   // about the body frame origin.
-  for (std::size_t i = nb; i-- > 0;) k.N[i] += (k.c[i] - k.r[i]).cross(k.F[i]);
+  for (std::size_t i = nb; i-- > 0;)
+    k.N[i] += kernel_detail::cross(Vec3<S>(k.c[i] - k.r[i]), k.F[i]);
   for (std::size_t i = nb; i-- > 0;) {
     const int p = m.bodies[i].parent;
     if (p == kGround) continue;
     const auto pp = static_cast<std::size_t>(p);
     k.F[pp] += k.F[i];
-    k.N[pp] += k.N[i] + (k.r[i] - k.r[pp]).cross(k.F[i]);
+    k.N[pp] += k.N[i] + kernel_detail::cross(Vec3<S>(k.r[i] - k.r[pp]), k.F[i]);
   }
   for (std::size_t c = 0; c < t.coordinates(); ++c) {
     const auto i = static_cast<std::size_t>(t.coordinate_body[c]);

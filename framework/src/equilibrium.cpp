@@ -46,8 +46,7 @@ Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
 // they have their sizes. No value survives from one solve to the next.
 struct NewtonScratch {
   Tangent t;
-  Eigen::VectorXd Ftry, Phitry, step, qt, lt;
-  Eigen::MatrixXd rhs, c;
+  Eigen::VectorXd Ftry, Phitry, step, qt, lt, rhs, c;
   BorderedSystem lu;
 };
 
@@ -322,31 +321,82 @@ void BorderedSystem::compute(const Tangent& t) {
   computed_ = true;
 }
 
+namespace {
+
+// Eigen 3.4's triangular_solve_matrix (FullPivLU::solve's steps 2 and 3) for one right-hand
+// side, spelled out without its packing buffers: panels of max(mr, nr) columns solved column by
+// column, the rows past each panel updated by the panel's products summed in column order and
+// then subtracted (its gebp kernel with alpha = -1). The same operations in the same order, so
+// the same solution to the last bit; test_equilibrium checks it against FullPivLU::solve. Below
+// 48 unknowns Eigen makes one cache block of the whole matrix, which this assumes.
+constexpr Eigen::Index kPanel =
+    std::max<Eigen::Index>(Eigen::internal::gebp_traits<double, double>::mr,
+                           Eigen::internal::gebp_traits<double, double>::nr);
+constexpr Eigen::Index kOneBlock = 48;
+
+// x <- L^-1 x, L the unit lower triangle of the leading s x s block of lu.
+void unit_lower_solve(const Eigen::MatrixXd& lu, Eigen::Index s, double* x) {
+  for (Eigen::Index k1 = 0; k1 < s; k1 += kPanel) {
+    const Eigen::Index w = std::min(s - k1, kPanel);
+    for (Eigen::Index k = 0; k < w; ++k) {
+      const Eigen::Index i = k1 + k;
+      const double b = x[i];
+      for (Eigen::Index r = i + 1; r < k1 + w; ++r) x[r] -= b * lu(r, i);
+    }
+    for (Eigen::Index r = k1 + w; r < s; ++r) {
+      double acc = 0.0;
+      for (Eigen::Index k = k1; k < k1 + w; ++k) acc = lu(r, k) * x[k] + acc;
+      x[r] = acc * -1.0 + x[r];
+    }
+  }
+}
+
+// x <- U^-1 x, U the upper triangle of the leading s x s block of lu.
+void upper_solve(const Eigen::MatrixXd& lu, Eigen::Index s, double* x) {
+  for (Eigen::Index k1 = 0; k1 < s; k1 += kPanel) {
+    const Eigen::Index w = std::min(s - k1, kPanel);
+    for (Eigen::Index k = 0; k < w; ++k) {
+      const Eigen::Index i = s - k1 - k - 1;
+      const double a = 1.0 / lu(i, i);
+      x[i] *= a;
+      const double b = x[i];
+      for (Eigen::Index r = s - k1 - w; r < i; ++r) x[r] -= b * lu(r, i);
+    }
+    const Eigen::Index block = s - k1 - w;  // the panel's first column; rows above it remain
+    for (Eigen::Index r = 0; r < block; ++r) {
+      double acc = 0.0;
+      for (Eigen::Index k = block; k < block + w; ++k) acc = lu(r, k) * x[k] + acc;
+      x[r] = acc * -1.0 + x[r];
+    }
+  }
+}
+
+}  // namespace
+
 void BorderedSystem::solve_into(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi,
-                                Eigen::MatrixXd& rhs, Eigen::MatrixXd& c,
+                                Eigen::VectorXd& rhs, Eigen::VectorXd& c,
                                 Eigen::VectorXd& out) const {
-  rhs.resize(n_ + m_, 1);
-  rhs.topRows(n_) = F;
-  if (m_ > 0) rhs.bottomRows(m_) = -scale_ * Phi;
-  // FullPivLU::solve's own steps (Eigen 3.4, FullPivLU::_solve_impl), into c kept by the caller
-  // instead of a temporary of its own: the same operations, so the same step to the last bit.
-  const Eigen::Index rows = lu_.rows(), cols = lu_.cols(), pivots = lu_.rank();
-  const Eigen::Index small = std::min(rows, cols);
-  out.resize(cols);
+  const Eigen::Index size = n_ + m_;
+  if (size >= kOneBlock) {
+    out = solve(F, Phi);
+    return;
+  }
+  rhs.resize(size);
+  rhs.head(n_) = F;
+  if (m_ > 0) rhs.tail(m_) = -scale_ * Phi;
+  // FullPivLU::solve's four steps (Eigen 3.4, FullPivLU::_solve_impl) on a square matrix.
+  const Eigen::Index pivots = lu_.rank();
+  out.resize(size);
   if (pivots == 0) {
     out.setZero();
   } else {
-    c.resize(rhs.rows(), rhs.cols());
+    c.resize(size);
     c = lu_.permutationP() * rhs;
-    const auto& lu = lu_.matrixLU();
-    lu.topLeftCorner(small, small)
-        .triangularView<Eigen::UnitLower>()
-        .solveInPlace(c.topRows(small));
-    if (rows > cols) c.bottomRows(rows - cols) -= lu.bottomRows(rows - cols) * c.topRows(cols);
-    lu.topLeftCorner(pivots, pivots).triangularView<Eigen::Upper>().solveInPlace(c.topRows(pivots));
-    for (Eigen::Index i = 0; i < pivots; ++i) out(lu_.permutationQ().indices().coeff(i)) = c(i, 0);
-    for (Eigen::Index i = pivots; i < lu.cols(); ++i)
-      out(lu_.permutationQ().indices().coeff(i)) = 0.0;
+    unit_lower_solve(lu_.matrixLU(), size, c.data());
+    upper_solve(lu_.matrixLU(), pivots, c.data());
+    const auto& q = lu_.permutationQ().indices();
+    for (Eigen::Index i = 0; i < pivots; ++i) out(q(i)) = c(i);
+    for (Eigen::Index i = pivots; i < size; ++i) out(q(i)) = 0.0;
   }
   out.tail(m_) *= scale_;
 }

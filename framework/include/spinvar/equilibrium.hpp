@@ -46,10 +46,10 @@ class BorderedSystem {
   double scale() const { return scale_; }  // s, also the weight of Phi in Newton's merit
   // (dq; dlambda) stacked, one column per column of F (n rows) and Phi (m rows).
   Eigen::MatrixXd solve(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi) const;
-  // The same for one column, into `out`, with the caller's buffers rhs and c: no allocation
-  // once they have their sizes.
-  void solve_into(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi, Eigen::MatrixXd& rhs,
-                  Eigen::MatrixXd& c, Eigen::VectorXd& out) const;
+  // The same for one column, bit for bit, into `out` with the caller's buffers rhs and c: no
+  // allocation once they have their sizes (below 48 unknowns).
+  void solve_into(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi, Eigen::VectorXd& rhs,
+                  Eigen::VectorXd& c, Eigen::VectorXd& out) const;
   // As if just constructed (not invertible), keeping the buffers.
   void reset() {
     computed_ = false;

@@ -152,3 +152,43 @@ TEST_CASE("the modal analysis reuses the stability check's decomposition, to the
     CHECK(spectrum_of(changed) == nullptr);
   }
 }
+
+TEST_CASE("a Monte Carlo sample's modal detail: the same frequencies, no vectors it does not use",
+          "[modal]") {
+  // ModalDetail::frequencies against the full analysis at 0 to 30 rad/s on both plugins: every
+  // eigenvalue, frequency, damping ratio and status bit for bit, the shapes where there are two
+  // modes to track; the governor's single mode gets no null vectors at all.
+  Workspace ws;
+  for (const Model* model : {&pendulum_model(), &governor_model()}) {
+    const auto p = model->parameters().nominal();
+    std::vector<double> speeds;
+    for (int i = 0; i <= 60; ++i) speeds.push_back(0.5 * i);
+    const std::vector<Equilibrium> path = follow_equilibrium(*model, ws, p, speeds);
+    int compared = 0;
+    for (const Equilibrium& eq : path) {
+      const Linearisation lin = linearise(eq);
+      const ModalResult full = modal_analysis(lin);
+      const ModalResult lean = modal_analysis(lin, ModalDetail::frequencies);
+      REQUIRE(lean.status == full.status);
+      REQUIRE(lean.modes.size() == full.modes.size());
+      for (std::size_t j = 0; j < full.modes.size(); ++j) {
+        const Mode &a = lean.modes[j], &b = full.modes[j];
+        CHECK(a.status == b.status);
+        CHECK(a.eigenvalue == b.eigenvalue);
+        CHECK(a.partner == b.partner);
+        CHECK(a.frequency == b.frequency);
+        CHECK(a.natural_frequency == b.natural_frequency);
+        CHECK(a.damping_ratio == b.damping_ratio);
+        CHECK(a.left.size() == 0);
+        if (full.modes.size() >= 2) {
+          CHECK(a.shape == b.shape);
+        } else {
+          CHECK(a.right.size() == 0);
+          CHECK(a.shape.size() == 0);
+        }
+        ++compared;
+      }
+    }
+    CHECK(compared >= 60);
+  }
+}

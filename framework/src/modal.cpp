@@ -21,13 +21,24 @@ void null_vectors(const Linearisation& lin, cd lambda, Mode& m) {
 }
 
 // The reported quantities of the pair (eigenvalue, partner), from its product and sum (modal.hpp).
-void fill(const Linearisation& lin, Mode& m) {
+// With `shape` false, only the frequencies.
+void fill(const Linearisation& lin, Mode& m, bool vectors = true, bool shape = true) {
   const cd l = m.eigenvalue, p = m.partner;
   const double product = (l * p).real(), sum = (l + p).real();
   m.natural_frequency = std::sqrt(std::abs(product));
   m.frequency = l.imag() > 0 ? l.imag() : 0.0;
   // + 0.0 turns -0 into 0 for undamped modes.
   m.damping_ratio = m.natural_frequency > 0 ? -sum / (2.0 * m.natural_frequency) + 0.0 : 0.0;
+  if (!vectors) {
+    if (shape) {
+      m.shape = lin.R.rows() > 0 && lin.R.cols() == m.right.size()
+                    ? Eigen::VectorXcd(lin.R.cast<cd>() * m.right)
+                    : m.right;
+      const double norm = m.shape.norm();
+      if (norm > 0) m.shape /= norm;
+    }
+    return;
+  }
   const cd d = m.left.transpose() * ((2.0 * l) * lin.M.cast<cd>() + lin.C.cast<cd>()) * m.right;
   m.condition = std::abs(d) > 0 ? m.left.norm() * m.right.norm() / std::abs(d)
                                 : std::numeric_limits<double>::infinity();
@@ -51,7 +62,8 @@ double mac(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
   return std::norm(a.dot(b)) / (na * nb);
 }
 
-ModalResult modal_analysis(const Linearisation& lin) {
+ModalResult modal_analysis(const Linearisation& lin, ModalDetail detail) {
+  const bool full = detail == ModalDetail::full;
   ModalResult r;
   if (without_equilibrium(lin.status) || lin.status == Status::failed) {
     r.status = lin.status;
@@ -76,8 +88,8 @@ ModalResult modal_analysis(const Linearisation& lin) {
     for (Eigen::Index i = 0; i < n; ++i) {
       const double mu = values(i);
       Mode m;
-      m.right = vectors.col(i).cast<cd>();  // M-normalised
-      m.left = m.right;
+      if (full || n > 1) m.right = vectors.col(i).cast<cd>();  // M-normalised
+      if (full) m.left = m.right;
       if (mu > 0) {
         m.eigenvalue = cd(0.0, std::sqrt(mu));
       } else {
@@ -87,7 +99,7 @@ ModalResult modal_analysis(const Linearisation& lin) {
       if (std::abs(mu) <= 1e-12 * scale) m.status = Status::near_bifurcation;
       m.partner = std::conj(m.eigenvalue);
       if (m.status == Status::unstable) m.partner = -m.eigenvalue;
-      fill(lin, m);
+      fill(lin, m, full, n > 1);
       r.modes.push_back(std::move(m));
     }
     return r;
@@ -119,8 +131,9 @@ ModalResult modal_analysis(const Linearisation& lin) {
     m.eigenvalue = l;
     m.partner = std::conj(l);
     if (l.real() > 1e-12 * scale) m.status = Status::unstable;
-    null_vectors(lin, l, m);
-    fill(lin, m);
+    // A single mode has nothing to be told apart from: no null vectors for the frequencies.
+    if (full || n > 1) null_vectors(lin, l, m);
+    fill(lin, m, full, n > 1);
     r.modes.push_back(std::move(m));
   }
   // Real roots pair up as overdamped modes, slow root first (nearest zero).
@@ -130,12 +143,14 @@ ModalResult modal_analysis(const Linearisation& lin) {
     m.eigenvalue = real_roots[i];
     m.partner = i + 1 < real_roots.size() ? real_roots[i + 1] : real_roots[i];
     m.status = m.eigenvalue.real() > 1e-12 * scale ? Status::unstable : Status::overdamped;
-    Mode fast;
-    null_vectors(lin, m.partner, fast);
-    m.partner_right = std::move(fast.right);
-    m.partner_left = std::move(fast.left);
-    null_vectors(lin, m.eigenvalue, m);
-    fill(lin, m);
+    if (full) {
+      Mode fast;
+      null_vectors(lin, m.partner, fast);
+      m.partner_right = std::move(fast.right);
+      m.partner_left = std::move(fast.left);
+    }
+    if (full || n > 1) null_vectors(lin, m.eigenvalue, m);
+    fill(lin, m, full, n > 1);
     r.modes.push_back(std::move(m));
   }
   std::sort(r.modes.begin(), r.modes.end(),

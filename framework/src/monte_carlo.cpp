@@ -336,7 +336,7 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
   ModalResult previous;
   for (std::size_t i = 0; i < speeds.size(); ++i) {
     const Equilibrium& eq = path.next(speeds[i]);
-    ModalResult mr = modal_analysis(linearise(eq));
+    ModalResult mr = modal_analysis(linearise(eq), ModalDetail::frequencies);
     if (mr.status != Status::ok) continue;
     if (!previous.modes.empty()) track_modes(previous, mr);
     for (std::size_t m = 0; m < nm && eq.status == Status::ok; ++m) {

@@ -41,7 +41,13 @@ struct ModalResult {
   std::vector<Mode> modes;      // ascending natural frequency unless tracked
 };
 
-ModalResult modal_analysis(const Linearisation& lin);
+// How much of each mode to compute. `frequencies` is what a Monte Carlo sample reports and tracks
+// by: the eigenvalues, frequencies, damping ratios and statuses exactly as `full` gives them, and
+// the shapes only where there are two modes or more to track; no left vectors, no condition, and
+// for a single mode no null-space SVD at all.
+enum class ModalDetail { full, frequencies };
+
+ModalResult modal_analysis(const Linearisation& lin, ModalDetail detail = ModalDetail::full);
 
 // Modal assurance criterion |a^H b|^2 / (|a|^2 |b|^2).
 double mac(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b);

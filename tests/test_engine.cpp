@@ -36,22 +36,32 @@
 #endif
 
 #if SPINVAR_COUNT_ALLOCATIONS
-// A counting global operator new for the whole test program: counts only on a thread that
-// asked for it, so other tests are unaffected.
+// A counting malloc for the whole test program (Eigen allocates with malloc, operator new
+// goes through it too), through glibc's own entry points: counts only on a thread that asked
+// for it, so other tests are unaffected.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+}
 namespace {
 thread_local bool counting = false;
 thread_local long allocations = 0;
 }  // namespace
-void* operator new(std::size_t n) {
+extern "C" {
+void* malloc(std::size_t n) {
   if (counting) ++allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
+  return __libc_malloc(n);
 }
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void* calloc(std::size_t k, std::size_t n) {
+  if (counting) ++allocations;
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) {
+  if (counting) ++allocations;
+  return __libc_realloc(p, n);
+}
+}
 #endif
 
 using namespace spinvar;

@@ -129,8 +129,8 @@ TEST_CASE("the modal analysis reuses the stability check's decomposition, to the
   for (const Case& c : cases) {
     CAPTURE(c.speed);
     const auto p = c.model->parameters().nominal();
-    const Eigen::VectorXd guess = Eigen::VectorXd::Constant(
-        static_cast<Eigen::Index>(c.model->coordinates()), 0.5);
+    const Eigen::VectorXd guess =
+        Eigen::VectorXd::Constant(static_cast<Eigen::Index>(c.model->coordinates()), 0.5);
     const Pipeline r = run(*c.model, ws, p, c.speed, guess);
     REQUIRE(r.eq.status == Status::ok);
     const Spectrum* known = spectrum_of(r.lin);

@@ -107,13 +107,14 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       out.converged = true;
       break;
     }
+    // Kept at its size between iterations (no reallocation); `have_step` says it holds one.
     Eigen::VectorXd& step = scratch.step;
-    step.resize(0);
-    if (lu.invertible()) lu.solve_into(t.F, t.Phi, scratch.rhs, scratch.c, step);
+    const bool have_step = lu.invertible();
+    if (have_step) lu.solve_into(t.F, t.Phi, scratch.rhs, scratch.c, step);
     bool accepted = false;
     at_trial = false;
     double taken = 0.0;
-    if (step.size() == n + m && step.allFinite()) {
+    if (have_step && step.size() == n + m && step.allFinite()) {
       const double big = step.head(n).lpNorm<Eigen::Infinity>();
       if (big > opt.max_step) step *= opt.max_step / big;
       Eigen::VectorXd &qt = scratch.qt, &lt = scratch.lt;
@@ -154,7 +155,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     }
     if (!accepted) {
       // No decrease possible: converged if already at roundoff (step and residual), else stuck.
-      out.converged = step.size() == n + m &&
+      out.converged = have_step && step.size() == n + m &&
                       step.head(n).lpNorm<Eigen::Infinity>() <=
                           opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>()) &&
                       scaled_residual(t.F, t.Phi, *stiffness, q) <= opt.residual_tolerance;

@@ -36,8 +36,14 @@ Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
                   (lin.M - lin.M.transpose()).norm() <= 1e-12 * (mn + 1e-300);
   if (!lin.damped) lin.C.setZero();
   if (lin.symmetric) {
-    lin.K = 0.5 * (lin.K + lin.K.transpose()).eval();
-    lin.M = 0.5 * (lin.M + lin.M.transpose()).eval();
+    // 0.5 (X + X^T) in place: entry (i, j) and (j, i) are the same sum, so no temporary.
+    for (Eigen::MatrixXd* X : {&lin.K, &lin.M})
+      for (Eigen::Index j = 0; j < X->cols(); ++j)
+        for (Eigen::Index i = 0; i <= j; ++i) {
+          const double v = 0.5 * ((*X)(i, j) + (*X)(j, i));
+          (*X)(i, j) = v;
+          (*X)(j, i) = v;
+        }
   }
   lin.status = Status::ok;
   return lin;

@@ -2,6 +2,7 @@
 // Per-thread scratch: mechanisms for each scalar, so a sweep allocates nothing per point.
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <type_traits>
 #include <vector>
 
@@ -38,7 +39,7 @@ struct ScalarWorkspace {
   std::vector<double> built_params;
 };
 
-// Scratch of a later step of the flow, of a type only that step knows, made on first use. A
+// Scratch of a later step of the flow, of one type only that step knows, made on first use. A
 // copy starts empty: scratch is never shared between workspaces.
 class StepScratch {
  public:
@@ -50,13 +51,20 @@ class StepScratch {
   ~StepScratch() = default;
   template <class T>
   T& get() {
-    if (!p_) p_ = Holder(new T(), [](void* x) { delete static_cast<T*>(x); });
+    if (!p_) {
+      p_ = Holder(new T(), [](void* x) { delete static_cast<T*>(x); });
+      type_ = &tag<T>;
+    }
+    if (type_ != &tag<T>) throw std::logic_error("StepScratch: asked for another type");
     return *static_cast<T*>(p_.get());
   }
 
  private:
+  template <class T>
+  static constexpr char tag = 0;  // its address names T
   using Holder = std::unique_ptr<void, void (*)(void*)>;
   Holder p_{nullptr, [](void*) {}};
+  const char* type_ = nullptr;
 };
 
 struct Workspace {

@@ -46,25 +46,29 @@ void build_at(const Model& model, W& w, std::span<const double> p) {
   w.built_params.assign(p.begin(), p.end());
 }
 
-// The lanes of the next first-derivative pass over `left` seeds: a pass costs about (lanes + 1)
-// double evaluations, so 5 or 6 seeds take 4 + 1 or 4 + 2 rather than 8.
-int pass_width(std::size_t left) { return left >= 7 ? 8 : left >= 3 ? 4 : left == 2 ? 2 : 1; }
-
-// f(std::integral_constant<int, W>) for the pass width w.
+// f(std::integral_constant<int, W>{}, start, count) for each first-derivative pass over `seeds`
+// seeds, in order: W = 8, 4, 2 or 1 lanes, the narrowest its remaining seeds fill. A pass costs
+// about (lanes + 1) double evaluations, so 5 or 6 seeds take 4 + 1 or 4 + 2 rather than 8.
 template <class F>
-void with_width(int w, F&& f) {
-  switch (w) {
-    case 8:
-      f(std::integral_constant<int, 8>{});
-      break;
-    case 4:
-      f(std::integral_constant<int, 4>{});
-      break;
-    case 2:
-      f(std::integral_constant<int, 2>{});
-      break;
-    default:
-      f(std::integral_constant<int, 1>{});
+void for_each_pass(std::size_t seeds, F&& f) {
+  for (std::size_t start = 0; start < seeds;) {
+    const std::size_t left = seeds - start;
+    const std::size_t width = left >= 7 ? 8 : left >= 3 ? 4 : left;
+    const std::size_t count = std::min(width, left);
+    switch (width) {
+      case 8:
+        f(std::integral_constant<int, 8>{}, start, count);
+        break;
+      case 4:
+        f(std::integral_constant<int, 4>{}, start, count);
+        break;
+      case 2:
+        f(std::integral_constant<int, 2>{}, start, count);
+        break;
+      default:
+        f(std::integral_constant<int, 1>{}, start, count);
+    }
+    start += count;
   }
 }
 
@@ -192,16 +196,10 @@ void tangent_passes(const Model& model, Workspace& ws, std::span<const double> p
     out.Phi.resize(static_cast<Eigen::Index>(m));
     out.A.resize(static_cast<Eigen::Index>(m), ni);
   }
-  const std::size_t seeds = n + 2 * d;
-  for (std::size_t start = 0; start < seeds;) {
-    const int width = pass_width(seeds - start);
-    const std::size_t count = std::min<std::size_t>(static_cast<std::size_t>(width), seeds - start);
-    with_width(width, [&](auto w) {
-      tangent_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, start, count, d, B,
-                                       constraints, out, CB, MB);
-    });
-    start += count;
-  }
+  for_each_pass(n + 2 * d, [&](auto w, std::size_t start, std::size_t count) {
+    tangent_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, start, count, d, B,
+                                     constraints, out, CB, MB);
+  });
 }
 
 // Phi and A = dPhi/dq, from the cut-joint equations alone, seeds [start, start + count).
@@ -250,14 +248,9 @@ void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const
   // A first, for the reduction that the rates and accelerations are seeded along.
   out.Phi.resize(static_cast<Eigen::Index>(m));
   out.A.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n));
-  for (std::size_t start = 0; start < n;) {
-    const int width = pass_width(n - start);
-    const std::size_t count = std::min<std::size_t>(static_cast<std::size_t>(width), n - start);
-    with_width(width, [&](auto w) {
-      constraint_pass<decltype(w)::value>(model, ws, params, q, start, count, out);
-    });
-    start += count;
-  }
+  for_each_pass(n, [&](auto w, std::size_t start, std::size_t count) {
+    constraint_pass<decltype(w)::value>(model, ws, params, q, start, count, out);
+  });
   red = reduce(out.A, n, preferred);
   out.C.resize(0, 0);
   out.M.resize(0, 0);
@@ -312,16 +305,10 @@ void evaluate_parameter_jacobian(const Model& model, Workspace& ws, std::span<co
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   Fb.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(vars.size()));
   Phib.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(vars.size()));
-  for (std::size_t start = 0; start < vars.size();) {
-    const int width = pass_width(vars.size() - start);
-    const std::size_t count =
-        std::min<std::size_t>(static_cast<std::size_t>(width), vars.size() - start);
-    with_width(width, [&](auto w) {
-      parameter_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, vars, start, count,
-                                         Fb, Phib);
-    });
-    start += count;
-  }
+  for_each_pass(vars.size(), [&](auto w, std::size_t start, std::size_t count) {
+    parameter_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, vars, start, count, Fb,
+                                       Phib);
+  });
 }
 
 namespace {

@@ -23,22 +23,7 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
   template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,                   \
                                           std::span<const S>, std::span<S>, KinematicScratch<S>&, \
                                           bool);
-SPINVAR_DYNAMICS_INSTANTIATE(double, double)
-SPINVAR_DYNAMICS_INSTANTIATE(AD1, AD1)
-SPINVAR_DYNAMICS_INSTANTIATE(AD2, AD2)
-SPINVAR_DYNAMICS_INSTANTIATE(AD1X, AD1X)
-SPINVAR_DYNAMICS_INSTANTIATE(AD2X, AD2X)
+SPINVAR_KERNEL_SCALARS(SPINVAR_DYNAMICS_INSTANTIATE)
 SPINVAR_DYNAMICS_INSTANTIATE(AD3, AD3)
-SPINVAR_DYNAMICS_INSTANTIATE(Fwd, Fwd)
-SPINVAR_DYNAMICS_INSTANTIATE(Fwd, double)
-SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<4>, double)
-SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<2>, double)
-SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<1>, double)
-SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<4>, FwdOf<4>)
-SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<2>, FwdOf<2>)
-SPINVAR_DYNAMICS_INSTANTIATE(FwdOf<1>, FwdOf<1>)
-SPINVAR_DYNAMICS_INSTANTIATE(Hyper, VarOf<kVarLanes>)
-SPINVAR_DYNAMICS_INSTANTIATE(Hyper2, VarOf<2>)
-SPINVAR_DYNAMICS_INSTANTIATE(Hyper1, VarOf<1>)
 
 }  // namespace spinvar

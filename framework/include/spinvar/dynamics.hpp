@@ -38,22 +38,26 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
   extern template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,      \
                                                  std::span<const S>, std::span<S>,          \
                                                  KinematicScratch<S>&, bool);
-SPINVAR_DYNAMICS_EXTERN(double, double)
-SPINVAR_DYNAMICS_EXTERN(AD1, AD1)
-SPINVAR_DYNAMICS_EXTERN(AD2, AD2)
-SPINVAR_DYNAMICS_EXTERN(AD1X, AD1X)
-SPINVAR_DYNAMICS_EXTERN(AD2X, AD2X)
-SPINVAR_DYNAMICS_EXTERN(Fwd, Fwd)
-SPINVAR_DYNAMICS_EXTERN(Fwd, double)
-SPINVAR_DYNAMICS_EXTERN(FwdOf<4>, double)
-SPINVAR_DYNAMICS_EXTERN(FwdOf<2>, double)
-SPINVAR_DYNAMICS_EXTERN(FwdOf<1>, double)
-SPINVAR_DYNAMICS_EXTERN(FwdOf<4>, FwdOf<4>)
-SPINVAR_DYNAMICS_EXTERN(FwdOf<2>, FwdOf<2>)
-SPINVAR_DYNAMICS_EXTERN(FwdOf<1>, FwdOf<1>)
-SPINVAR_DYNAMICS_EXTERN(Hyper, VarOf<kVarLanes>)
-SPINVAR_DYNAMICS_EXTERN(Hyper2, VarOf<2>)
-SPINVAR_DYNAMICS_EXTERN(Hyper1, VarOf<1>)
+// The (coordinate, parameter) scalar pairs the kernel is compiled for, one list for the
+// declarations here and the instantiations in dynamics.cpp (which adds AD3, internal to it).
+#define SPINVAR_KERNEL_SCALARS(X) \
+  X(double, double)               \
+  X(AD1, AD1)                     \
+  X(AD2, AD2)                     \
+  X(AD1X, AD1X)                   \
+  X(AD2X, AD2X)                   \
+  X(Fwd, Fwd)                     \
+  X(Fwd, double)                  \
+  X(FwdOf<4>, double)             \
+  X(FwdOf<2>, double)             \
+  X(FwdOf<1>, double)             \
+  X(FwdOf<4>, FwdOf<4>)           \
+  X(FwdOf<2>, FwdOf<2>)           \
+  X(FwdOf<1>, FwdOf<1>)           \
+  X(Hyper, VarOf<kVarLanes>)      \
+  X(Hyper2, VarOf<2>)             \
+  X(Hyper1, VarOf<1>)
+SPINVAR_KERNEL_SCALARS(SPINVAR_DYNAMICS_EXTERN)
 #undef SPINVAR_DYNAMICS_EXTERN
 
 }  // namespace spinvar

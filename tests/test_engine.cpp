@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "../plugins/rotating_chain/closed_form.hpp"
+#include "malloc_counter.hpp"
 #include "reference_engine.hpp"
 #include "spinvar/equilibrium.hpp"
 #include "spinvar/lean.hpp"
@@ -23,46 +24,8 @@
 #include "spinvar/sensitivity.hpp"
 #include "spinvar/study.hpp"
 #include "spinvar/tangent.hpp"
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define SPINVAR_COUNT_ALLOCATIONS 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define SPINVAR_COUNT_ALLOCATIONS 0
-#endif
-#endif
-#ifndef SPINVAR_COUNT_ALLOCATIONS
-#define SPINVAR_COUNT_ALLOCATIONS 1
-#endif
-
-#if SPINVAR_COUNT_ALLOCATIONS
-// A counting malloc for the whole test program (Eigen allocates with malloc, operator new
-// goes through it too), through glibc's own entry points: counts only on a thread that asked
-// for it, so other tests are unaffected.
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-}
-namespace {
-thread_local bool counting = false;
-thread_local long allocations = 0;
-}  // namespace
-extern "C" {
-void* malloc(std::size_t n) {
-  if (counting) ++allocations;
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t k, std::size_t n) {
-  if (counting) ++allocations;
-  return __libc_calloc(k, n);
-}
-void* realloc(void* p, std::size_t n) {
-  if (counting) ++allocations;
-  return __libc_realloc(p, n);
-}
-}
-#endif
+using spinvar_test::allocations;
+using spinvar_test::counting;
 
 using namespace spinvar;
 namespace fs = std::filesystem;

@@ -40,6 +40,7 @@
 
 #include "../../framework/src/dynamics_kernel.hpp"  // the kernel, for scalars the library lacks
 #include "../../framework/src/instantiate.hpp"
+#include "../malloc_counter.hpp"  // allocations per Monte Carlo point
 #include "spinvar/design_study.hpp"
 #include "spinvar/dynamics.hpp"
 #include "spinvar/equilibrium.hpp"
@@ -61,32 +62,6 @@
 namespace {
 
 namespace fs = std::filesystem;
-// Heap allocations per Monte Carlo point: malloc itself counted (Eigen allocates with malloc,
-// not operator new), on the thread that asks, through glibc's own entry points.
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-}
-namespace {
-thread_local bool g_counting = false;
-thread_local long g_allocations = 0;
-}  // namespace
-extern "C" {
-void* malloc(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t k, std::size_t n) {
-  if (g_counting) ++g_allocations;
-  return __libc_calloc(k, n);
-}
-void* realloc(void* p, std::size_t n) {
-  if (g_counting) ++g_allocations;
-  return __libc_realloc(p, n);
-}
-}
-
 using namespace spinvar;
 
 constexpr const char* kPlugin = "double_pendulum";
@@ -359,9 +334,9 @@ void run_samples(benchmark::State& state, const Model& model, std::span<const do
   for (auto _ : state) {
     std::fill(freq.begin(), freq.end(), std::nan(""));
     draw_sample(nominal, c, L, kSeed, index++, p);
-    g_counting = true;
+    spinvar_test::counting = true;
     if (!evaluate_sample(model, ws, p, speeds, modes, {}, freq, zeta)) ++invalid;
-    g_counting = false;
+    spinvar_test::counting = false;
     for (double f : freq) missing += std::isnan(f) ? 1 : 0;
     benchmark::DoNotOptimize(freq.data());
     benchmark::DoNotOptimize(zeta.data());
@@ -378,8 +353,8 @@ void run_samples(benchmark::State& state, const Model& model, std::span<const do
   state.counters["gaps"] =
       benchmark::Counter(static_cast<double>(missing), benchmark::Counter::kAvgIterations);
   state.counters["rejected"] = static_cast<double>(invalid);
-  state.counters["allocs/point"] = static_cast<double>(g_allocations) / points;
-  g_allocations = 0;
+  state.counters["allocs/point"] = static_cast<double>(spinvar_test::allocations) / points;
+  spinvar_test::allocations = 0;
   state.SetLabel(c.name + ", " + std::to_string(state.iterations()) + " samples");
 }
 

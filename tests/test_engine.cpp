@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <new>
@@ -20,10 +21,12 @@
 #include "spinvar/lean.hpp"
 #include "spinvar/linearisation.hpp"
 #include "spinvar/modal.hpp"
+#include "spinvar/monte_carlo.hpp"
 #include "spinvar/plugin.hpp"
 #include "spinvar/sensitivity.hpp"
 #include "spinvar/study.hpp"
 #include "spinvar/tangent.hpp"
+#include "spinvar/uncertainty.hpp"
 using spinvar_test::allocations;
 using spinvar_test::counting;
 
@@ -299,6 +302,65 @@ TEST_CASE("engine: a warm workspace evaluates without allocating, both plugins",
     allocations = 0;
     counting = true;
     evaluate_tangent(model, cold, p, 2.0, eq.q, eq.multipliers, true, t);
+    counting = false;
+    CHECK(allocations > 0);
+  }
+}
+#endif
+
+#if SPINVAR_COUNT_ALLOCATIONS
+// Item 4: a Monte Carlo sample, at every speed of a paper study, allocates nothing once its
+// workspace is warm, and gives what a fresh workspace gives, bit for bit.
+TEST_CASE("engine: a warm workspace evaluates Monte Carlo samples without allocating", "[engine]") {
+  for (const char* name : {"double_pendulum_paper", "governor_spring", "governor_damping"}) {
+    INFO(name);
+    const fs::path file = fs::path(SPINVAR_SOURCE_DIR) / "studies" / (std::string(name) + ".json");
+    const ParametersOf parameters_of = [](const std::string& plugin, const OptionValues& options) {
+      return Model(registry().load(plugin), options).parameters();
+    };
+    const Study study = load_study(file, parameters_of);
+    const Model model(registry().load(study.plugin), study.options);
+    REQUIRE(!study.cases.empty());
+    const ToleranceCase& c = study.cases.front();
+    const Eigen::MatrixXd L = correlation_factor(c);
+    const std::vector<int> modes{0};
+    const std::size_t points = study.speeds.size();
+    Workspace ws;
+    const EquilibriumOptions options;  // made here: its branch steps are a vector
+    std::vector<double> v;
+    long allocated = 0, rejected = 0;
+    std::size_t compared = 0;
+    for (std::uint64_t s = 0; s < 8; ++s) {
+      draw_sample(study.parameters, c, L, 11, s, v);
+      std::vector<double> f(points, std::nan("")), z(points, std::nan(""));
+      allocations = 0;
+      // The first three warm the workspace up: the branch search's equilibria take their turns
+      // in the continuation's two.
+      counting = s >= 3;
+      const bool ok = evaluate_sample(model, ws, v, study.speeds, modes, options, f, z);
+      counting = false;
+      allocated += allocations;
+      if (!ok) ++rejected;
+      // A fresh workspace, the same numbers.
+      Workspace fresh;
+      std::vector<double> f0(points, std::nan("")), z0(points, std::nan(""));
+      evaluate_sample(model, fresh, v, study.speeds, modes, options, f0, z0);
+      for (std::size_t j = 0; j < points; ++j) {
+        INFO("sample " << s << " speed " << study.speeds[j]);
+        CHECK(std::memcmp(&f[j], &f0[j], sizeof(double)) == 0);
+        CHECK(std::memcmp(&z[j], &z0[j], sizeof(double)) == 0);
+        compared += std::isfinite(f[j]) ? 1 : 0;
+      }
+    }
+    CHECK(rejected == 0);
+    CHECK(compared > 0);
+    CHECK(allocated == 0);
+    // The counter does see a cold workspace's allocations.
+    Workspace cold;
+    std::vector<double> f(points), z(points);
+    allocations = 0;
+    counting = true;
+    evaluate_sample(model, cold, v, study.speeds, modes, options, f, z);
     counting = false;
     CHECK(allocations > 0);
   }

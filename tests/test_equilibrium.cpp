@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "../framework/src/dense_inplace.hpp"
 #include "spinvar/equilibrium.hpp"
 #include "support.hpp"
 
@@ -146,4 +147,74 @@ TEST_CASE("the bordered system's one-column solve equals FullPivLU::solve to the
     }
   CHECK(compared > 400);
   CHECK(deficient > 0);  // the rank-deficient path was taken
+}
+
+namespace {
+
+bool bitwise(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
+  for (Eigen::Index i = 0; i < a.size(); ++i)
+    if (std::bit_cast<std::uint64_t>(a.data()[i]) != std::bit_cast<std::uint64_t>(b.data()[i]))
+      return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("the kept-buffer decompositions equal Eigen's to the last bit", "[equilibrium]") {
+  // Random symmetric, definite, indefinite and singular matrices of 1 to 12 rows: the symmetric
+  // and generalized symmetric eigensolvers, FullPivLU's solves and its rcond estimate as the
+  // stability check, the modal analysis and the reduction use them, against Eigen's own. Each
+  // object is reused from one size to the next, as a workspace reuses it.
+  std::uint64_t state = 777;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+  };
+  detail::SymmetricEigen symmetric;
+  detail::GeneralizedSymmetricEigen generalized;
+  detail::LuSolver lu_solver;
+  int compared = 0, singular = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const int n = 1 + trial % 12;
+    INFO("trial " << trial << " n " << n);
+    Eigen::MatrixXd K(n, n), B(n, n), A(n, n), X(n, 1 + trial % 3);
+    for (Eigen::Index i = 0; i < K.size(); ++i) {
+      K(i) = uniform() * std::pow(10.0, 2.0 * uniform());
+      B(i) = uniform();
+      A(i) = uniform();
+    }
+    for (Eigen::Index i = 0; i < X.size(); ++i) X(i) = uniform();
+    K = (K + K.transpose()).eval();
+    B = (B * B.transpose() + 0.01 * Eigen::MatrixXd::Identity(n, n)).eval();
+    if (trial % 5 == 0 && n > 1) {
+      A.row(n - 1) = A.row(0);  // rank deficient
+      ++singular;
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> s(K);
+    symmetric.compute(K, true);
+    CHECK(symmetric.info == s.info());
+    CHECK(bitwise(symmetric.values, s.eigenvalues()));
+    CHECK(bitwise(symmetric.vectors, s.eigenvectors()));
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> g(K, B);
+    generalized.compute(K, B);
+    CHECK(generalized.info() == g.info());
+    CHECK(bitwise(generalized.eigenvalues(), g.eigenvalues()));
+    CHECK(bitwise(generalized.eigenvectors(), g.eigenvectors()));
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+    Eigen::MatrixXd Y;
+    lu_solver.solve(lu, X, Y);
+    CHECK(bitwise(Y, lu.solve(X)));
+    const Eigen::VectorXd b = X.col(0);
+    Eigen::VectorXd y, yt;
+    lu_solver.solve(lu, b, y);
+    CHECK(bitwise(y, lu.solve(b)));
+    lu_solver.solve_transposed(lu, b, yt);
+    CHECK(bitwise(yt, lu.transpose().solve(b)));
+    const double r = lu.rcond(), ours = lu_solver.rcond(lu, A);
+    CHECK(std::bit_cast<std::uint64_t>(ours) == std::bit_cast<std::uint64_t>(r));
+    ++compared;
+  }
+  CHECK(compared == 600);
+  CHECK(singular > 0);
 }

@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "dense_inplace.hpp"
 #include "spinvar/linearisation.hpp"
 
 namespace spinvar {
@@ -33,11 +34,6 @@ double scaled_residual(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi,
   return std::max(f / (kinf * size + std::numeric_limits<double>::min()), c / size);
 }
 
-Eigen::VectorXd least_squares_multipliers(const Tangent& t) {
-  if (t.A.rows() == 0) return {};
-  return (t.A * t.A.transpose()).ldlt().solve(t.A * t.F);
-}
-
 // Newton on H(q, lambda) = 0, Phi(q) = 0 (eqs. 10 and 16) with a backtracking line search and
 // a Levenberg-Marquardt fallback. `chord` (the tangent at a nearby point) is used first, so
 // that an iteration costs one residual instead of an autodiff pass, until the iterations stop
@@ -48,18 +44,87 @@ struct NewtonScratch {
   Tangent t;
   Eigen::VectorXd Ftry, Phitry, step, qt, lt, rhs, c;
   BorderedSystem lu;
+  // The Levenberg-Marquardt fallback's.
+  Eigen::MatrixXd KtK, H;
+  Eigen::VectorXd g, lm_step, none;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
 };
 
-Newton newton(const Model& model, Workspace& ws, std::span<const double> p, double speed,
-              Eigen::VectorXd q, Eigen::VectorXd lambda, const EquilibriumOptions& opt,
-              const Tangent* chord = nullptr) {
-  Newton out;
-  NewtonScratch& scratch = ws.equilibrium.get<NewtonScratch>();
+// Unstable directions: the first `count` of `v`, whose buffers are kept.
+struct Directions {
+  std::vector<Eigen::VectorXd> v;
+  std::size_t count = 0;
+  Eigen::VectorXd& add() {
+    if (count == v.size()) v.emplace_back();
+    return v[count++];
+  }
+  void assign(const Directions& o) {
+    count = 0;
+    for (std::size_t i = 0; i < o.count; ++i) add() = o.v[i];
+  }
+};
+
+// The stability check's matrices and decompositions.
+struct StabilityScratch {
+  Directions directions;  // the last check's
+  Linearisation lin;
+  Eigen::MatrixXd work, Ks, A, X;
+  detail::GeneralizedSymmetricEigen symmetric;
+  Eigen::EigenSolver<Eigen::MatrixXd> general;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+};
+
+// The starting multipliers' least squares.
+struct MultiplierScratch {
+  Tangent t;
+  Eigen::VectorXd zero, AF;
+  Eigen::MatrixXd AAt;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+};
+
+// The branch search's, which runs once a sample where the equilibrium loses stability (and
+// where Newton does not converge from the plugin's start).
+struct BranchScratch {
+  Newton first, nw;
+  Eigen::VectorXd lambda0, base, base_lambda, start;
+  Directions directions;
+  Tangent t;
+  Reduction red;
+  std::shared_ptr<const Spectrum> spectrum;
+  Equilibrium best, e, found;
+};
+
+struct EquilibriumScratch {
+  BranchScratch branch;
+  NewtonScratch newton;
+  StabilityScratch stability;
+  MultiplierScratch multipliers;
+  Newton first;            // the first Newton solve of solve_equilibrium
+  Eigen::VectorXd lambda;  // its starting multipliers
+};
+
+// Into `out` (its q and lambda buffers reused). An iterate that turns non-finite leaves q and
+// lambda empty.
+void newton(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+            const Eigen::VectorXd& q0, const Eigen::VectorXd& lambda0,
+            const EquilibriumOptions& opt, const Tangent* chord, Newton& out) {
+  out.converged = false;
+  out.iterations = 0;
+  NewtonScratch& scratch = ws.equilibrium.get<EquilibriumScratch>().newton;
   Tangent& t = scratch.t;
   Eigen::VectorXd &Ftry = scratch.Ftry, &Phitry = scratch.Phitry;
+  Eigen::VectorXd &q = out.q, &lambda = out.lambda;
+  q = q0;
   const auto n = q.size();
   const auto m = static_cast<Eigen::Index>(model.topology().constraints);
-  if (lambda.size() != m) lambda = Eigen::VectorXd::Zero(m);
+  if (lambda0.size() != m)
+    lambda.setZero(m);
+  else
+    lambda = lambda0;
+  auto fail = [&] {
+    q.resize(0);
+    lambda.resize(0);
+  };
   bool exact = chord == nullptr || chord->K.rows() != n || chord->A.rows() != m;
   BorderedSystem& lu = scratch.lu;
   lu.reset();
@@ -89,7 +154,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
       t.Phi.swap(Phitry);
     } else if (exact) {
       evaluate_tangent(model, ws, p, speed, q, lambda, false, t);
-      if (!t.K.allFinite() || !t.A.allFinite()) return out;
+      if (!t.K.allFinite() || !t.A.allFinite()) return fail();
       stiffness = &t.K;
       lu.compute(t);
       w = lu.scale();
@@ -101,7 +166,7 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
         t.Phi.resize(0);
       }
     }
-    if (!t.F.allFinite() || !t.Phi.allFinite()) return out;
+    if (!t.F.allFinite() || !t.Phi.allFinite()) return fail();
     const double phi = merit(t.F, t.Phi, w);
     if (phi == 0.0) {
       out.converged = true;
@@ -138,15 +203,20 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     }
     if (!accepted && m == 0) {
       // Levenberg-Marquardt fallback where Newton is singular or does not descend.
-      const Eigen::MatrixXd KtK = t.K.transpose() * t.K;
-      const Eigen::VectorXd g = t.K.transpose() * t.F;
+      Eigen::MatrixXd &KtK = scratch.KtK, &H = scratch.H;
+      Eigen::VectorXd &g = scratch.g, &s = scratch.lm_step, &qt = scratch.qt;
+      KtK.noalias() = t.K.transpose() * t.K;
+      g.noalias() = t.K.transpose() * t.F;
       double mu = 1e-6 * (KtK.diagonal().maxCoeff() + 1e-300);
       for (int k = 0; k < 12 && !accepted; ++k, mu *= 10.0) {
-        Eigen::VectorXd s = (KtK + mu * Eigen::MatrixXd::Identity(n, n)).ldlt().solve(g);
+        H = KtK + mu * Eigen::MatrixXd::Identity(n, n);
+        scratch.ldlt.compute(H);
+        s = scratch.ldlt.solve(g);
         const double big = s.lpNorm<Eigen::Infinity>();
         if (!(big < std::numeric_limits<double>::infinity())) continue;
         if (big > opt.max_step) s *= opt.max_step / big;
-        if (trial(q + s, lambda) < phi) {
+        qt = q + s;
+        if (trial(qt, lambda) < phi) {
           taken = s.lpNorm<Eigen::Infinity>();
           q += s;
           accepted = true;
@@ -163,14 +233,19 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
     }
     // Ftry and Phitry hold the residual at the accepted point.
     if (taken <= opt.step_tolerance * (1.0 + q.lpNorm<Eigen::Infinity>()) &&
-        scaled_residual(Ftry, m > 0 ? Phitry : Eigen::VectorXd(), *stiffness, q) <=
+        scaled_residual(Ftry, m > 0 ? Phitry : scratch.none, *stiffness, q) <=
             opt.residual_tolerance) {
       out.converged = true;
       break;
     }
   }
-  out.q = std::move(q);
-  out.lambda = std::move(lambda);
+}
+
+Newton newton(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+              const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+              const EquilibriumOptions& opt, const Tangent* chord = nullptr) {
+  Newton out;
+  newton(model, ws, p, speed, q, lambda, opt, chord, out);
   return out;
 }
 
@@ -179,87 +254,128 @@ Newton newton(const Model& model, Workspace& ws, std::span<const double> p, doub
 struct StabilityCheck {
   bool stable = false;
   double min_stiffness = 0.0;
-  std::vector<Eigen::VectorXd> unstable_directions;
-  std::shared_ptr<Spectrum> spectrum;  // what the modal analysis can reuse
 };
 
-StabilityCheck check_stability(const Tangent& full, const Reduction& red, double tol) {
+// `spectrum`'s own object if nothing else shares it (the equilibrium Continuation recycles), so
+// that its buffers are reused; else a new one. It was made non-const (make_shared<Spectrum>).
+Spectrum& writable(std::shared_ptr<const Spectrum>& spectrum) {
+  if (spectrum && spectrum.use_count() == 1) return const_cast<Spectrum&>(*spectrum);
+  auto fresh = std::make_shared<Spectrum>();
+  Spectrum& s = *fresh;
+  spectrum = std::move(fresh);
+  return s;
+}
+
+// Sets `spectrum` to what the modal analysis can reuse, or null, and w.directions.
+StabilityCheck check_stability(const Tangent& full, const Reduction& red, double tol,
+                               StabilityScratch& w, std::shared_ptr<const Spectrum>& spectrum) {
   StabilityCheck s;
-  if (!red.valid) return s;
+  w.directions.count = 0;
+  if (!red.valid) {
+    spectrum.reset();
+    return s;
+  }
   const Eigen::MatrixXd& R = red.R;
   // The matrices linearise() will give the modal analysis, so that it can reuse the
   // decompositions made here.
-  const Linearisation lin = reduce_tangent(full, R);
-  if (lin.status != Status::ok) return s;
+  Linearisation& lin = w.lin;
+  reduce_tangent(full, R, lin, w.work);
+  if (lin.status != Status::ok) {
+    spectrum.reset();
+    return s;
+  }
   const Eigen::MatrixXd &K = lin.K, &M = lin.M, &C = lin.C;
-  const Eigen::MatrixXd Ks = 0.5 * (K + K.transpose());
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(Ks, M);
-  if (es.info() != Eigen::Success) return s;
+  w.Ks = 0.5 * (K + K.transpose());
+  detail::GeneralizedSymmetricEigen& es = w.symmetric;
+  es.compute(w.Ks, M);
+  if (es.info() != Eigen::Success) {
+    spectrum.reset();
+    return s;
+  }
   const Eigen::VectorXd& mu = es.eigenvalues();
   const double scale = mu.cwiseAbs().maxCoeff() + std::numeric_limits<double>::min();
   s.min_stiffness = mu.minCoeff();
   for (Eigen::Index i = 0; i < mu.size(); ++i) {
     if (mu(i) >= -tol * scale) continue;
-    Eigen::VectorXd v = R * es.eigenvectors().col(i);
+    Eigen::VectorXd& v = w.directions.add();
+    v.noalias() = R * es.eigenvectors().col(i);
     v /= v.lpNorm<Eigen::Infinity>();
     for (Eigen::Index k = 0; k < v.size(); ++k)
       if (std::abs(v(k)) > 1e-6) {
         if (v(k) < 0) v = -v;
         break;
       }
-    s.unstable_directions.push_back(v);
   }
-  s.spectrum = std::make_shared<Spectrum>();
-  Spectrum& sp = *s.spectrum;
+  // Each field is set or emptied, as in a new one.
+  Spectrum& sp = writable(spectrum);
   sp.K = K;
   sp.C = C;
   sp.M = M;
+  sp.symmetric = false;
   const bool conservative = C.squaredNorm() <= 1e-24 * K.norm() * M.norm() &&
                             (K - K.transpose()).norm() <= 1e-10 * (K.norm() + 1e-300);
   if (conservative) {
-    s.stable = s.unstable_directions.empty();
+    s.stable = w.directions.count == 0;
+    sp.first_order.resize(0);
     // The modal analysis's symmetric-definite path solves (lin.K, lin.M): the same as (Ks, M)
     // only where linearise symmetrised K (0.5 (K + K^T) of a symmetric K is K exactly).
     if (!lin.damped && lin.symmetric) {
       sp.symmetric = true;
       sp.values = mu;
       sp.vectors = es.eigenvectors();
+    } else {
+      sp.values.resize(0);
+      sp.vectors.resize(0, 0);
     }
     return s;
   }
+  sp.values.resize(0);
+  sp.vectors.resize(0, 0);
   // Damping or gyroscopic terms: judge by the eigenvalues of the first-order form.
-  Eigen::EigenSolver<Eigen::MatrixXd> ev(first_order_matrix(lin), false);
-  if (ev.info() != Eigen::Success) {
-    s.spectrum.reset();
+  first_order_matrix(lin, w.A, w.lu, w.X);
+  w.general.compute(w.A, false);
+  if (w.general.info() != Eigen::Success) {
+    spectrum.reset();
     return s;
   }
-  sp.first_order = ev.eigenvalues();
+  sp.first_order = w.general.eigenvalues();
   const double lscale = 1.0 + sp.first_order.cwiseAbs().maxCoeff();
   s.stable = sp.first_order.real().maxCoeff() <= tol * 1e2 * lscale;
   return s;
 }
 
-Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p, double speed,
-                   const Newton& nw, const EquilibriumOptions& opt, StabilityCheck& sc) {
-  Equilibrium e;
+// The equilibrium at Newton's converged point, into `e` (its buffers reused).
+void finish(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+            const Newton& nw, const EquilibriumOptions& opt, StabilityCheck& sc, Equilibrium& e) {
+  e.switched_branch = false;
   e.q = nw.q;
   e.multipliers = nw.lambda;
   e.iterations = nw.iterations;
-  if (opt.reduced_tangent)
+  if (opt.reduced_tangent) {
     evaluate_reduced_tangent(model, ws, p, speed, e.q, e.multipliers, model.preferred_independent(),
                              e.tangent, e.reduction);
-  else
+  } else {
     evaluate_tangent(model, ws, p, speed, e.q, e.multipliers, true, e.tangent);
+    e.tangent.CR.resize(0, 0);
+    e.tangent.MR.resize(0, 0);
+  }
   e.residual = std::max(e.tangent.F.lpNorm<Eigen::Infinity>(),
                         e.tangent.Phi.size() ? e.tangent.Phi.lpNorm<Eigen::Infinity>() : 0.0);
   e.scaled_residual = scaled_residual(e.tangent.F, e.tangent.Phi, e.tangent.K, e.q);
   if (!opt.reduced_tangent)
-    e.reduction = reduce(e.tangent.A, model.coordinates(), model.preferred_independent());
-  sc = check_stability(e.tangent, e.reduction, opt.stability_tolerance);
+    reduce(e.tangent.A, model.coordinates(), model.preferred_independent(), e.reduction,
+           ws.reduction);
+  sc = check_stability(e.tangent, e.reduction, opt.stability_tolerance,
+                       ws.equilibrium.get<EquilibriumScratch>().stability, e.spectrum);
   e.min_stiffness = sc.min_stiffness;
   e.stable = sc.stable;
-  e.spectrum = sc.spectrum;
   e.status = !e.reduction.valid ? Status::failed : sc.stable ? Status::ok : Status::unstable;
+}
+
+Equilibrium finish(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+                   const Newton& nw, const EquilibriumOptions& opt, StabilityCheck& sc) {
+  Equilibrium e;
+  finish(model, ws, p, speed, nw, opt, sc, e);
   return e;
 }
 
@@ -290,13 +406,28 @@ void mark_dead_centre(const Model& model, Workspace& ws, std::span<const double>
   e.tangent = std::move(t);
 }
 
+// Least squares at q with zero multipliers, into `lambda`.
+void start_multipliers(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+                       const Eigen::VectorXd& q, Eigen::VectorXd& lambda) {
+  const auto m = static_cast<Eigen::Index>(model.topology().constraints);
+  if (m == 0) {
+    lambda.resize(0);
+    return;
+  }
+  MultiplierScratch& s = ws.equilibrium.get<EquilibriumScratch>().multipliers;
+  s.zero.setZero(m);
+  evaluate_tangent(model, ws, p, speed, q, s.zero, false, s.t);
+  s.AAt.noalias() = s.t.A * s.t.A.transpose();
+  s.AF.noalias() = s.t.A * s.t.F;
+  s.ldlt.compute(s.AAt);
+  lambda = s.ldlt.solve(s.AF);
+}
+
 Eigen::VectorXd start_multipliers(const Model& model, Workspace& ws, std::span<const double> p,
                                   double speed, const Eigen::VectorXd& q) {
-  if (model.topology().constraints == 0) return {};
-  Tangent t;
-  evaluate_tangent(model, ws, p, speed, q, Eigen::VectorXd::Zero(model.topology().constraints),
-                   false, t);
-  return least_squares_multipliers(t);
+  Eigen::VectorXd lambda;
+  start_multipliers(model, ws, p, speed, q, lambda);
+  return lambda;
 }
 
 }  // namespace
@@ -411,100 +542,128 @@ Eigen::MatrixXd BorderedSystem::solve(const Eigen::MatrixXd& F, const Eigen::Mat
   return z;
 }
 
-Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p,
-                              double speed, const Eigen::VectorXd& guess,
-                              const EquilibriumOptions& opt, const Tangent* chord,
-                              const Eigen::VectorXd* multipliers) {
-  const Eigen::VectorXd lambda0 = multipliers && multipliers->size() == model.topology().constraints
-                                      ? *multipliers
-                                      : start_multipliers(model, ws, p, speed, guess);
-  const Newton first = newton(model, ws, p, speed, guess, lambda0, opt, chord);
+void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+                       const Eigen::VectorXd& guess, const EquilibriumOptions& opt,
+                       const Tangent* chord, const Eigen::VectorXd* multipliers, Equilibrium& out) {
+  EquilibriumScratch& scratch = ws.equilibrium.get<EquilibriumScratch>();
+  if (multipliers && multipliers->size() == model.topology().constraints)
+    scratch.lambda = *multipliers;
+  else
+    start_multipliers(model, ws, p, speed, guess, scratch.lambda);
+  newton(model, ws, p, speed, guess, scratch.lambda, opt, chord, scratch.first);
   StabilityCheck sc;
-  Equilibrium best;
-  best.q = guess;
-  best.multipliers = lambda0;
-  Eigen::VectorXd base = guess, base_lambda = lambda0;
-  std::vector<Eigen::VectorXd> directions;
+  if (scratch.first.converged) {
+    finish(model, ws, p, speed, scratch.first, opt, sc, out);
+    if (out.stable) return;
+  }
+  // No stable equilibrium yet. The branch search's Newton solves and stability checks reuse
+  // the scratch above, so it works on its own copies.
+  BranchScratch& b = scratch.branch;
+  const Newton& first = b.first;
+  b.first = scratch.first;
+  b.lambda0 = scratch.lambda;
   if (first.converged) {
-    best = finish(model, ws, p, speed, first, opt, sc);
-    if (best.stable) return best;
-    base = best.q;
-    base_lambda = best.multipliers;
-    directions = sc.unstable_directions;
+    std::swap(b.best, out);  // the unstable equilibrium, returned if no stable one is found
+    b.base = b.best.q;
+    b.base_lambda = b.best.multipliers;
+    b.directions.assign(scratch.stability.directions);
   } else {
-    Tangent t;
-    evaluate_tangent(model, ws, p, speed, guess, lambda0, true, t);
-    if (t.K.allFinite() && t.M.allFinite()) {
-      const Reduction red = reduce(t.A, model.coordinates(), model.preferred_independent());
-      directions = check_stability(t, red, opt.stability_tolerance).unstable_directions;
+    b.base = guess;
+    b.base_lambda = b.lambda0;
+    b.directions.count = 0;
+    evaluate_tangent(model, ws, p, speed, guess, b.lambda0, true, b.t);
+    if (b.t.K.allFinite() && b.t.M.allFinite()) {
+      reduce(b.t.A, model.coordinates(), model.preferred_independent(), b.red, ws.reduction);
+      check_stability(b.t, b.red, opt.stability_tolerance, scratch.stability, b.spectrum);
+      b.directions.assign(scratch.stability.directions);
     }
   }
   // Of the stable equilibria found from +-step along a direction, the one on the positive side
   // of the direction wins, whichever side Newton started from.
-  for (const Eigen::VectorXd& dir : directions)
+  for (std::size_t i = 0; i < b.directions.count; ++i) {
+    const Eigen::VectorXd& dir = b.directions.v[i];
     for (double step : opt.branch_steps) {
-      Equilibrium found;
       bool have = false;
       for (double sign : {1.0, -1.0}) {
-        const Newton nw = newton(model, ws, p, speed, base + sign * step * dir, base_lambda, opt);
-        if (!nw.converged) continue;
-        if (first.converged && (nw.q - base).lpNorm<Eigen::Infinity>() <= 1e-8) continue;
+        b.start = b.base + sign * step * dir;
+        newton(model, ws, p, speed, b.start, b.base_lambda, opt, nullptr, b.nw);
+        if (!b.nw.converged) continue;
+        if (first.converged && (b.nw.q - b.base).lpNorm<Eigen::Infinity>() <= 1e-8) continue;
         StabilityCheck sc2;
-        Equilibrium e = finish(model, ws, p, speed, nw, opt, sc2);
-        if (!e.stable) continue;
-        const bool positive = (e.q - base).dot(dir) > 0.0;
+        finish(model, ws, p, speed, b.nw, opt, sc2, b.e);
+        if (!b.e.stable) continue;
+        const bool positive = (b.e.q - b.base).dot(dir) > 0.0;
         if (!have || positive) {
-          found = std::move(e);
+          std::swap(b.found, b.e);
           have = true;
         }
         if (positive) break;
       }
       if (have) {
-        found.switched_branch = true;
-        found.iterations += first.iterations;
-        return found;
+        b.found.switched_branch = true;
+        b.found.iterations += first.iterations;
+        std::swap(out, b.found);
+        return;
       }
     }
-  if (!first.converged) {
-    best.status = Status::no_equilibrium;
-    best.iterations = first.iterations;
-    mark_dead_centre(model, ws, p, speed, first, opt, best);
   }
-  return best;
+  if (first.converged) {
+    std::swap(out, b.best);
+    return;
+  }
+  // No equilibrium: a new one, as from the start.
+  Equilibrium none;
+  none.q = guess;
+  none.multipliers = b.lambda0;
+  none.status = Status::no_equilibrium;
+  none.iterations = first.iterations;
+  mark_dead_centre(model, ws, p, speed, first, opt, none);
+  out = std::move(none);
+}
+
+Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p,
+                              double speed, const Eigen::VectorXd& guess,
+                              const EquilibriumOptions& opt, const Tangent* chord,
+                              const Eigen::VectorXd* multipliers) {
+  Equilibrium out;
+  solve_equilibrium(model, ws, p, speed, guess, opt, chord, multipliers, out);
+  return out;
 }
 
 Continuation::Continuation(const Model& model, Workspace& ws, std::span<const double> params,
-                           const EquilibriumOptions& opt)
-    : model_(model), ws_(ws), params_(params), opt_(opt) {
-  start_.resize(static_cast<Eigen::Index>(model.coordinates()));
-  model.initial_coordinates(params, std::span<double>(start_.data(), start_.size()));
+                           const EquilibriumOptions& opt, ContinuationState* state)
+    : model_(model), ws_(ws), params_(params), opt_(opt), s_(state ? *state : own_) {
+  s_.start.resize(static_cast<Eigen::Index>(model.coordinates()));
+  model.initial_coordinates(params, std::span<double>(s_.start.data(), s_.start.size()));
 }
 
 const Equilibrium& Continuation::next(double speed) {
-  guess_ = start_;
-  const Equilibrium* prev = count_ >= 1 && last_.status == Status::ok ? &last_ : nullptr;
-  if (prev) guess_ = prev->q;
+  Eigen::VectorXd& guess = s_.guess;
+  guess = s_.start;
+  const Equilibrium* prev = count_ >= 1 && s_.last.status == Status::ok ? &s_.last : nullptr;
+  if (prev) guess = prev->q;
   // Secant predictor, but not across a branch switch. (A quadratic one through three
   // equilibria saved 0.2-0.6 Newton iterations a point but moved the converged equilibria within
   // Newton's tolerance: near the bifurcation the frequencies by up to 3e-12 relative.)
-  if (prev && count_ >= 2 && before_.status == Status::ok && !prev->switched_branch) {
+  if (prev && count_ >= 2 && s_.before.status == Status::ok && !prev->switched_branch) {
     const double h0 = last_speed_ - before_speed_;
-    if (h0 != 0.0) guess_ += (prev->q - before_.q) * ((speed - last_speed_) / h0);
+    if (h0 != 0.0) guess += (prev->q - s_.before.q) * ((speed - last_speed_) / h0);
   }
   const Tangent* chord = prev ? &prev->tangent : nullptr;
   const Eigen::VectorXd* lambda = prev ? &prev->multipliers : nullptr;
-  Equilibrium e = solve_equilibrium(model_, ws_, params_, speed, guess_, opt_, chord, lambda);
-  if (e.status != Status::ok && prev && guess_ != prev->q) {
+  // Into the equilibrium two speeds back, no longer needed: its buffers are reused.
+  Equilibrium& e = s_.before;
+  solve_equilibrium(model_, ws_, params_, speed, guess, opt_, chord, lambda, e);
+  if (e.status != Status::ok && prev && guess != prev->q) {
     Equilibrium again =
         solve_equilibrium(model_, ws_, params_, speed, prev->q, opt_, chord, lambda);
     if (again.status == Status::ok || e.status == Status::no_equilibrium) e = std::move(again);
   }
-  before_ = std::move(last_);
+  std::swap(s_.last, s_.before);
   before_speed_ = last_speed_;
-  last_ = std::move(e);
   last_speed_ = speed;
   ++count_;
-  return last_;
+  return s_.last;
 }
 
 std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
@@ -533,8 +692,8 @@ double find_critical_speed(const Model& model, Workspace& ws, std::span<const do
   // Along the branch that continues from `guess` without switching: Newton only.
   EquilibriumOptions opt;
   auto stiffness = [&](double speed, Eigen::VectorXd& q) {
-    const Newton nw =
-        newton(model, ws, p, speed, q, start_multipliers(model, ws, p, speed, q), opt);
+    const Eigen::VectorXd lambda = start_multipliers(model, ws, p, speed, q);
+    const Newton nw = newton(model, ws, p, speed, q, lambda, opt);
     if (!nw.converged) return std::numeric_limits<double>::quiet_NaN();
     q = nw.q;
     StabilityCheck sc;

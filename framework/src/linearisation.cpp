@@ -2,8 +2,10 @@
 
 namespace spinvar {
 
-Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
-  Linearisation lin;
+void reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R, Linearisation& lin,
+                    Eigen::MatrixXd& work) {
+  lin.spectrum.reset();
+  lin.damped = lin.symmetric = false;
   // On the constraint manifold (eqs. 22-24): t.K already holds the multipliers' curvature
   // terms, so R^T K R is the Hessian of the effective potential along the manifold.
   lin.R = R;
@@ -17,18 +19,22 @@ Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
     lin.C = t.C;
     lin.K = t.K;
   } else {
+    // (R^T X) R in two steps, as Eigen evaluates the triple product, through `work`.
     if (reduced) {
-      lin.M = R.transpose() * t.MR;
-      lin.C = R.transpose() * t.CR;
+      lin.M.noalias() = R.transpose() * t.MR;
+      lin.C.noalias() = R.transpose() * t.CR;
     } else {
-      lin.M = R.transpose() * t.M * R;
-      lin.C = R.transpose() * t.C * R;
+      work.noalias() = R.transpose() * t.M;
+      lin.M.noalias() = work * R;
+      work.noalias() = R.transpose() * t.C;
+      lin.C.noalias() = work * R;
     }
-    lin.K = R.transpose() * t.K * R;
+    work.noalias() = R.transpose() * t.K;
+    lin.K.noalias() = work * R;
   }
   if (!lin.M.allFinite() || !lin.C.allFinite() || !lin.K.allFinite()) {
     lin.status = Status::failed;
-    return lin;
+    return;
   }
   const double kn = lin.K.norm(), mn = lin.M.norm();
   lin.damped = lin.C.squaredNorm() > 1e-24 * kn * mn;
@@ -46,33 +52,51 @@ Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
         }
   }
   lin.status = Status::ok;
+}
+
+Linearisation reduce_tangent(const Tangent& t, const Eigen::MatrixXd& R) {
+  Linearisation lin;
+  Eigen::MatrixXd work;
+  reduce_tangent(t, R, lin, work);
   return lin;
+}
+
+void linearise(const Equilibrium& eq, Linearisation& lin, Eigen::MatrixXd& work) {
+  if (without_equilibrium(eq.status) || !eq.reduction.valid) {
+    lin = Linearisation{};
+    lin.status = without_equilibrium(eq.status) ? eq.status : Status::failed;
+    return;
+  }
+  reduce_tangent(eq.tangent, eq.reduction.R, lin, work);
+  if (lin.status == Status::failed) return;
+  lin.status = eq.status;
+  lin.spectrum = eq.spectrum;
 }
 
 Linearisation linearise(const Equilibrium& eq) {
   Linearisation lin;
-  if (without_equilibrium(eq.status)) {
-    lin.status = eq.status;
-    return lin;
-  }
-  if (!eq.reduction.valid) {
-    lin.status = Status::failed;
-    return lin;
-  }
-  lin = reduce_tangent(eq.tangent, eq.reduction.R);
-  if (lin.status == Status::failed) return lin;
-  lin.status = eq.status;
-  lin.spectrum = eq.spectrum;
+  Eigen::MatrixXd work;
+  linearise(eq, lin, work);
   return lin;
 }
 
-Eigen::MatrixXd first_order_matrix(const Linearisation& lin) {
+void first_order_matrix(const Linearisation& lin, Eigen::MatrixXd& A,
+                        Eigen::PartialPivLU<Eigen::MatrixXd>& lu, Eigen::MatrixXd& X) {
   const auto n = lin.K.rows();
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(lin.M);
+  A.setZero(2 * n, 2 * n);
+  lu.compute(lin.M);
   A.topRightCorner(n, n).setIdentity();
-  A.bottomLeftCorner(n, n) = -lu.solve(lin.K);
-  A.bottomRightCorner(n, n) = -lu.solve(lin.C);
+  // -solve() evaluates the solve first too: the same numbers.
+  X = lu.solve(lin.K);
+  A.bottomLeftCorner(n, n) = -X;
+  X = lu.solve(lin.C);
+  A.bottomRightCorner(n, n) = -X;
+}
+
+Eigen::MatrixXd first_order_matrix(const Linearisation& lin) {
+  Eigen::MatrixXd A, X;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  first_order_matrix(lin, A, lu, X);
   return A;
 }
 

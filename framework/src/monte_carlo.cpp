@@ -24,6 +24,16 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// What a sample keeps from one speed (and one sample) to the next, so that a warm workspace
+// evaluates a sample without allocating.
+struct SampleScratch {
+  EquilibriumOptions options;
+  ContinuationState path;
+  Linearisation lin;
+  Eigen::MatrixXd work;
+  ModalResult previous, current;
+};
+
 }  // namespace
 
 void MonteCarloOptions::validate() const {
@@ -329,16 +339,19 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
   }
   const std::size_t nm = modes.size();
   // Only what the sample reports: frequencies and damping ratios, no sensitivities.
-  EquilibriumOptions opt = eq;
-  opt.reduced_tangent = true;
+  SampleScratch& s = ws.sample.get<SampleScratch>();
+  s.options = eq;
+  s.options.reduced_tangent = true;
   // One speed at a time: no tangents of the other speeds are kept.
-  Continuation path(model, ws, p, opt);
-  ModalResult previous;
+  Continuation path(model, ws, p, s.options, &s.path);
+  bool have_previous = false;
   for (std::size_t i = 0; i < speeds.size(); ++i) {
     const Equilibrium& eq = path.next(speeds[i]);
-    ModalResult mr = modal_analysis(linearise(eq), ModalDetail::frequencies);
+    linearise(eq, s.lin, s.work);
+    ModalResult& mr = s.current;
+    modal_analysis(s.lin, ModalDetail::frequencies, ws.modal, mr);
     if (mr.status != Status::ok) continue;
-    if (!previous.modes.empty()) track_modes(previous, mr);
+    if (have_previous && !s.previous.modes.empty()) track_modes(s.previous, mr, ws.modal);
     for (std::size_t m = 0; m < nm && eq.status == Status::ok; ++m) {
       const auto mi = static_cast<std::size_t>(modes[m]);
       if (mi >= mr.modes.size()) continue;
@@ -348,7 +361,8 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
       frequency[i * nm + m] = mr.modes[mi].frequency;
       damping[i * nm + m] = mr.modes[mi].damping_ratio;
     }
-    previous = std::move(mr);
+    std::swap(s.previous, s.current);
+    have_previous = true;
   }
   return true;
 }

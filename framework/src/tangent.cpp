@@ -242,7 +242,7 @@ void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const
     evaluate_tangent(model, ws, params, speed, q, lambda, true, out);
     out.CR.resize(0, 0);
     out.MR.resize(0, 0);
-    red = reduce(out.A, n, preferred);
+    reduce(out.A, n, preferred, red, ws.reduction);
     return;
   }
   // A first, for the reduction that the rates and accelerations are seeded along.
@@ -251,7 +251,7 @@ void evaluate_reduced_tangent(const Model& model, Workspace& ws, std::span<const
   for_each_pass(n, [&](auto w, std::size_t start, std::size_t count) {
     constraint_pass<decltype(w)::value>(model, ws, params, q, start, count, out);
   });
-  red = reduce(out.A, n, preferred);
+  reduce(out.A, n, preferred, red, ws.reduction);
   out.C.resize(0, 0);
   out.M.resize(0, 0);
   // Seeds: the n coordinates (K), then qd along each column of R (C R), then qdd (M R).

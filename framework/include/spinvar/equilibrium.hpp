@@ -101,15 +101,29 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
                               double speed, const Eigen::VectorXd& guess,
                               const EquilibriumOptions& opt = {}, const Tangent* chord = nullptr,
                               const Eigen::VectorXd* multipliers = nullptr);
+// The same into `out`, whose buffers (and spectrum, if nothing else shares it) are reused: where
+// Newton lands on a stable equilibrium, no allocation once they have their sizes.
+void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> params,
+                       double speed, const Eigen::VectorXd& guess, const EquilibriumOptions& opt,
+                       const Tangent* chord, const Eigen::VectorXd* multipliers, Equilibrium& out);
+
+// What a Continuation keeps: the start, the predictor's guess and the last two equilibria.
+// Given to one Continuation after another (one sample after the next), its buffers are reused.
+struct ContinuationState {
+  Eigen::VectorXd start, guess;
+  Equilibrium last, before;
+};
 
 // Continuation one speed at a time from the plugin's initial coordinates, with a secant
 // predictor through the last two equilibria, which are all it keeps: for a caller that uses each
 // point and moves on (a Monte Carlo sample stores no tangents of its other speeds). The model,
-// workspace and parameters must outlive it.
+// workspace, parameters and options must outlive it.
 class Continuation {
  public:
+  // `state`, if given, holds what it keeps (else the Continuation itself does); it must outlive
+  // the Continuation and serve one at a time.
   Continuation(const Model& model, Workspace& ws, std::span<const double> params,
-               const EquilibriumOptions& opt);
+               const EquilibriumOptions& opt, ContinuationState* state = nullptr);
   // The equilibrium at the next speed of the sequence; valid until the next call.
   const Equilibrium& next(double speed);
 
@@ -117,9 +131,9 @@ class Continuation {
   const Model& model_;
   Workspace& ws_;
   std::span<const double> params_;
-  EquilibriumOptions opt_;
-  Eigen::VectorXd start_, guess_;
-  Equilibrium last_, before_;
+  const EquilibriumOptions& opt_;
+  ContinuationState own_;
+  ContinuationState& s_;
   double last_speed_ = 0.0, before_speed_ = 0.0;
   int count_ = 0;
 };

@@ -48,6 +48,10 @@ struct ModalResult {
 enum class ModalDetail { full, frequencies };
 
 ModalResult modal_analysis(const Linearisation& lin, ModalDetail detail = ModalDetail::full);
+// The same into `out`, reusing its modes' buffers and the eigensolvers kept in `scratch` (a
+// Workspace's `modal`): no allocation once they have their sizes.
+void modal_analysis(const Linearisation& lin, ModalDetail detail, StepScratch& scratch,
+                    ModalResult& out);
 
 // Modal assurance criterion |a^H b|^2 / (|a|^2 |b|^2).
 double mac(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b);
@@ -65,5 +69,7 @@ bool root_is_real(std::complex<double> lambda, double scale);
 // and veerings. Every caller tracks from the last point that had a modal result (a failed point
 // in between is skipped, on the nominal path and in the samples alike).
 void track_modes(const ModalResult& previous, ModalResult& current);
+// The same with its buffers in `scratch` (modal_analysis's).
+void track_modes(const ModalResult& previous, ModalResult& current, StepScratch& scratch);
 
 }  // namespace spinvar

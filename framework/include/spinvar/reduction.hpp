@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "spinvar/workspace.hpp"
+
 namespace spinvar {
 
 struct Reduction {
@@ -19,6 +21,10 @@ struct Reduction {
 // A (open tree) gives R = I.
 Reduction reduce(const Eigen::MatrixXd& A, std::size_t coordinates,
                  const std::vector<int>& preferred = {});
+// The same into `out`, reusing its buffers and the scratch's: no allocation once they have
+// their sizes.
+void reduce(const Eigen::MatrixXd& A, std::size_t coordinates, const std::vector<int>& preferred,
+            Reduction& out, StepScratch& scratch);
 
 // R for a fixed split at a new A (for its derivative: dR_u = -A_u^-1 (dA_v + dA_u R_u)).
 Eigen::MatrixXd reduction_derivative(const Reduction& r, const Eigen::MatrixXd& A,

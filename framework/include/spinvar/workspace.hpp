@@ -85,7 +85,10 @@ struct Workspace {
   ScalarWorkspace<Hyper2, VarOf<2>> h2;
   ScalarWorkspace<Hyper1, VarOf<1>> h1;
   std::vector<double> directions;  // their outer seeds
-  StepScratch equilibrium;         // Newton's buffers (equilibrium.cpp)
+  StepScratch equilibrium;         // Newton's and the stability check's buffers (equilibrium.cpp)
+  StepScratch reduction;           // the split's LU and QR (reduction.cpp)
+  StepScratch modal;               // the eigensolvers and the tracking's buffers (modal.cpp)
+  StepScratch sample;              // a Monte Carlo sample's results, reused (monte_carlo.cpp)
 
   template <int W>
   auto& forward() {

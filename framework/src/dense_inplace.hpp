@@ -68,6 +68,35 @@ struct GeneralizedSymmetricEigen {
   const Eigen::MatrixXd& eigenvectors() const { return eig.vectors; }
 };
 
+// dst = lu.solve(b), as FullPivLU::_solve_impl, with `c` for its permuted right-hand side (of
+// b's own type: Eigen's triangular solves order their operations differently for a vector and
+// for a matrix of one column).
+template <class Rhs, class Dst, class Buffer>
+void lu_solve(const Eigen::FullPivLU<Eigen::MatrixXd>& lu, const Rhs& b, Dst& dst, Buffer& c) {
+  const Eigen::Index rows = lu.rows(), cols = lu.cols(), pivots = lu.rank();
+  const Eigen::Index small = std::min(rows, cols);
+  dst.resize(cols, b.cols());
+  if (pivots == 0) {
+    dst.setZero();
+    return;
+  }
+  c = lu.permutationP() * b;
+  lu.matrixLU()
+      .topLeftCorner(small, small)
+      .template triangularView<Eigen::UnitLower>()
+      .solveInPlace(c.topRows(small));
+  if (rows > cols)
+    c.bottomRows(rows - cols) -= lu.matrixLU().bottomRows(rows - cols) * c.topRows(cols);
+  lu.matrixLU()
+      .topLeftCorner(pivots, pivots)
+      .template triangularView<Eigen::Upper>()
+      .solveInPlace(c.topRows(pivots));
+  for (Eigen::Index i = 0; i < pivots; ++i)
+    dst.row(lu.permutationQ().indices().coeff(i)) = c.row(i);
+  for (Eigen::Index i = pivots; i < lu.matrixLU().cols(); ++i)
+    dst.row(lu.permutationQ().indices().coeff(i)).setZero();
+}
+
 // FullPivLU<MatrixXd>'s solve, transposed solve and rcond(), whose temporaries (the permuted
 // right-hand side, the inverse permutation, the estimator's vectors) are kept here.
 struct LuSolver {
@@ -88,29 +117,7 @@ struct LuSolver {
   // dst = lu.solve(b), as FullPivLU::_solve_impl.
   template <class Rhs, class Dst>
   void solve(const Eigen::FullPivLU<Eigen::MatrixXd>& lu, const Rhs& b, Dst& dst) {
-    const Eigen::Index rows = lu.rows(), cols = lu.cols(), pivots = lu.rank();
-    const Eigen::Index small = std::min(rows, cols);
-    dst.resize(cols, b.cols());
-    if (pivots == 0) {
-      dst.setZero();
-      return;
-    }
-    auto& c = buffer<Rhs>();
-    c = lu.permutationP() * b;
-    lu.matrixLU()
-        .topLeftCorner(small, small)
-        .template triangularView<Eigen::UnitLower>()
-        .solveInPlace(c.topRows(small));
-    if (rows > cols)
-      c.bottomRows(rows - cols) -= lu.matrixLU().bottomRows(rows - cols) * c.topRows(cols);
-    lu.matrixLU()
-        .topLeftCorner(pivots, pivots)
-        .template triangularView<Eigen::Upper>()
-        .solveInPlace(c.topRows(pivots));
-    for (Eigen::Index i = 0; i < pivots; ++i)
-      dst.row(lu.permutationQ().indices().coeff(i)) = c.row(i);
-    for (Eigen::Index i = pivots; i < lu.matrixLU().cols(); ++i)
-      dst.row(lu.permutationQ().indices().coeff(i)).setZero();
+    lu_solve(lu, b, dst, buffer<Rhs>());
   }
 
   // dst = lu.transpose().solve(b) for one column, as FullPivLU::_solve_impl_transposed<false>.

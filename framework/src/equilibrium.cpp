@@ -533,6 +533,16 @@ void BorderedSystem::solve_into(const Eigen::VectorXd& F, const Eigen::VectorXd&
   out.tail(m_) *= scale_;
 }
 
+void BorderedSystem::solve_into(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi,
+                                Eigen::MatrixXd& rhs, Eigen::MatrixXd& c,
+                                Eigen::MatrixXd& out) const {
+  rhs.resize(n_ + m_, F.cols());
+  rhs.topRows(n_) = F;
+  if (m_ > 0) rhs.bottomRows(m_) = -scale_ * Phi;
+  detail::lu_solve(lu_, rhs, out, c);
+  out.bottomRows(m_) *= scale_;
+}
+
 Eigen::MatrixXd BorderedSystem::solve(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi) const {
   Eigen::MatrixXd rhs(n_ + m_, F.cols());
   rhs.topRows(n_) = F;

@@ -1,21 +1,39 @@
 #include "spinvar/sensitivity.hpp"
 
+#include "dense_inplace.hpp"
+
 namespace spinvar {
 namespace {
 
-// A real matrix times a complex vector, by parts.
-Eigen::VectorXcd times(const Eigen::MatrixXd& X, const Eigen::VectorXcd& x) {
-  Eigen::VectorXcd y(X.rows());
+using cd = std::complex<double>;
+
+// A real matrix times a complex vector, by parts, into y.
+template <class V>
+void times(const Eigen::MatrixXd& X, const V& x, Eigen::VectorXcd& y) {
+  y.resize(X.rows());
   y.real() = X * x.real();
   y.imag() = X * x.imag();
-  return y;
 }
-Eigen::VectorXcd times_transpose(const Eigen::MatrixXd& X, const Eigen::VectorXcd& x) {
-  Eigen::VectorXcd y(X.cols());
+template <class V>
+void times_transpose(const Eigen::MatrixXd& X, const V& x, Eigen::VectorXcd& y) {
+  y.resize(X.cols());
   y.real() = X.transpose() * x.real();
   y.imag() = X.transpose() * x.imag();
-  return y;
 }
+
+// The buffers of one thread's sensitivities, kept between points.
+struct SensitivityScratch {
+  Tangent full;
+  Eigen::MatrixXd Fb, Phib, rhs, c, dz, dmult, A_u;
+  BorderedSystem J;
+  std::vector<cd> denom;
+  Eigen::MatrixXcd Mc, Cc, Phi, Psi, numerators;
+  Eigen::VectorXcd eigenvalues, phi, psi, Pphi, Ptpsi, tM, tC, tK, dRx;
+  Eigen::VectorXd part, re, im;
+  ContractedDerivative d;
+  Eigen::FullPivLU<Eigen::MatrixXd> Au;
+  detail::LuSolver lu;
+};
 
 // d lambda / d b of every root in `modal` (eq. 27); dfrequency, dnatural and ddamping are left
 // for the mapping to the reported quantities (reported_derivatives).
@@ -23,7 +41,7 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
                                      std::span<const double> params, double speed,
                                      const Equilibrium& eq, const Linearisation& lin,
                                      const ModalResult& modal, std::span<const std::size_t> vars) {
-  using cd = std::complex<double>;
+  SensitivityScratch& w = ws.sensitivity.get<SensitivityScratch>();
   Sensitivity s;
   s.variables.assign(vars.begin(), vars.end());
   const auto nm = static_cast<Eigen::Index>(modal.modes.size());
@@ -37,31 +55,32 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
     return s;
   }
   // A reduced tangent (a Monte Carlo sample's) lacks the full C and M that eq. 27 takes.
-  Tangent full;
-  if (eq.tangent.M.rows() != eq.tangent.K.rows())
-    evaluate_tangent(model, ws, params, speed, eq.q, eq.multipliers, true, full);
-  const Tangent& t = eq.tangent.M.rows() != eq.tangent.K.rows() ? full : eq.tangent;
+  const bool reduced = eq.tangent.M.rows() != eq.tangent.K.rows();
+  if (reduced) evaluate_tangent(model, ws, params, speed, eq.q, eq.multipliers, true, w.full);
+  const Tangent& t = reduced ? w.full : eq.tangent;
   const auto n = t.K.rows(), m = t.A.rows();
   // The move of the equilibrium: J d(q, lambda)/db = (dF/db, -dPhi/db), J the bordered
   // Jacobian of eq. 16 with the constraints (the implicit function theorem).
-  Eigen::MatrixXd Fb, Phib;
-  evaluate_parameter_jacobian(model, ws, params, speed, eq.q, eq.multipliers, vars, Fb, Phib);
-  const BorderedSystem J(t);
+  evaluate_parameter_jacobian(model, ws, params, speed, eq.q, eq.multipliers, vars, w.Fb, w.Phib);
+  BorderedSystem& J = w.J;
+  J.compute(t);
   if (!J.invertible()) {
     s.status = Status::near_bifurcation;
     return s;
   }
-  const Eigen::MatrixXd dz = J.solve(Fb, Phib);
-  s.dq = dz.topRows(n);
-  const Eigen::MatrixXd dmult = dz.bottomRows(m);
+  J.solve_into(w.Fb, w.Phib, w.rhs, w.c, w.dz);
+  s.dq = w.dz.topRows(n);
+  const Eigen::MatrixXd& dmult = w.dmult = w.dz.bottomRows(m);
 
   // Denominators psi^T (2 lambda M + C) phi do not depend on the variable.
-  std::vector<cd> denom(static_cast<std::size_t>(nm));
-  const Eigen::MatrixXcd Mc = lin.M.cast<cd>(), Cc = lin.C.cast<cd>();
+  std::vector<cd>& denom = w.denom;
+  denom.resize(static_cast<std::size_t>(nm));
+  w.Mc = lin.M.cast<cd>();
+  w.Cc = lin.C.cast<cd>();
   for (Eigen::Index j = 0; j < nm; ++j) {
     const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
     denom[static_cast<std::size_t>(j)] =
-        mode.left.transpose() * ((2.0 * mode.eigenvalue) * Mc + Cc) * mode.right;
+        mode.left.transpose() * ((2.0 * mode.eigenvalue) * w.Mc + w.Cc) * mode.right;
   }
   // Contract before differentiating: per mode and variable, psi^T d(R^T P R) phi with
   // P = l^2 M + l C + K is Psi^T dP Phi + (dR psi)^T P Phi + Psi^T P (dR phi), Phi = R phi and
@@ -69,50 +88,61 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   // mode and kVarLanes variables, never the matrices dK, dC, dM. For a closed loop, dR x has
   // the dependent rows -A_u^-1 dA (R x) (reduction_derivative) and zero independent rows.
   const Eigen::MatrixXd& R = eq.reduction.R;
-  Eigen::VectorXcd eigenvalues(nm);
-  Eigen::MatrixXcd Phi(n, nm), Psi(n, nm);
+  Eigen::VectorXcd& eigenvalues = w.eigenvalues;
+  eigenvalues.resize(nm);
+  w.Phi.resize(n, nm);
+  w.Psi.resize(n, nm);
   for (Eigen::Index j = 0; j < nm; ++j) {
     const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
     eigenvalues(j) = mode.eigenvalue;
-    Phi.col(j) = R * mode.right;
-    Psi.col(j) = R * mode.left;
+    w.Phi.col(j).noalias() = R * mode.right;
+    w.Psi.col(j).noalias() = R * mode.left;
   }
-  ContractedDerivative d;
+  ContractedDerivative& d = w.d;
   // dC even where the nominal C vanishes (lin.damped false): a toleranced damper of nominal
   // value zero moves the eigenvalue off the imaginary axis.
-  evaluate_contracted_derivative(model, ws, params, speed, eq.q, eq.multipliers, eigenvalues, Phi,
-                                 Psi, true, s.dq, dmult, vars, d);
+  evaluate_contracted_derivative(model, ws, params, speed, eq.q, eq.multipliers, eigenvalues, w.Phi,
+                                 w.Psi, true, s.dq, dmult, vars, d);
   const std::vector<int>& dependent = eq.reduction.dependent;
-  Eigen::FullPivLU<Eigen::MatrixXd> Au;
   if (m > 0) {
-    Eigen::MatrixXd A_u(m, m);
+    w.A_u.resize(m, m);
     for (std::size_t i = 0; i < dependent.size(); ++i)
-      A_u.col(static_cast<Eigen::Index>(i)) = t.A.col(dependent[i]);
-    Au.compute(A_u);
+      w.A_u.col(static_cast<Eigen::Index>(i)) = t.A.col(dependent[i]);
+    w.Au.compute(w.A_u);
   }
-  const auto dR_times = [&](const Eigen::VectorXcd& dAx) {
-    Eigen::VectorXcd y = Eigen::VectorXcd::Zero(n);
-    const Eigen::VectorXd re = Au.solve(Eigen::VectorXd(dAx.real()));
-    const Eigen::VectorXd im = Au.solve(Eigen::VectorXd(dAx.imag()));
+  // dR x into w.dRx, from dA x.
+  const auto dR_times = [&](const auto& dAx) -> const Eigen::VectorXcd& {
+    Eigen::VectorXcd& y = w.dRx;
+    y.setZero(n);
+    w.part = dAx.real();
+    w.lu.solve(w.Au, w.part, w.re);
+    w.part = dAx.imag();
+    w.lu.solve(w.Au, w.part, w.im);
     for (std::size_t i = 0; i < dependent.size(); ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
-      y(dependent[i]) = -cd(re(ii), im(ii));
+      y(dependent[i]) = -cd(w.re(ii), w.im(ii));
     }
     return y;
   };
-  Eigen::MatrixXcd numerators(nm, nv);
+  Eigen::MatrixXcd& numerators = w.numerators;
+  numerators.resize(nm, nv);
   for (Eigen::Index j = 0; j < nm; ++j) {
     const cd l = eigenvalues(j);
-    const Eigen::VectorXcd phi = Phi.col(j), psi = Psi.col(j);
-    const Eigen::VectorXcd Pphi = (l * l) * times(t.M, phi) + l * times(t.C, phi) + times(t.K, phi);
-    const Eigen::VectorXcd Ptpsi = (l * l) * times_transpose(t.M, psi) +
-                                   l * times_transpose(t.C, psi) + times_transpose(t.K, psi);
+    const Eigen::VectorXcd &phi = w.phi = w.Phi.col(j), &psi = w.psi = w.Psi.col(j);
+    times(t.M, phi, w.tM);
+    times(t.C, phi, w.tC);
+    times(t.K, phi, w.tK);
+    w.Pphi = (l * l) * w.tM + l * w.tC + w.tK;
+    times_transpose(t.M, psi, w.tM);
+    times_transpose(t.C, psi, w.tC);
+    times_transpose(t.K, psi, w.tK);
+    w.Ptpsi = (l * l) * w.tM + l * w.tC + w.tK;
     for (Eigen::Index k = 0; k < nv; ++k) {
       const Eigen::Index c = j * nv + k;
       cd num = psi.cwiseProduct(d.dP.col(c)).sum();
       if (m > 0) {
-        num += dR_times(d.dA_left.col(c)).cwiseProduct(Pphi).sum();
-        num += Ptpsi.cwiseProduct(dR_times(d.dA_right.col(c))).sum();
+        num += dR_times(d.dA_left.col(c)).cwiseProduct(w.Pphi).sum();
+        num += w.Ptpsi.cwiseProduct(dR_times(d.dA_right.col(c))).sum();
       }
       numerators(j, k) = num;
     }

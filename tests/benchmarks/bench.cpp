@@ -257,8 +257,11 @@ void BM_FirstOrderPoint(benchmark::State& state, double speed) {
   Equilibrium eq;
   ModalResult modal;
   FirstOrderMoment fm[2];
+  const EquilibriumOptions options;
+  spinvar_test::allocations = 0;
+  spinvar_test::counting = true;
   for (auto _ : state) {
-    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, {}, &previous.tangent);
+    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, options, &previous.tangent);
     const Linearisation lin = linearise(eq);
     modal = modal_analysis(lin);
     const Sensitivity sens =
@@ -277,6 +280,9 @@ void BM_FirstOrderPoint(benchmark::State& state, double speed) {
     benchmark::DoNotOptimize(fm[1]);
     benchmark::ClobberMemory();
   }
+  spinvar_test::counting = false;
+  state.counters["allocs/point"] =
+      static_cast<double>(spinvar_test::allocations) / static_cast<double>(state.iterations());
   if (eq.status != Status::ok || modal.status != Status::ok) {
     state.SkipWithError(("equilibrium/modal not ok: " + describe(eq, modal)).c_str());
     return;
@@ -330,12 +336,13 @@ void run_samples(benchmark::State& state, const Model& model, std::span<const do
   std::vector<double> freq(ns * nm), zeta(ns * nm);
   std::uint64_t index = 0;
   long invalid = 0, missing = 0;
+  const EquilibriumOptions options;  // outside the count: its branch steps are a vector
 
   for (auto _ : state) {
     std::fill(freq.begin(), freq.end(), std::nan(""));
     draw_sample(nominal, c, L, kSeed, index++, p);
     spinvar_test::counting = true;
-    if (!evaluate_sample(model, ws, p, speeds, modes, {}, freq, zeta)) ++invalid;
+    if (!evaluate_sample(model, ws, p, speeds, modes, options, freq, zeta)) ++invalid;
     spinvar_test::counting = false;
     for (double f : freq) missing += std::isnan(f) ? 1 : 0;
     benchmark::DoNotOptimize(freq.data());
@@ -466,8 +473,11 @@ void BM_GovernorFirstOrderPoint(benchmark::State& state, double speed) {
   Equilibrium eq;
   ModalResult modal;
   std::vector<FirstOrderMoment> fm(cases.size());
+  const EquilibriumOptions options;
+  spinvar_test::allocations = 0;
+  spinvar_test::counting = true;
   for (auto _ : state) {
-    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, {}, &previous.tangent,
+    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, options, &previous.tangent,
                            &previous.multipliers);
     const Linearisation lin = linearise(eq);
     modal = modal_analysis(lin);
@@ -487,6 +497,9 @@ void BM_GovernorFirstOrderPoint(benchmark::State& state, double speed) {
     benchmark::DoNotOptimize(fm.data());
     benchmark::ClobberMemory();
   }
+  spinvar_test::counting = false;
+  state.counters["allocs/point"] =
+      static_cast<double>(spinvar_test::allocations) / static_cast<double>(state.iterations());
   if (eq.status != Status::ok || modal.status != Status::ok) {
     state.SkipWithError(("equilibrium/modal not ok: " + describe_governor(eq, modal)).c_str());
     return;

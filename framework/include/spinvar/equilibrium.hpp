@@ -50,6 +50,9 @@ class BorderedSystem {
   // allocation once they have their sizes (below 48 unknowns).
   void solve_into(const Eigen::VectorXd& F, const Eigen::VectorXd& Phi, Eigen::VectorXd& rhs,
                   Eigen::VectorXd& c, Eigen::VectorXd& out) const;
+  // solve() into `out`, bit for bit, with the caller's buffers rhs and c.
+  void solve_into(const Eigen::MatrixXd& F, const Eigen::MatrixXd& Phi, Eigen::MatrixXd& rhs,
+                  Eigen::MatrixXd& c, Eigen::MatrixXd& out) const;
   // As if just constructed (not invertible), keeping the buffers.
   void reset() {
     computed_ = false;

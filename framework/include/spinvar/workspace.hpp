@@ -89,6 +89,7 @@ struct Workspace {
   StepScratch reduction;           // the split's LU and QR (reduction.cpp)
   StepScratch modal;               // the eigensolvers and the tracking's buffers (modal.cpp)
   StepScratch sample;              // a Monte Carlo sample's results, reused (monte_carlo.cpp)
+  StepScratch sensitivity;         // the sensitivities' buffers (sensitivity.cpp)
 
   template <int W>
   auto& forward() {

@@ -46,6 +46,11 @@ bool fill(Reduction& r, const Eigen::MatrixXd& A, std::size_t n, ReductionScratc
 
 void reduce(const Eigen::MatrixXd& A, std::size_t n, const std::vector<int>& preferred,
             Reduction& r, StepScratch& scratch) {
+  if (&preferred == &r.independent) {  // r's own split, which is cleared below
+    const std::vector<int> copy = preferred;
+    reduce(A, n, copy, r, scratch);
+    return;
+  }
   r.valid = false;
   r.independent.clear();
   r.dependent.clear();

@@ -105,7 +105,8 @@ Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const
                               const EquilibriumOptions& opt = {}, const Tangent* chord = nullptr,
                               const Eigen::VectorXd* multipliers = nullptr);
 // The same into `out`, whose buffers (and spectrum, if nothing else shares it) are reused: where
-// Newton lands on a stable equilibrium, no allocation once they have their sizes.
+// Newton lands on a stable equilibrium, no allocation once they have their sizes. `guess`,
+// `chord` and `multipliers` must not be parts of `out`.
 void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> params,
                        double speed, const Eigen::VectorXd& guess, const EquilibriumOptions& opt,
                        const Tangent* chord, const Eigen::VectorXd* multipliers, Equilibrium& out);

@@ -66,14 +66,19 @@ struct Compared {
   std::size_t points = 0, modes = 0, sensitivities = 0;
 };
 
-// At every speed of `study`: the new engine's tangent, modes and sensitivities (to every
-// toleranced variable of every case) against the reference engine's.
-Compared compare_study(const std::string& name) {
+// A shipped study, studies/<name>.json.
+Study shipped_study(const std::string& name) {
   const fs::path file = fs::path(SPINVAR_SOURCE_DIR) / "studies" / (name + ".json");
   const ParametersOf parameters_of = [](const std::string& plugin, const OptionValues& options) {
     return Model(registry().load(plugin), options).parameters();
   };
-  const Study study = load_study(file, parameters_of);
+  return load_study(file, parameters_of);
+}
+
+// At every speed of `study`: the new engine's tangent, modes and sensitivities (to every
+// toleranced variable of every case) against the reference engine's.
+Compared compare_study(const std::string& name) {
+  const Study study = shipped_study(name);
   const Model model(registry().load(study.plugin), study.options);
   std::vector<std::size_t> vars;
   for (const ToleranceCase& c : study.cases)
@@ -314,11 +319,7 @@ TEST_CASE("engine: a warm workspace evaluates without allocating, both plugins",
 TEST_CASE("engine: a warm workspace evaluates Monte Carlo samples without allocating", "[engine]") {
   for (const char* name : {"double_pendulum_paper", "governor_spring", "governor_damping"}) {
     INFO(name);
-    const fs::path file = fs::path(SPINVAR_SOURCE_DIR) / "studies" / (std::string(name) + ".json");
-    const ParametersOf parameters_of = [](const std::string& plugin, const OptionValues& options) {
-      return Model(registry().load(plugin), options).parameters();
-    };
-    const Study study = load_study(file, parameters_of);
+    const Study study = shipped_study(name);
     const Model model(registry().load(study.plugin), study.options);
     REQUIRE(!study.cases.empty());
     const ToleranceCase& c = study.cases.front();

@@ -10,8 +10,8 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
   kernel_detail::kinematics(m, t, 0.0, q, q, q, false, k);
   for (std::size_t i = 0; i < m.forces.size(); ++i) {
     const SpringDamper<double>& f = m.forces[i];
-    out[i] = (kernel_detail::point_world(k, f.body_b, f.point_b) -
-              kernel_detail::point_world(k, f.body_a, f.point_a))
+    out[i] = (kernel_detail::point_world(t, k, f.body_b, f.point_b) -
+              kernel_detail::point_world(t, k, f.body_a, f.point_a))
                  .norm();
   }
 }

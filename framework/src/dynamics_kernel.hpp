@@ -16,6 +16,12 @@ SPINVAR_LEAN_INLINE Vec3<S> cross(const Vec3<S>& a, const Vec3<S>& b) {
   return Vec3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
 }
 
+// Whether `body`'s frame keeps the turning frame's axes (Topology::world_axes).
+inline bool world_axes(const Topology& t, int body) {
+  const auto b = static_cast<std::size_t>(body);
+  return body != kGround && b < t.world_axes.size() && t.world_axes[b] != 0;
+}
+
 // Rodrigues with K^2 = u u^T - I for a unit axis: fewer operations on autodiff scalars.
 template <class S, class P>
 Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
@@ -52,12 +58,23 @@ void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::spa
     const int ci = t.body_coordinate[i];
     // The driven joint sits at angle 0: gravity along its axis makes the state autonomous.
     const S qi = ci >= 0 ? q[static_cast<std::size_t>(ci)] : S(0);
-    Vec3<S> d = Rp * b.joint_point;
-    const Vec3<S> axis = Rp * b.joint_axis;
+    // Where a frame has the turning frame's axes its rotation is the identity, and a product
+    // with it is skipped: the same value to the bit (x * 1 + y * 0 is x), but for a zero's sign.
+    const bool parent_world = ground || world_axes(t, b.parent);
+    Vec3<S> d =
+        parent_world ? Vec3<S>(b.joint_point.template cast<S>()) : Vec3<S>(Rp * b.joint_point);
+    const Vec3<S> axis =
+        parent_world ? Vec3<S>(b.joint_axis.template cast<S>()) : Vec3<S>(Rp * b.joint_axis);
     if (b.joint == JointType::prismatic) d += axis * qi;
-    k.R[i] = b.joint == JointType::revolute ? Mat3<S>(Rp * rotation(b.joint_axis, qi)) : Rp;
+    if (b.joint != JointType::revolute || ci < 0)
+      k.R[i] = Rp;
+    else if (parent_world)
+      k.R[i] = rotation(b.joint_axis, qi);
+    else
+      k.R[i] = Rp * rotation(b.joint_axis, qi);
     k.r[i] = rp + d;
-    k.c[i] = k.r[i] + k.R[i] * b.com;
+    k.c[i] = world_axes(t, static_cast<int>(i)) ? Vec3<S>(k.r[i] + b.com.template cast<S>())
+                                                : Vec3<S>(k.r[i] + k.R[i] * b.com);
     if (!motion) continue;
 
     const Vec3<S> wp = ground ? zero : k.w[p];
@@ -85,10 +102,11 @@ void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::spa
 }
 
 template <class S, class P>
-SPINVAR_LEAN_INLINE Vec3<S> point_world(const KinematicScratch<S>& k, int body,
+SPINVAR_LEAN_INLINE Vec3<S> point_world(const Topology& t, const KinematicScratch<S>& k, int body,
                                         const Vec3<P>& local) {
   if (body == kGround) return local.template cast<S>();
   const auto b = static_cast<std::size_t>(body);
+  if (world_axes(t, body)) return k.r[b] + local.template cast<S>();
   return k.r[b] + k.R[b] * local;
 }
 
@@ -125,14 +143,19 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
                        kernel_detail::cross(k.w[i], kernel_detail::cross(k.w[i], e));
     k.F[i] = b.mass * (m.gravity - ac);
     // Euler's equations in body axes, where the inertia tensor is constant.
+    if (kernel_detail::world_axes(t, static_cast<int>(i))) {
+      const Vec3<S>& wb = k.w[i];
+      k.N[i] = -(b.inertia * k.alpha[i]) - kernel_detail::cross(wb, Vec3<S>(b.inertia * wb));
+      continue;
+    }
     const Vec3<S> wb = k.R[i].transpose() * k.w[i];
     const Vec3<S> ab = k.R[i].transpose() * k.alpha[i];
     k.N[i] =
         k.R[i] * Vec3<S>(-(b.inertia * ab) - kernel_detail::cross(wb, Vec3<S>(b.inertia * wb)));
   }
   for (const SpringDamper<P>& f : m.forces) {
-    const Vec3<S> xa = kernel_detail::point_world(k, f.body_a, f.point_a);
-    const Vec3<S> xb = kernel_detail::point_world(k, f.body_b, f.point_b);
+    const Vec3<S> xa = kernel_detail::point_world(t, k, f.body_a, f.point_a);
+    const Vec3<S> xb = kernel_detail::point_world(t, k, f.body_b, f.point_b);
     const Vec3<S> d = xb - xa;
     const S len = sqrt(d.dot(d));
     const Vec3<S> u = d / len;
@@ -146,8 +169,8 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
   std::size_t row = 0;
   for (const CutJoint<P>& c : m.cut_joints) {
     if (lambda.empty()) break;
-    const Vec3<S> xa = kernel_detail::point_world(k, c.body_a, c.point_a);
-    const Vec3<S> xb = kernel_detail::point_world(k, c.body_b, c.point_b);
+    const Vec3<S> xa = kernel_detail::point_world(t, k, c.body_a, c.point_a);
+    const Vec3<S> xb = kernel_detail::point_world(t, k, c.body_b, c.point_b);
     const Vec3<S> d = xb - xa;
     const Vec3<S> u = d / sqrt(d.dot(d));
     const S& tension = lambda[row];
@@ -170,8 +193,9 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
     const auto i = static_cast<std::size_t>(t.coordinate_body[c]);
     const Body<P>& b = m.bodies[i];
     const int p = b.parent;
-    const Vec3<S> axis = p == kGround ? Vec3<S>(b.joint_axis.template cast<S>())
-                                      : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
+    const Vec3<S> axis = p == kGround || kernel_detail::world_axes(t, p)
+                             ? Vec3<S>(b.joint_axis.template cast<S>())
+                             : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
     out[c] = b.joint == JointType::revolute ? axis.dot(k.N[i]) : axis.dot(k.F[i]);
   }
   // Joint spring-dampers act on their coordinate directly.
@@ -188,8 +212,8 @@ void constraint_residual(const Mechanism<P>& m, const Topology& t, std::span<con
   if (!reuse) kernel_detail::kinematics(m, t, 0.0, q, q, q, false, k);
   std::size_t row = 0;
   for (const CutJoint<P>& c : m.cut_joints) {
-    const Vec3<S> d = kernel_detail::point_world(k, c.body_b, c.point_b) -
-                      kernel_detail::point_world(k, c.body_a, c.point_a);
+    const Vec3<S> d = kernel_detail::point_world(t, k, c.body_b, c.point_b) -
+                      kernel_detail::point_world(t, k, c.body_a, c.point_a);
     out[row] = sqrt(d.dot(d)) - c.length;
     row += static_cast<std::size_t>(constraint_count(c.type));
   }

@@ -72,6 +72,12 @@ Topology analyse_topology(const Mechanism<double>& m) {
     }
   }
   if (t.driven_body < 0) throw std::invalid_argument("mechanism has no driven joint");
+  t.world_axes.assign(nb, 0);
+  for (std::size_t i = 0; i < nb; ++i) {
+    const Body<double>& b = m.bodies[i];
+    const bool parent = b.parent == kGround || t.world_axes[static_cast<std::size_t>(b.parent)];
+    t.world_axes[i] = parent && (b.joint != JointType::revolute || t.body_coordinate[i] < 0);
+  }
   {
     // The formulation works in the frame turning with the driven joint: gravity must be along
     // its axis, or the state there is not autonomous (no constant equilibrium exists).

@@ -110,6 +110,9 @@ struct Topology {
   std::vector<std::string> coordinate_names;
   int driven_body = -1;
   int constraints = 0;  // number of cut-joint equations
+  // body -> 1 where its frame keeps the turning frame's axes at every q (the driven root at its
+  // angle 0, and prismatic or fixed joints below it): the kernel skips products with identity.
+  std::vector<char> world_axes;
   std::size_t coordinates() const { return coordinate_body.size(); }
   std::size_t dof() const { return coordinate_body.size() - static_cast<std::size_t>(constraints); }
 };

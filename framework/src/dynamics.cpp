@@ -24,6 +24,12 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
                                           std::span<const S>, std::span<S>, KinematicScratch<S>&, \
                                           bool);
 SPINVAR_KERNEL_SCALARS(SPINVAR_DYNAMICS_INSTANTIATE)
+#define SPINVAR_MOTION_INSTANTIATE(S)                                            \
+  template void dynamics_residual<S, double, Plain>(                             \
+      const Mechanism<double>&, const Topology&, double, std::span<const Plain>, \
+      std::span<const S>, std::span<const S>, std::span<const S>, std::span<S>,  \
+      KinematicScratch<S, Plain>&);
+SPINVAR_MOTION_SCALARS(SPINVAR_MOTION_INSTANTIATE)
 SPINVAR_DYNAMICS_INSTANTIATE(AD3, AD3)
 
 }  // namespace spinvar

@@ -11,8 +11,9 @@ namespace kernel_detail {
 
 // a x b in the order Eigen's cross computes it, forced inline: left to the compiler, Eigen's
 // cross of lean vectors stayed out of line and took a tenth of a tangent pass.
-template <class S>
-SPINVAR_LEAN_INLINE Vec3<S> cross(const Vec3<S>& a, const Vec3<S>& b) {
+template <class A, class B>
+SPINVAR_LEAN_INLINE auto cross(const Vec3<A>& a, const Vec3<B>& b) {
+  using S = typename Eigen::ScalarBinaryOpTraits<A, B>::ReturnType;
   return Vec3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
 }
 
@@ -41,11 +42,12 @@ Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
   return r;
 }
 
-// Positions (and, when `motion`, velocities and accelerations) of every body frame, world axes.
-template <class S, class P>
-void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
+// Positions in X (and, when `motion`, velocities and accelerations in S) of every body frame,
+// world axes.
+template <class X, class S, class P>
+void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::span<const X> q,
                 std::span<const S> qd, std::span<const S> qdd, bool motion,
-                KinematicScratch<S>& k) {
+                KinematicScratch<S, X>& k) {
   const std::size_t nb = m.bodies.size();
   k.resize(nb);
   const Vec3<S> zero = Vec3<S>::Zero();
@@ -53,18 +55,18 @@ void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::spa
     const Body<P>& b = m.bodies[i];
     const bool ground = b.parent == kGround;
     const auto p = static_cast<std::size_t>(b.parent);
-    const Mat3<S> Rp = ground ? Mat3<S>::Identity() : k.R[p];
-    const Vec3<S> rp = ground ? zero : k.r[p];
+    const Mat3<X> Rp = ground ? Mat3<X>::Identity() : k.R[p];
+    const Vec3<X> rp = ground ? Vec3<X>(Vec3<X>::Zero()) : k.r[p];
     const int ci = t.body_coordinate[i];
     // The driven joint sits at angle 0: gravity along its axis makes the state autonomous.
-    const S qi = ci >= 0 ? q[static_cast<std::size_t>(ci)] : S(0);
+    const X qi = ci >= 0 ? q[static_cast<std::size_t>(ci)] : X(0);
     // Where a frame has the turning frame's axes its rotation is the identity, and a product
     // with it is skipped: the same value to the bit (x * 1 + y * 0 is x), but for a zero's sign.
     const bool parent_world = ground || world_axes(t, b.parent);
-    Vec3<S> d =
-        parent_world ? Vec3<S>(b.joint_point.template cast<S>()) : Vec3<S>(Rp * b.joint_point);
-    const Vec3<S> axis =
-        parent_world ? Vec3<S>(b.joint_axis.template cast<S>()) : Vec3<S>(Rp * b.joint_axis);
+    Vec3<X> d =
+        parent_world ? Vec3<X>(b.joint_point.template cast<X>()) : Vec3<X>(Rp * b.joint_point);
+    const Vec3<X> axis =
+        parent_world ? Vec3<X>(b.joint_axis.template cast<X>()) : Vec3<X>(Rp * b.joint_axis);
     if (b.joint == JointType::prismatic) d += axis * qi;
     if (b.joint != JointType::revolute || ci < 0)
       k.R[i] = Rp;
@@ -73,8 +75,8 @@ void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::spa
     else
       k.R[i] = Rp * rotation(b.joint_axis, qi);
     k.r[i] = rp + d;
-    k.c[i] = world_axes(t, static_cast<int>(i)) ? Vec3<S>(k.r[i] + b.com.template cast<S>())
-                                                : Vec3<S>(k.r[i] + k.R[i] * b.com);
+    k.c[i] = world_axes(t, static_cast<int>(i)) ? Vec3<X>(k.r[i] + b.com.template cast<X>())
+                                                : Vec3<X>(k.r[i] + k.R[i] * b.com);
     if (!motion) continue;
 
     const Vec3<S> wp = ground ? zero : k.w[p];
@@ -101,44 +103,45 @@ void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::spa
   }
 }
 
-template <class S, class P>
-SPINVAR_LEAN_INLINE Vec3<S> point_world(const Topology& t, const KinematicScratch<S>& k, int body,
-                                        const Vec3<P>& local) {
-  if (body == kGround) return local.template cast<S>();
+template <class S, class X, class P>
+SPINVAR_LEAN_INLINE Vec3<X> point_world(const Topology& t, const KinematicScratch<S, X>& k,
+                                        int body, const Vec3<P>& local) {
+  if (body == kGround) return local.template cast<X>();
   const auto b = static_cast<std::size_t>(body);
-  if (world_axes(t, body)) return k.r[b] + local.template cast<S>();
+  if (world_axes(t, body)) return k.r[b] + local.template cast<X>();
   return k.r[b] + k.R[b] * local;
 }
 
-template <class S>
-SPINVAR_LEAN_INLINE Vec3<S> point_velocity(const KinematicScratch<S>& k, int body,
-                                           const Vec3<S>& world) {
+template <class S, class X>
+SPINVAR_LEAN_INLINE Vec3<S> point_velocity(const KinematicScratch<S, X>& k, int body,
+                                           const Vec3<X>& world) {
   if (body == kGround) return Vec3<S>::Zero();
   const auto b = static_cast<std::size_t>(body);
-  return k.v[b] + cross(k.w[b], Vec3<S>(world - k.r[b]));
+  return k.v[b] + cross(k.w[b], Vec3<X>(world - k.r[b]));
 }
 
-template <class S>
-SPINVAR_LEAN_INLINE void apply_point_force(KinematicScratch<S>& k, int body, const Vec3<S>& x,
+template <class S, class X>
+SPINVAR_LEAN_INLINE void apply_point_force(KinematicScratch<S, X>& k, int body, const Vec3<X>& x,
                                            const Vec3<S>& f) {
   if (body == kGround) return;
   const auto b = static_cast<std::size_t>(body);
   k.F[b] += f;
-  k.N[b] += cross(Vec3<S>(x - k.c[b]), f);
+  k.N[b] += cross(Vec3<X>(x - k.c[b]), f);
 }
 
 }  // namespace kernel_detail
 
-template <class S, class P>
-void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
-                       std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
-                       std::span<S> out, KinematicScratch<S>& k) {
+template <class S, class P, class X>
+void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed,
+                       std::span<const std::type_identity_t<X>> q, std::span<const S> qd,
+                       std::span<const S> qdd, std::span<const S> lambda, std::span<S> out,
+                       KinematicScratch<S, X>& k) {
   using std::sqrt;
-  kernel_detail::kinematics(m, t, speed, q, qd, qdd, true, k);
+  kernel_detail::kinematics<X, S, P>(m, t, speed, q, qd, qdd, true, k);
   const std::size_t nb = m.bodies.size();
   for (std::size_t i = 0; i < nb; ++i) {
     const Body<P>& b = m.bodies[i];
-    const Vec3<S> e = k.c[i] - k.r[i];
+    const Vec3<X> e = k.c[i] - k.r[i];
     const Vec3<S> ac = k.a[i] + kernel_detail::cross(k.alpha[i], e) +
                        kernel_detail::cross(k.w[i], kernel_detail::cross(k.w[i], e));
     k.F[i] = b.mass * (m.gravity - ac);
@@ -154,11 +157,11 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
         k.R[i] * Vec3<S>(-(b.inertia * ab) - kernel_detail::cross(wb, Vec3<S>(b.inertia * wb)));
   }
   for (const SpringDamper<P>& f : m.forces) {
-    const Vec3<S> xa = kernel_detail::point_world(t, k, f.body_a, f.point_a);
-    const Vec3<S> xb = kernel_detail::point_world(t, k, f.body_b, f.point_b);
-    const Vec3<S> d = xb - xa;
-    const S len = sqrt(d.dot(d));
-    const Vec3<S> u = d / len;
+    const Vec3<X> xa = kernel_detail::point_world(t, k, f.body_a, f.point_a);
+    const Vec3<X> xb = kernel_detail::point_world(t, k, f.body_b, f.point_b);
+    const Vec3<X> d = xb - xa;
+    const X len = sqrt(d.dot(d));
+    const Vec3<X> u = d / len;
     const S rate = u.dot(kernel_detail::point_velocity(k, f.body_b, xb) -
                          kernel_detail::point_velocity(k, f.body_a, xa));
     const S tension = f.stiffness * (len - f.free_length) + f.damping * rate;
@@ -169,10 +172,10 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
   std::size_t row = 0;
   for (const CutJoint<P>& c : m.cut_joints) {
     if (lambda.empty()) break;
-    const Vec3<S> xa = kernel_detail::point_world(t, k, c.body_a, c.point_a);
-    const Vec3<S> xb = kernel_detail::point_world(t, k, c.body_b, c.point_b);
-    const Vec3<S> d = xb - xa;
-    const Vec3<S> u = d / sqrt(d.dot(d));
+    const Vec3<X> xa = kernel_detail::point_world(t, k, c.body_a, c.point_a);
+    const Vec3<X> xb = kernel_detail::point_world(t, k, c.body_b, c.point_b);
+    const Vec3<X> d = xb - xa;
+    const Vec3<X> u = d / sqrt(d.dot(d));
     const S& tension = lambda[row];
     kernel_detail::apply_point_force(k, c.body_a, xa, Vec3<S>(u * tension));
     kernel_detail::apply_point_force(k, c.body_b, xb, Vec3<S>(-u * tension));
@@ -181,21 +184,21 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, s
   // Accumulate wrenches from the leaves inward: F becomes the subtree's force, N its moment
   // about the body frame origin.
   for (std::size_t i = nb; i-- > 0;)
-    k.N[i] += kernel_detail::cross(Vec3<S>(k.c[i] - k.r[i]), k.F[i]);
+    k.N[i] += kernel_detail::cross(Vec3<X>(k.c[i] - k.r[i]), k.F[i]);
   for (std::size_t i = nb; i-- > 0;) {
     const int p = m.bodies[i].parent;
     if (p == kGround) continue;
     const auto pp = static_cast<std::size_t>(p);
     k.F[pp] += k.F[i];
-    k.N[pp] += k.N[i] + kernel_detail::cross(Vec3<S>(k.r[i] - k.r[pp]), k.F[i]);
+    k.N[pp] += k.N[i] + kernel_detail::cross(Vec3<X>(k.r[i] - k.r[pp]), k.F[i]);
   }
   for (std::size_t c = 0; c < t.coordinates(); ++c) {
     const auto i = static_cast<std::size_t>(t.coordinate_body[c]);
     const Body<P>& b = m.bodies[i];
     const int p = b.parent;
-    const Vec3<S> axis = p == kGround || kernel_detail::world_axes(t, p)
-                             ? Vec3<S>(b.joint_axis.template cast<S>())
-                             : Vec3<S>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
+    const Vec3<X> axis = p == kGround || kernel_detail::world_axes(t, p)
+                             ? Vec3<X>(b.joint_axis.template cast<X>())
+                             : Vec3<X>(k.R[static_cast<std::size_t>(p)] * b.joint_axis);
     out[c] = b.joint == JointType::revolute ? axis.dot(k.N[i]) : axis.dot(k.F[i]);
   }
   // Joint spring-dampers act on their coordinate directly.

@@ -119,12 +119,12 @@ void evaluate_constraints(const Model& model, Workspace& ws, std::span<const dou
 
 namespace {
 
-// One pass of the seeds [start, start + W) of tangent_passes, in W lanes.
+// One pass of the coordinate seeds [start, start + count) of tangent_passes, in W lanes: F, K
+// and (with `constraints`) Phi and A.
 template <int W>
-void tangent_pass(const Model& model, Workspace& ws, std::span<const double> params, double speed,
-                  const Eigen::VectorXd& q, const Eigen::VectorXd& lambda, std::size_t start,
-                  std::size_t count, std::size_t d, const Eigen::MatrixXd* B, bool constraints,
-                  Tangent& out, Eigen::MatrixXd& CB, Eigen::MatrixXd& MB) {
+void coordinate_pass(const Model& model, Workspace& ws, std::span<const double> params,
+                     double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
+                     std::size_t start, std::size_t count, bool constraints, Tangent& out) {
   using F = FwdOf<W>;
   const std::size_t n = model.coordinates(), m = constraints_of(model);
   auto& w = ws.forward<W>();
@@ -136,14 +136,50 @@ void tangent_pass(const Model& model, Workspace& ws, std::span<const double> par
     w.qd[i] = F(0.0);
     w.qdd[i] = F(0.0);
   }
+  for (std::size_t l = 0; l < count; ++l) w.q[start + l].d[l] = 1.0;
+  dynamics_residual<F, double>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda,
+                               w.out, w.kin);
+  for (std::size_t r = 0; r < n; ++r) {
+    const F& y = w.out[r];
+    const auto ri = static_cast<Eigen::Index>(r);
+    if (start == 0) out.F(ri) = y.v;
+    for (std::size_t l = 0; l < count; ++l)
+      out.K(ri, static_cast<Eigen::Index>(start + l)) = -y.d[l];
+  }
+  if (!constraints || m == 0) return;
+  constraint_residual<F, double>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
+  for (std::size_t r = 0; r < m; ++r) {
+    const F& y = w.constraint[r];
+    const auto ri = static_cast<Eigen::Index>(r);
+    if (start == 0) out.Phi(ri) = y.v;
+    for (std::size_t l = 0; l < count; ++l)
+      out.A(ri, static_cast<Eigen::Index>(start + l)) = y.d[l];
+  }
+}
+
+// One pass of the rate and acceleration seeds [start, start + count) of tangent_passes (seed s
+// < d: qd along direction s; else qdd along s - d), in W lanes. The positions carry no seed, so
+// they are Plain: the lanes a full pass would give, less the zero ones.
+template <int W>
+void motion_pass(const Model& model, Workspace& ws, std::span<const double> params, double speed,
+                 const Eigen::VectorXd& q, const Eigen::VectorXd& lambda, std::size_t start,
+                 std::size_t count, std::size_t d, const Eigen::MatrixXd* B, Eigen::MatrixXd& CB,
+                 Eigen::MatrixXd& MB) {
+  using F = FwdOf<W>;
+  const std::size_t n = model.coordinates(), m = constraints_of(model);
+  auto& w = ws.motion<W>();
+  prepare(w, n, m);
+  build_at(model, w, params);
+  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = F(lambda(static_cast<Eigen::Index>(i)));
+  for (std::size_t i = 0; i < n; ++i) {
+    w.q[i] = Plain(q(static_cast<Eigen::Index>(i)));
+    w.qd[i] = F(0.0);
+    w.qdd[i] = F(0.0);
+  }
   for (std::size_t l = 0; l < count; ++l) {
     const std::size_t s = start + l;
-    if (s < n) {
-      w.q[s].d[l] = 1.0;
-      continue;
-    }
-    const std::size_t j = s < n + d ? s - n : s - n - d;
-    std::vector<F>& x = s < n + d ? w.qd : w.qdd;
+    const std::size_t j = s < d ? s : s - d;
+    std::vector<F>& x = s < d ? w.qd : w.qdd;
     if (!B) {
       x[j].d[l] = 1.0;
       continue;
@@ -151,30 +187,18 @@ void tangent_pass(const Model& model, Workspace& ws, std::span<const double> par
     for (std::size_t i = 0; i < n; ++i)
       x[i].d[l] = (*B)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
   }
-  dynamics_residual<F, double>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda,
-                               w.out, w.kin);
+  dynamics_residual<F, double, Plain>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd,
+                                      w.lambda, w.out, w.kin);
   for (std::size_t r = 0; r < n; ++r) {
     const F& y = w.out[r];
     const auto ri = static_cast<Eigen::Index>(r);
-    if (start == 0) out.F(ri) = y.v;
     for (std::size_t l = 0; l < count; ++l) {
       const std::size_t s = start + l;
-      if (s < n)
-        out.K(ri, static_cast<Eigen::Index>(s)) = -y.d[l];
-      else if (s < n + d)
-        CB(ri, static_cast<Eigen::Index>(s - n)) = -y.d[l];
+      if (s < d)
+        CB(ri, static_cast<Eigen::Index>(s)) = -y.d[l];
       else
-        MB(ri, static_cast<Eigen::Index>(s - n - d)) = -y.d[l];
+        MB(ri, static_cast<Eigen::Index>(s - d)) = -y.d[l];
     }
-  }
-  if (!constraints || m == 0 || start >= n) return;
-  constraint_residual<F, double>(w.mechanism, model.topology(), w.q, w.constraint, w.kin, true);
-  for (std::size_t r = 0; r < m; ++r) {
-    const F& y = w.constraint[r];
-    const auto ri = static_cast<Eigen::Index>(r);
-    if (start == 0) out.Phi(ri) = y.v;
-    for (std::size_t l = 0; l < count && start + l < n; ++l)
-      out.A(ri, static_cast<Eigen::Index>(start + l)) = y.d[l];
   }
 }
 
@@ -196,9 +220,13 @@ void tangent_passes(const Model& model, Workspace& ws, std::span<const double> p
     out.Phi.resize(static_cast<Eigen::Index>(m));
     out.A.resize(static_cast<Eigen::Index>(m), ni);
   }
-  for_each_pass(n + 2 * d, [&](auto w, std::size_t start, std::size_t count) {
-    tangent_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, start, count, d, B,
-                                     constraints, out, CB, MB);
+  for_each_pass(n, [&](auto w, std::size_t start, std::size_t count) {
+    coordinate_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, start, count,
+                                        constraints, out);
+  });
+  for_each_pass(2 * d, [&](auto w, std::size_t start, std::size_t count) {
+    motion_pass<decltype(w)::value>(model, ws, params, speed, q, lambda, start, count, d, B, CB,
+                                    MB);
   });
 }
 

@@ -5,6 +5,7 @@
 // scalars (Fwd of 8, 4, 2, 1 lanes over double parameters, Fwd over Fwd parameters, Hyper over
 // the variables' lanes), AD3, and (for the tests' reference engine) Eigen's AD1, AD2.
 #include <span>
+#include <type_traits>
 
 #include "spinvar/mechanism.hpp"
 #include "spinvar/workspace.hpp"
@@ -16,10 +17,13 @@ namespace spinvar {
 // - M xdd)), with the driven joint at constant `speed`. G = 0 is the equation of motion; at qd =
 // qdd = 0 it is the dynamic equilibrium (eqs. 10, 16). `lambda` holds one multiplier per cut-joint
 // equation, or is empty for an open tree; a distance multiplier is the link's tension in N.
-template <class S, class P = S>
-void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed, std::span<const S> q,
-                       std::span<const S> qd, std::span<const S> qdd, std::span<const S> lambda,
-                       std::span<S> out, KinematicScratch<S>& ks);
+// The positions may be in a scalar X of their own (KinematicScratch): Plain where only rates and
+// accelerations are seeded.
+template <class S, class P = S, class X = S>
+void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed,
+                       std::span<const std::type_identity_t<X>> q, std::span<const S> qd,
+                       std::span<const S> qdd, std::span<const S> lambda, std::span<S> out,
+                       KinematicScratch<S, X>& ks);
 
 // out = Phi(q), the cut-joint equations (distance: |x_b - x_a| - length). With `reuse`, the
 // positions already in `ks` (from dynamics_residual at the same q) are used.
@@ -59,5 +63,15 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
   X(Hyper1, VarOf<1>)
 SPINVAR_KERNEL_SCALARS(SPINVAR_DYNAMICS_EXTERN)
 #undef SPINVAR_DYNAMICS_EXTERN
+
+#define SPINVAR_MOTION_EXTERN(S)                                                 \
+  extern template void dynamics_residual<S, double, Plain>(                      \
+      const Mechanism<double>&, const Topology&, double, std::span<const Plain>, \
+      std::span<const S>, std::span<const S>, std::span<const S>, std::span<S>,  \
+      KinematicScratch<S, Plain>&);
+// Rates and accelerations seeded, positions Plain (tangent.cpp's motion passes).
+#define SPINVAR_MOTION_SCALARS(X) X(Fwd) X(FwdOf<4>) X(FwdOf<2>) X(FwdOf<1>)
+SPINVAR_MOTION_SCALARS(SPINVAR_MOTION_EXTERN)
+#undef SPINVAR_MOTION_EXTERN
 
 }  // namespace spinvar

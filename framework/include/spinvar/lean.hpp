@@ -202,6 +202,39 @@ SPINVAR_LEAN_INLINE Lean<T, N> operator/(const T& s, const Lean<T, N>& a) {
   return Lean<T, N>(s) / a;
 }
 
+// A position-only double of the kernel (Lean<double, 0>) beside rates and accelerations in
+// Lean<double, N>: the operations a Lean<double, N> with zero lanes would do, less those lanes, so
+// every rounding is the same but for a zero's sign. It is not a double so that Eigen evaluates
+// its products in the same order as the lanes' (no vector packets).
+using Plain = Lean<double, 0>;
+template <int N>
+concept Laned = N >
+0;
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator*(const Plain& a, const Lean<double, N>& b) { return a.v * b; }
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator*(const Lean<double, N>& a, const Plain& b) { return a * b.v; }
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator+(const Plain& a, const Lean<double, N>& b) { return a.v + b; }
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator+(const Lean<double, N>& a, const Plain& b) { return a + b.v; }
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator-(const Plain& a, const Lean<double, N>& b) { return a.v - b; }
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator-(const Lean<double, N>& a, const Plain& b) { return a - b.v; }
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator/(const Lean<double, N>& a, const Plain& b) { return a / b.v; }
+template <int N>
+requires Laned<N> SPINVAR_LEAN_INLINE Lean<double, N>
+operator/(const Plain& a, const Lean<double, N>& b) { return a.v / b; }
+
 // f(a) with f(a.v) = fv and f'(a.v) = dv: the chain rule lane by lane.
 template <class T, int N>
 SPINVAR_LEAN_INLINE Lean<T, N> chain(const Lean<T, N>& a, const T& fv, const T& dv) {
@@ -277,5 +310,15 @@ struct ScalarBinaryOpTraits<spinvar::Lean<T, N>, T, BinaryOp> {
 template <class T, int N, typename BinaryOp>
 struct ScalarBinaryOpTraits<T, spinvar::Lean<T, N>, BinaryOp> {
   using ReturnType = spinvar::Lean<T, N>;
+};
+template <int N, typename BinaryOp>
+requires spinvar::Laned<N>
+struct ScalarBinaryOpTraits<spinvar::Plain, spinvar::Lean<double, N>, BinaryOp> {
+  using ReturnType = spinvar::Lean<double, N>;
+};
+template <int N, typename BinaryOp>
+requires spinvar::Laned<N>
+struct ScalarBinaryOpTraits<spinvar::Lean<double, N>, spinvar::Plain, BinaryOp> {
+  using ReturnType = spinvar::Lean<double, N>;
 };
 }  // namespace Eigen

@@ -11,12 +11,17 @@
 
 namespace spinvar {
 
-template <class S>
+// Positions in X, motion and forces in S: X is Plain where only rates and accelerations are
+// seeded, so that the positions carry no lanes.
+template <class S, class X = S>
 struct KinematicScratch {
-  std::vector<Mat3<S>> R;
-  std::vector<Vec3<S>> r, w, v, alpha, a, c, F, N;
+  std::vector<Mat3<X>> R;
+  std::vector<Vec3<X>> r, c;
+  std::vector<Vec3<S>> w, v, alpha, a, F, N;
   void resize(std::size_t n) {
-    for (auto* x : {&r, &w, &v, &alpha, &a, &c, &F, &N}) x->resize(n);
+    for (auto* x : {&w, &v, &alpha, &a, &F, &N}) x->resize(n);
+    r.resize(n);
+    c.resize(n);
     R.resize(n);
   }
 };
@@ -24,14 +29,15 @@ struct KinematicScratch {
 // Coordinates, rates, accelerations and multipliers in S; the parameters and with them the
 // mechanism's constants in P (double where no parameter is seeded), so that a constant carries
 // no derivative lanes of its own.
-template <class S, class P = S>
+template <class S, class P = S, class X = S>
 struct ScalarWorkspace {
   using Scalar = S;
   using Param = P;
   Mechanism<P> mechanism;
   std::vector<P> params, nodes;
-  std::vector<S> q, qd, qdd, lambda, out, constraint;
-  KinematicScratch<S> kin;
+  std::vector<X> q;
+  std::vector<S> qd, qdd, lambda, out, constraint;
+  KinematicScratch<S, X> kin;
   // What `mechanism` was last built for (model id, parameter values, seed count), so that
   // repeated evaluations at the same parameters (a Newton solve) build it once.
   std::uint64_t built_model = 0;
@@ -75,6 +81,11 @@ struct Workspace {
   ScalarWorkspace<FwdOf<4>, double> f4;
   ScalarWorkspace<FwdOf<2>, double> f2;
   ScalarWorkspace<FwdOf<1>, double> f1;
+  // Along rates and accelerations only, the positions Plain: as many lanes.
+  ScalarWorkspace<Fwd, double, Plain> m;
+  ScalarWorkspace<FwdOf<4>, double, Plain> m4;
+  ScalarWorkspace<FwdOf<2>, double, Plain> m2;
+  ScalarWorkspace<FwdOf<1>, double, Plain> m1;
   // Along parameters, as many lanes.
   ScalarWorkspace<Fwd> fp;
   ScalarWorkspace<FwdOf<4>> fp4;
@@ -101,6 +112,17 @@ struct Workspace {
       return f2;
     else
       return f1;
+  }
+  template <int W>
+  auto& motion() {
+    if constexpr (W == 8)
+      return m;
+    else if constexpr (W == 4)
+      return m4;
+    else if constexpr (W == 2)
+      return m2;
+    else
+      return m1;
   }
   template <int W>
   auto& forward_params() {

@@ -13,6 +13,7 @@ namespace {
 
 template <class W>
 void prepare(W& w, std::size_t n, std::size_t m) {
+  if (w.q.size() == n && w.lambda.size() == m) return;  // sized by the last call
   w.q.resize(n);
   w.qd.resize(n);
   w.qdd.resize(n);

@@ -19,6 +19,7 @@ struct KinematicScratch {
   std::vector<Vec3<X>> r, c;
   std::vector<Vec3<S>> w, v, alpha, a, F, N;
   void resize(std::size_t n) {
+    if (R.size() == n) return;  // the common case, every pass: no calls
     for (auto* x : {&w, &v, &alpha, &a, &F, &N}) x->resize(n);
     r.resize(n);
     c.resize(n);

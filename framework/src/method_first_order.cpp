@@ -52,9 +52,12 @@ double perturbed_frequency(const MethodContext& x, Workspace& ws, std::span<cons
   const Equilibrium e = solve_equilibrium(x.model, ws, p, x.speeds[i], e0.q, x.equilibrium,
                                           &e0.tangent, &e0.multipliers);
   if (e.status != Status::ok) return detail::kNaN;
-  ModalResult mr = modal_analysis(linearise(e));
+  // Only the frequency is read: no left vectors (ModalDetail::frequencies gives the same values
+  // and the shapes tracking compares).
+  ModalResult mr;
+  modal_analysis(linearise(e), ModalDetail::frequencies, ws.modal, mr);
   if (mr.status != Status::ok) return detail::kNaN;
-  track_modes(x.nominal.modal[i], mr);
+  track_modes(x.nominal.modal[i], mr, ws.modal);
   if (mi >= mr.modes.size()) return detail::kNaN;
   const Status st = mr.modes[mi].status;
   if (st != Status::ok && st != Status::overdamped && st != Status::near_bifurcation)

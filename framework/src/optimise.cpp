@@ -167,9 +167,9 @@ Analysis analyse(const Model& model, Workspace& ws, std::span<const double> p,
   for (std::size_t i = 0; i < n; ++i) {
     if (a.equilibria[i].status != Status::ok) continue;
     a.lin[i] = linearise(a.equilibria[i]);
-    a.modal[i] = modal_analysis(a.lin[i]);
+    modal_analysis(a.lin[i], ModalDetail::full, ws.modal, a.modal[i]);
     if (a.modal[i].status != Status::ok) continue;
-    if (last < n) track_modes(a.modal[last], a.modal[i]);
+    if (last < n) track_modes(a.modal[last], a.modal[i], ws.modal);
     last = i;
   }
   const std::vector<std::size_t> vars = toleranced(c);
@@ -358,9 +358,10 @@ Peak find_peak_std(const Model& model, Workspace& ws, std::span<const double> p,
         solve_equilibrium(model, ws, p, w, near.q, eq, &near.tangent, &near.multipliers);
     if (e.status != Status::ok) return 0.0;
     const Linearisation lin = linearise(e);
-    ModalResult modal = modal_analysis(lin);
+    ModalResult modal;
+    modal_analysis(lin, ModalDetail::full, ws.modal, modal);
     if (modal.status != Status::ok) return 0.0;
-    if (a.modal[j].status == Status::ok) track_modes(a.modal[j], modal);
+    if (a.modal[j].status == Status::ok) track_modes(a.modal[j], modal, ws.modal);
     const ModeValue v = mode_value(model, ws, p, w, e, lin, modal, mode, vars, cov, true, nullptr);
     return v.status == Status::ok || v.status == Status::near_bifurcation ? -v.std : 0.0;
   };

@@ -104,9 +104,9 @@ NominalPath follow_nominal(const Model& model, const Study& study, const RunOpti
   std::size_t last = ns;
   for (std::size_t i = 0; i < ns; ++i) {
     path.linearisations[i] = linearise(path.equilibria[i]);
-    path.modal[i] = modal_analysis(path.linearisations[i]);
+    modal_analysis(path.linearisations[i], ModalDetail::full, ws.modal, path.modal[i]);
     if (path.modal[i].status != Status::ok) continue;
-    if (last < ns) track_modes(path.modal[last], path.modal[i]);
+    if (last < ns) track_modes(path.modal[last], path.modal[i], ws.modal);
     last = i;
   }
   return path;

@@ -6,6 +6,15 @@
 
 #include "spinvar/dynamics.hpp"
 
+// Every call inside a kernel inlined, Eigen's functors and expression constructors too: GCC left
+// the hyper-dual products and sums, and lean vectors' constructions, out of line, each a call
+// with its operands copied. Inlining moves no rounding (no fast-math, no FMA contraction).
+#if defined(__GNUC__)
+#define SPINVAR_FLATTEN __attribute__((flatten))
+#else
+#define SPINVAR_FLATTEN
+#endif
+
 namespace spinvar {
 namespace kernel_detail {
 
@@ -132,10 +141,11 @@ SPINVAR_LEAN_INLINE void apply_point_force(KinematicScratch<S, X>& k, int body, 
 }  // namespace kernel_detail
 
 template <class S, class P, class X>
-void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed,
-                       std::span<const std::type_identity_t<X>> q, std::span<const S> qd,
-                       std::span<const S> qdd, std::span<const S> lambda, std::span<S> out,
-                       KinematicScratch<S, X>& k) {
+SPINVAR_FLATTEN void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed,
+                                       std::span<const std::type_identity_t<X>> q,
+                                       std::span<const S> qd, std::span<const S> qdd,
+                                       std::span<const S> lambda, std::span<S> out,
+                                       KinematicScratch<S, X>& k) {
   using std::sqrt;
   kernel_detail::kinematics<X, S, P>(m, t, speed, q, qd, qdd, true, k);
   const std::size_t nb = m.bodies.size();
@@ -209,8 +219,9 @@ void dynamics_residual(const Mechanism<P>& m, const Topology& t, double speed,
 }
 
 template <class S, class P>
-void constraint_residual(const Mechanism<P>& m, const Topology& t, std::span<const S> q,
-                         std::span<S> out, KinematicScratch<S>& k, bool reuse) {
+SPINVAR_FLATTEN void constraint_residual(const Mechanism<P>& m, const Topology& t,
+                                         std::span<const S> q, std::span<S> out,
+                                         KinematicScratch<S>& k, bool reuse) {
   using std::sqrt;
   if (!reuse) kernel_detail::kinematics(m, t, 0.0, q, q, q, false, k);
   std::size_t row = 0;

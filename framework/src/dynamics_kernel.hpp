@@ -9,7 +9,8 @@
 // Every call inside a kernel inlined, Eigen's functors and expression constructors too: GCC left
 // the hyper-dual products and sums, and lean vectors' constructions, out of line, each a call
 // with its operands copied. Inlining moves no rounding (no fast-math, no FMA contraction).
-#if defined(__GNUC__)
+// Optimised builds only: unoptimised (the sanitizers') it slows the compile for nothing.
+#if defined(__GNUC__) && defined(__OPTIMIZE__)
 #define SPINVAR_FLATTEN __attribute__((flatten))
 #else
 #define SPINVAR_FLATTEN

@@ -9,8 +9,10 @@
 // Every call inside a kernel inlined, Eigen's functors and expression constructors too: GCC left
 // the hyper-dual products and sums, and lean vectors' constructions, out of line, each a call
 // with its operands copied. Inlining moves no rounding (no fast-math, no FMA contraction).
-// Optimised builds only: unoptimised (the sanitizers') it slows the compile for nothing.
-#if defined(__GNUC__) && defined(__OPTIMIZE__)
+// Optimised builds without sanitizers only: under ASan or TSan (at -O1) one flattened
+// dynamics.cpp took over 18 minutes to compile.
+#if defined(__GNUC__) && defined(__OPTIMIZE__) && !defined(__SANITIZE_ADDRESS__) && \
+    !defined(__SANITIZE_THREAD__)
 #define SPINVAR_FLATTEN __attribute__((flatten))
 #else
 #define SPINVAR_FLATTEN

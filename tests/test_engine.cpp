@@ -472,3 +472,91 @@ TEST_CASE("engine: contracted sensitivities against central differences of the w
     }
   }
 }
+
+#if SPINVAR_COUNT_ALLOCATIONS
+namespace {
+// The bits of every entry of a and b alike (sizes included).
+template <class M>
+bool identical(const M& a, const M& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         (a.size() == 0 ||
+          std::memcmp(a.data(), b.data(), sizeof(typename M::Scalar) * a.size()) == 0);
+}
+}  // namespace
+
+// Item 4: a sweep's point (the equilibrium from the previous speed's, the linearisation, the
+// modes, the sensitivities to every design variable), into the results of the last point, allocates
+// nothing once the workspace and those results have held every point of the sweep; and gives
+// what the returning functions give on a fresh workspace, bit for bit. Three sweeps warm up:
+// where the branch search runs (the double pendulum's bifurcation) its equilibria and the
+// result take their turns, as in a Monte Carlo sample.
+TEST_CASE("engine: a warm workspace evaluates a sweep's points without allocating", "[engine]") {
+  for (const char* name : {"double_pendulum_paper", "governor_spring"}) {
+    INFO(name);
+    const Study study = shipped_study(name);
+    const Model model(registry().load(study.plugin), study.options);
+    const std::vector<double>& p = study.parameters;
+    const std::vector<std::size_t> vars = model.parameters().design_variables();
+    const EquilibriumOptions options;
+    Workspace path_ws;
+    const std::vector<Equilibrium> path =
+        follow_equilibrium(model, path_ws, p, study.speeds, options);
+    Workspace ws;
+    Equilibrium eq;
+    Linearisation lin;
+    Eigen::MatrixXd work;
+    ModalResult modal;
+    Sensitivity sens;
+    constexpr int kRounds = 4;
+    long allocated[kRounds] = {};
+    std::size_t compared = 0;
+    for (int round = 0; round < kRounds; ++round) {
+      for (std::size_t i = 1; i < study.speeds.size(); ++i) {
+        const Equilibrium& previous = path[i - 1];
+        const double speed = study.speeds[i];
+        allocations = 0;
+        counting = true;
+        solve_equilibrium(model, ws, p, speed, previous.q, options, &previous.tangent,
+                          &previous.multipliers, eq);
+        linearise(eq, lin, work);
+        modal_analysis(lin, ModalDetail::full, ws.modal, modal);
+        lin.spectrum.reset();  // the next solve's stability check writes into it
+        sensitivities(model, ws, p, speed, eq, lin, modal, vars, sens);
+        counting = false;
+        allocated[round] += allocations;
+        if (round + 1 < kRounds) continue;
+        // The returning functions on a fresh workspace.
+        Workspace fresh;
+        const Equilibrium e0 = solve_equilibrium(model, fresh, p, speed, previous.q, options,
+                                                 &previous.tangent, &previous.multipliers);
+        const Linearisation l0 = linearise(e0);
+        const ModalResult m0 = modal_analysis(l0);
+        const Sensitivity s0 = sensitivities(model, fresh, p, speed, e0, l0, m0, vars);
+        INFO("speed " << speed);
+        CHECK(eq.status == e0.status);
+        CHECK(identical(eq.q, e0.q));
+        CHECK(identical(lin.K, l0.K));
+        REQUIRE(modal.modes.size() == m0.modes.size());
+        for (std::size_t j = 0; j < m0.modes.size(); ++j) {
+          CHECK(std::memcmp(&modal.modes[j].eigenvalue, &m0.modes[j].eigenvalue,
+                            sizeof(std::complex<double>)) == 0);
+          CHECK(identical(modal.modes[j].right, m0.modes[j].right));
+        }
+        CHECK(sens.status == s0.status);
+        CHECK(identical(sens.dlambda, s0.dlambda));
+        CHECK(identical(sens.dpartner, s0.dpartner));
+        CHECK(identical(sens.dfrequency, s0.dfrequency));
+        CHECK(identical(sens.dnatural, s0.dnatural));
+        CHECK(identical(sens.ddamping, s0.ddamping));
+        CHECK(identical(sens.dq, s0.dq));
+        compared += s0.status == Status::ok ? 1 : 0;
+      }
+    }
+    INFO("the sweeps that warmed up allocated " << allocated[0] << ", " << allocated[1] << ", "
+                                                << allocated[2]);
+    CHECK(allocated[0] > 0);  // the counter sees the first sweep's sizing
+    CHECK(allocated[kRounds - 1] == 0);
+    CHECK(compared > study.speeds.size() / 2);
+  }
+}
+#endif

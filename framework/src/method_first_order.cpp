@@ -39,23 +39,34 @@ double margin(double distance, double std) {
   return distance > 0 ? kValidityCap : distance < 0 ? -kValidityCap : 0.0;
 }
 
+// A perturbed design's point, its buffers kept from one to the next.
+struct PerturbedPoint {
+  Equilibrium e;
+  Linearisation lin;
+  Eigen::MatrixXd work;
+  ModalResult mr;
+};
+
 // The damped frequency of mode `mi` (tracked from the nominal point) of design `p` at speed
 // index i, or NaN where it has no stable equilibrium there.
-double perturbed_frequency(const MethodContext& x, Workspace& ws, std::span<const double> p,
-                           std::size_t i, std::size_t mi) {
+double perturbed_frequency(const MethodContext& x, Workspace& ws, PerturbedPoint& pp,
+                           std::span<const double> p, std::size_t i, std::size_t mi) {
   try {
     x.model.check_parameters(p);
   } catch (const std::invalid_argument&) {
     return detail::kNaN;
   }
   const Equilibrium& e0 = x.nominal.equilibria[i];
-  const Equilibrium e = solve_equilibrium(x.model, ws, p, x.speeds[i], e0.q, x.equilibrium,
-                                          &e0.tangent, &e0.multipliers);
+  Equilibrium& e = pp.e;
+  solve_equilibrium(x.model, ws, p, x.speeds[i], e0.q, x.equilibrium, &e0.tangent, &e0.multipliers,
+                    e);
   if (e.status != Status::ok) return detail::kNaN;
   // Only the frequency is read: no left vectors (ModalDetail::frequencies gives the same values
   // and the shapes tracking compares).
-  ModalResult mr;
-  modal_analysis(linearise(e), ModalDetail::frequencies, ws.modal, mr);
+  ModalResult& mr = pp.mr;
+  linearise(e, pp.lin, pp.work);
+  modal_analysis(pp.lin, ModalDetail::frequencies, ws.modal, mr);
+  pp.lin.spectrum.reset();  // the stability check's, for the next solve to write into
   if (mr.status != Status::ok) return detail::kNaN;
   track_modes(x.nominal.modal[i], mr, ws.modal);
   if (mi >= mr.modes.size()) return detail::kNaN;
@@ -74,9 +85,9 @@ double marginal_slope(const Tolerance& t) {
 
 // nonlinearity of the row (see the top of the file); gf and gz are the gradients of the
 // frequency and the damping ratio over the case's variables.
-double nonlinearity(const MethodContext& x, Workspace& ws, const ToleranceCase& c,
-                    const Eigen::MatrixXd& L, std::size_t i, std::size_t mi, double f0,
-                    const Eigen::VectorXd& gf, const Eigen::VectorXd& gz) {
+double nonlinearity(const MethodContext& x, Workspace& ws, PerturbedPoint& pp,
+                    const ToleranceCase& c, const Eigen::MatrixXd& L, std::size_t i, std::size_t mi,
+                    double f0, const Eigen::VectorXd& gf, const Eigen::VectorXd& gz) {
   const auto nt = static_cast<Eigen::Index>(c.tolerances.size());
   Eigen::VectorXd slope(nt);
   for (Eigen::Index j = 0; j < nt; ++j)
@@ -91,9 +102,9 @@ double nonlinearity(const MethodContext& x, Workspace& ws, const ToleranceCase& 
   u.normalize();
   std::vector<double> p;
   apply_marginals(x.parameters, c, L * u, p);
-  const double fp = perturbed_frequency(x, ws, p, i, mi);
+  const double fp = perturbed_frequency(x, ws, pp, p, i, mi);
   apply_marginals(x.parameters, c, -(L * u), p);
-  const double fm = perturbed_frequency(x, ws, p, i, mi);
+  const double fm = perturbed_frequency(x, ws, pp, p, i, mi);
   double departure;
   if (std::isfinite(fp) && std::isfinite(fm)) {
     const double d = 0.5 * (fp - fm), k = fp - 2.0 * f0 + fm;
@@ -128,6 +139,7 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
   const Eigen::MatrixXd L = correlation_factor(c);
   const auto nt = static_cast<Eigen::Index>(c.tolerances.size());
   Workspace ws;
+  PerturbedPoint pp;
   MethodOutput out;
   for (std::size_t i = 0; i < x.speeds.size(); ++i) {
     const double residual = path.equilibria[i].status == Status::no_equilibrium
@@ -172,7 +184,7 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
       row.residual = residual;
       row.stiffness_condition = cond;
       if (std::isfinite(nominal)) {
-        row.nonlinearity = nonlinearity(x, ws, c, L, i, mi, nominal, g, gz);
+        row.nonlinearity = nonlinearity(x, ws, pp, c, L, i, mi, nominal, g, gz);
         row.bifurcation_margin = margin(nominal, propagate(g, cov));
         row.damping_margin = margin(1.0 - zeta, propagate(gz, cov));
       }

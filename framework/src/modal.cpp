@@ -25,6 +25,7 @@ struct ModalScratch {
   Eigen::MatrixXd mac;
   std::vector<int> assign, perm;
   std::vector<Mode> ordered;
+  Eigen::RowVectorXcd row;
 };
 
 // Right and left null vectors of P(lambda) from its smallest singular triple.
@@ -48,8 +49,8 @@ void make_shape(const Linearisation& lin, Mode& m) {
 }
 
 // The reported quantities of the pair (eigenvalue, partner), from its product and sum (modal.hpp).
-// With `vectors` false, no condition; the shape only with `shape`.
-void fill(const Linearisation& lin, Mode& m, bool vectors = true, bool shape = true) {
+// With `vectors` false, no condition; the shape only with `shape`. `row` is scratch.
+void fill(const Linearisation& lin, Mode& m, bool vectors, bool shape, Eigen::RowVectorXcd& row) {
   const cd l = m.eigenvalue, p = m.partner;
   const double product = (l * p).real(), sum = (l + p).real();
   m.natural_frequency = std::sqrt(std::abs(product));
@@ -63,7 +64,9 @@ void fill(const Linearisation& lin, Mode& m, bool vectors = true, bool shape = t
       m.shape.resize(0);
     return;
   }
-  const cd d = m.left.transpose() * ((2.0 * l) * lin.M.cast<cd>() + lin.C.cast<cd>()) * m.right;
+  // left^T (2 lambda M + C) right, its row-vector product kept in `row`.
+  row.noalias() = m.left.transpose() * ((2.0 * l) * lin.M.cast<cd>() + lin.C.cast<cd>());
+  const cd d = row * m.right;
   m.condition = std::abs(d) > 0 ? m.left.norm() * m.right.norm() / std::abs(d)
                                 : std::numeric_limits<double>::infinity();
   make_shape(lin, m);
@@ -145,7 +148,7 @@ void modal_analysis(const Linearisation& lin, ModalDetail detail, StepScratch& s
       if (std::abs(mu) <= 1e-12 * scale) m.status = Status::near_bifurcation;
       m.partner = std::conj(m.eigenvalue);
       if (m.status == Status::unstable) m.partner = -m.eigenvalue;
-      fill(lin, m, full, n > 1);
+      fill(lin, m, full, n > 1, s.row);
     }
     r.modes.resize(used);
     return;
@@ -190,7 +193,7 @@ void modal_analysis(const Linearisation& lin, ModalDetail detail, StepScratch& s
       m.right.resize(0);
       m.left.resize(0);
     }
-    fill(lin, m, full, n > 1);
+    fill(lin, m, full, n > 1, s.row);
   }
   // Real roots pair up as overdamped modes, slow root first (nearest zero).
   std::sort(real_roots.begin(), real_roots.end(), [](cd a, cd b) { return a.real() > b.real(); });
@@ -211,7 +214,7 @@ void modal_analysis(const Linearisation& lin, ModalDetail detail, StepScratch& s
       m.right.resize(0);
       m.left.resize(0);
     }
-    fill(lin, m, full, n > 1);
+    fill(lin, m, full, n > 1, s.row);
   }
   r.modes.resize(used);
   std::sort(r.modes.begin(), r.modes.end(),

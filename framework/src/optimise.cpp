@@ -164,9 +164,10 @@ Analysis analyse(const Model& model, Workspace& ws, std::span<const double> p,
   a.modal.resize(n);
   // Modes tracked from the last analysed speed, across failed points, as on the nominal path.
   std::size_t last = n;
+  Eigen::MatrixXd work;
   for (std::size_t i = 0; i < n; ++i) {
     if (a.equilibria[i].status != Status::ok) continue;
-    a.lin[i] = linearise(a.equilibria[i]);
+    linearise(a.equilibria[i], a.lin[i], work);
     modal_analysis(a.lin[i], ModalDetail::full, ws.modal, a.modal[i]);
     if (a.modal[i].status != Status::ok) continue;
     if (last < n) track_modes(a.modal[last], a.modal[i], ws.modal);
@@ -174,14 +175,14 @@ Analysis analyse(const Model& model, Workspace& ws, std::span<const double> p,
   }
   const std::vector<std::size_t> vars = toleranced(c);
   const Eigen::MatrixXd cov = covariance(c);
+  Sensitivity sens;  // one point's, its buffers reused at the next
   for (std::size_t i = 0; i < n; ++i) {
     const auto it = plan.find(a.path[i]);
     if (it == plan.end()) continue;
     // One sensitivity pass serves every mode asked at the point.
-    Sensitivity sens;
     const bool analysed = a.equilibria[i].status == Status::ok && a.modal[i].status == Status::ok;
     if (it->second.std && analysed)
-      sens = sensitivities(model, ws, p, a.path[i], a.equilibria[i], a.lin[i], a.modal[i], vars);
+      sensitivities(model, ws, p, a.path[i], a.equilibria[i], a.lin[i], a.modal[i], vars, sens);
     for (int mode : it->second.modes)
       a.values[a.path[i]][mode] =
           mode_value(model, ws, p, a.path[i], a.equilibria[i], a.lin[i], a.modal[i], mode, vars,

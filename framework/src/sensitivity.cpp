@@ -7,19 +7,37 @@ namespace {
 
 using cd = std::complex<double>;
 
-// A real matrix times a complex vector, by parts, into y.
+// A real matrix times a complex vector, by parts, into y: each part copied out contiguous and
+// multiplied into `out`, the steps Eigen takes for X * x.real() into a temporary.
 template <class V>
-void times(const Eigen::MatrixXd& X, const V& x, Eigen::VectorXcd& y) {
+void times(const Eigen::MatrixXd& X, const V& x, Eigen::VectorXcd& y, Eigen::VectorXd& part,
+           Eigen::VectorXd& out) {
   y.resize(X.rows());
-  y.real() = X * x.real();
-  y.imag() = X * x.imag();
+  part = x.real();
+  out.noalias() = X * part;
+  y.real() = out;
+  part = x.imag();
+  out.noalias() = X * part;
+  y.imag() = out;
 }
 template <class V>
-void times_transpose(const Eigen::MatrixXd& X, const V& x, Eigen::VectorXcd& y) {
+void times_transpose(const Eigen::MatrixXd& X, const V& x, Eigen::VectorXcd& y,
+                     Eigen::VectorXd& part, Eigen::VectorXd& out) {
   y.resize(X.cols());
-  y.real() = X.transpose() * x.real();
-  y.imag() = X.transpose() * x.imag();
+  part = x.real();
+  out.noalias() = X.transpose() * part;
+  y.real() = out;
+  part = x.imag();
+  out.noalias() = X.transpose() * part;
+  y.imag() = out;
 }
+
+// A root to differentiate: a mode's eigenvalue, or the faster of a real pair, with its vectors.
+struct Root {
+  cd eigenvalue;
+  const Eigen::VectorXcd* right = nullptr;
+  const Eigen::VectorXcd* left = nullptr;
+};
 
 // The buffers of one thread's sensitivities, kept between points.
 struct SensitivityScratch {
@@ -29,30 +47,31 @@ struct SensitivityScratch {
   std::vector<cd> denom;
   Eigen::MatrixXcd Mc, Cc, Phi, Psi, numerators;
   Eigen::VectorXcd eigenvalues, phi, psi, Pphi, Ptpsi, tM, tC, tK, dRx;
-  Eigen::VectorXd part, re, im;
+  Eigen::VectorXd part, re, im, times_in, times_out;
+  Eigen::RowVectorXcd row;
   ContractedDerivative d;
+  std::vector<Root> roots;
+  std::vector<std::size_t> real_pairs;
+  Eigen::MatrixXcd dl;  // d lambda of every root
   Eigen::FullPivLU<Eigen::MatrixXd> Au;
   detail::LuSolver lu;
 };
 
-// d lambda / d b of every root in `modal` (eq. 27); dfrequency, dnatural and ddamping are left
-// for the mapping to the reported quantities (reported_derivatives).
-Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
-                                     std::span<const double> params, double speed,
-                                     const Equilibrium& eq, const Linearisation& lin,
-                                     const ModalResult& modal, std::span<const std::size_t> vars) {
-  SensitivityScratch& w = ws.sensitivity.get<SensitivityScratch>();
-  Sensitivity s;
-  s.variables.assign(vars.begin(), vars.end());
-  const auto nm = static_cast<Eigen::Index>(modal.modes.size());
+// d lambda / d b of every root in w.roots (eq. 27) into w.dl, the status and d q* / d b into s;
+// zeros where it fails.
+void eigenvalue_sensitivities(const Model& model, Workspace& ws, SensitivityScratch& w,
+                              std::span<const double> params, double speed, const Equilibrium& eq,
+                              const Linearisation& lin, Status modal_status,
+                              std::span<const std::size_t> vars, Sensitivity& s) {
+  const std::vector<Root>& roots = w.roots;
+  const auto nm = static_cast<Eigen::Index>(roots.size());
   const auto nv = static_cast<Eigen::Index>(vars.size());
-  s.dlambda = Eigen::MatrixXcd::Zero(nm, nv);
-  s.dfrequency = Eigen::MatrixXd::Zero(nm, nv);
-  s.dnatural = Eigen::MatrixXd::Zero(nm, nv);
-  s.ddamping = Eigen::MatrixXd::Zero(nm, nv);
-  if (without_equilibrium(eq.status) || modal.status != Status::ok) {
-    s.status = without_equilibrium(eq.status) ? eq.status : modal.status;
-    return s;
+  w.dl.setZero(nm, nv);
+  s.status = Status::ok;
+  if (without_equilibrium(eq.status) || modal_status != Status::ok) {
+    s.status = without_equilibrium(eq.status) ? eq.status : modal_status;
+    s.dq.setZero(eq.q.size(), nv);
+    return;
   }
   // A reduced tangent (a Monte Carlo sample's) lacks the full C and M that eq. 27 takes.
   const bool reduced = eq.tangent.M.rows() != eq.tangent.K.rows();
@@ -66,7 +85,8 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   J.compute(t);
   if (!J.invertible()) {
     s.status = Status::near_bifurcation;
-    return s;
+    s.dq.setZero(eq.q.size(), nv);
+    return;
   }
   J.solve_into(w.Fb, w.Phib, w.rhs, w.c, w.dz);
   s.dq = w.dz.topRows(n);
@@ -78,9 +98,10 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   w.Mc = lin.M.cast<cd>();
   w.Cc = lin.C.cast<cd>();
   for (Eigen::Index j = 0; j < nm; ++j) {
-    const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
-    denom[static_cast<std::size_t>(j)] =
-        mode.left.transpose() * ((2.0 * mode.eigenvalue) * w.Mc + w.Cc) * mode.right;
+    const Root& root = roots[static_cast<std::size_t>(j)];
+    // left^T (2 lambda M + C) right, its row-vector product kept in w.row.
+    w.row.noalias() = root.left->transpose() * ((2.0 * root.eigenvalue) * w.Mc + w.Cc);
+    denom[static_cast<std::size_t>(j)] = w.row * *root.right;
   }
   // Contract before differentiating: per mode and variable, psi^T d(R^T P R) phi with
   // P = l^2 M + l C + K is Psi^T dP Phi + (dR psi)^T P Phi + Psi^T P (dR phi), Phi = R phi and
@@ -93,10 +114,10 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   w.Phi.resize(n, nm);
   w.Psi.resize(n, nm);
   for (Eigen::Index j = 0; j < nm; ++j) {
-    const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
-    eigenvalues(j) = mode.eigenvalue;
-    w.Phi.col(j).noalias() = R * mode.right;
-    w.Psi.col(j).noalias() = R * mode.left;
+    const Root& root = roots[static_cast<std::size_t>(j)];
+    eigenvalues(j) = root.eigenvalue;
+    w.Phi.col(j).noalias() = R * *root.right;
+    w.Psi.col(j).noalias() = R * *root.left;
   }
   ContractedDerivative& d = w.d;
   // dC even where the nominal C vanishes (lin.damped false): a toleranced damper of nominal
@@ -129,13 +150,13 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   for (Eigen::Index j = 0; j < nm; ++j) {
     const cd l = eigenvalues(j);
     const Eigen::VectorXcd &phi = w.phi = w.Phi.col(j), &psi = w.psi = w.Psi.col(j);
-    times(t.M, phi, w.tM);
-    times(t.C, phi, w.tC);
-    times(t.K, phi, w.tK);
+    times(t.M, phi, w.tM, w.times_in, w.times_out);
+    times(t.C, phi, w.tC, w.times_in, w.times_out);
+    times(t.K, phi, w.tK, w.times_in, w.times_out);
     w.Pphi = (l * l) * w.tM + l * w.tC + w.tK;
-    times_transpose(t.M, psi, w.tM);
-    times_transpose(t.C, psi, w.tC);
-    times_transpose(t.K, psi, w.tK);
+    times_transpose(t.M, psi, w.tM, w.times_in, w.times_out);
+    times_transpose(t.C, psi, w.tC, w.times_in, w.times_out);
+    times_transpose(t.K, psi, w.tK, w.times_in, w.times_out);
     w.Ptpsi = (l * l) * w.tM + l * w.tC + w.tK;
     for (Eigen::Index k = 0; k < nv; ++k) {
       const Eigen::Index c = j * nv + k;
@@ -149,9 +170,8 @@ Sensitivity eigenvalue_sensitivities(const Model& model, Workspace& ws,
   }
   for (Eigen::Index k = 0; k < nv; ++k) {
     for (Eigen::Index j = 0; j < nm; ++j)
-      s.dlambda(j, k) = -numerators(j, k) / denom[static_cast<std::size_t>(j)];
+      w.dl(j, k) = -numerators(j, k) / denom[static_cast<std::size_t>(j)];
   }
-  return s;
 }
 
 }  // namespace
@@ -171,51 +191,44 @@ ReportedDerivative reported_derivatives(const Mode& mode, std::complex<double> d
   return r;
 }
 
-Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const double> params,
-                          double speed, const Equilibrium& eq, const Linearisation& lin,
-                          const ModalResult& modal, std::span<const std::size_t> vars) {
+void sensitivities(const Model& model, Workspace& ws, std::span<const double> params, double speed,
+                   const Equilibrium& eq, const Linearisation& lin, const ModalResult& modal,
+                   std::span<const std::size_t> vars, Sensitivity& s) {
+  SensitivityScratch& w = ws.sensitivity.get<SensitivityScratch>();
   // The roots to differentiate: each mode's eigenvalue, then (after them, in mode order) the
   // faster root of each pair of real roots, whose derivative the reported natural frequency
   // and damping ratio need; a conjugate's derivative is the conjugate's.
-  std::vector<std::size_t> real_pairs;
-  for (std::size_t j = 0; j < modal.modes.size(); ++j)
-    if (modal.modes[j].partner_right.size() > 0) real_pairs.push_back(j);
-  Sensitivity s;
-  if (real_pairs.empty()) {
-    s = eigenvalue_sensitivities(model, ws, params, speed, eq, lin, modal, vars);
-  } else {
-    ModalResult roots = modal;
-    for (std::size_t j : real_pairs) {
-      Mode fast;
-      fast.eigenvalue = modal.modes[j].partner;
-      fast.right = modal.modes[j].partner_right;
-      fast.left = modal.modes[j].partner_left;
-      roots.modes.push_back(std::move(fast));
-    }
-    s = eigenvalue_sensitivities(model, ws, params, speed, eq, lin, roots, vars);
+  std::vector<std::size_t>& real_pairs = w.real_pairs;
+  real_pairs.clear();
+  w.roots.clear();
+  for (std::size_t j = 0; j < modal.modes.size(); ++j) {
+    const Mode& mode = modal.modes[j];
+    w.roots.push_back({mode.eigenvalue, &mode.right, &mode.left});
+    if (mode.partner_right.size() > 0) real_pairs.push_back(j);
   }
+  for (std::size_t j : real_pairs) {
+    const Mode& mode = modal.modes[j];
+    w.roots.push_back({mode.partner, &mode.partner_right, &mode.partner_left});
+  }
+  s.variables.assign(vars.begin(), vars.end());
+  eigenvalue_sensitivities(model, ws, w, params, speed, eq, lin, modal.status, vars, s);
   const auto nm = static_cast<Eigen::Index>(modal.modes.size());
-  if (s.dlambda.rows() > nm) {
-    const Eigen::MatrixXcd partners = s.dlambda.bottomRows(s.dlambda.rows() - nm);
-    s.dlambda.conservativeResize(nm, Eigen::NoChange);
-    s.dpartner = Eigen::MatrixXcd::Zero(nm, s.dlambda.cols());
-    for (std::size_t r = 0; r < real_pairs.size(); ++r)
-      s.dpartner.row(static_cast<Eigen::Index>(real_pairs[r])) =
-          partners.row(static_cast<Eigen::Index>(r));
-  } else {
-    s.dpartner = Eigen::MatrixXcd::Zero(s.dlambda.rows(), s.dlambda.cols());
-  }
-  s.dfrequency.setZero(nm, s.dlambda.cols());
-  s.dnatural.setZero(nm, s.dlambda.cols());
-  s.ddamping.setZero(nm, s.dlambda.cols());
-  if (s.dlambda.rows() != nm) return s;  // the modal result failed: no derivatives
+  const auto nv = static_cast<Eigen::Index>(vars.size());
+  s.dlambda = w.dl.topRows(nm);
+  s.dpartner.setZero(nm, nv);
+  for (std::size_t r = 0; r < real_pairs.size(); ++r)
+    s.dpartner.row(static_cast<Eigen::Index>(real_pairs[r])) =
+        w.dl.row(nm + static_cast<Eigen::Index>(r));
+  s.dfrequency.setZero(nm, nv);
+  s.dnatural.setZero(nm, nv);
+  s.ddamping.setZero(nm, nv);
   for (Eigen::Index j = 0; j < nm; ++j) {
     const Mode& mode = modal.modes[static_cast<std::size_t>(j)];
     const bool pair_of_reals = mode.partner_right.size() > 0;
     // The symmetric path's divergent mode pairs sqrt(-mu) with its negative.
     const bool mirrored = !pair_of_reals && mode.partner != std::conj(mode.eigenvalue) &&
                           mode.partner == -mode.eigenvalue;
-    for (Eigen::Index k = 0; k < s.dlambda.cols(); ++k) {
+    for (Eigen::Index k = 0; k < nv; ++k) {
       const std::complex<double> dl = s.dlambda(j, k);
       const std::complex<double> dp = pair_of_reals ? s.dpartner(j, k)
                                       : mirrored    ? -dl
@@ -230,6 +243,13 @@ Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const dou
   if (s.status == Status::ok)
     for (const Mode& mode : modal.modes)
       if (mode.status != Status::ok) s.status = mode.status;
+}
+
+Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const double> params,
+                          double speed, const Equilibrium& eq, const Linearisation& lin,
+                          const ModalResult& modal, std::span<const std::size_t> vars) {
+  Sensitivity s;
+  sensitivities(model, ws, params, speed, eq, lin, modal, vars, s);
   return s;
 }
 

@@ -102,8 +102,9 @@ NominalPath follow_nominal(const Model& model, const Study& study, const RunOpti
   // Modes tracked from the last speed with a modal result, across failed points, as in the
   // samples (evaluate_sample).
   std::size_t last = ns;
+  Eigen::MatrixXd work;
   for (std::size_t i = 0; i < ns; ++i) {
-    path.linearisations[i] = linearise(path.equilibria[i]);
+    linearise(path.equilibria[i], path.linearisations[i], work);
     modal_analysis(path.linearisations[i], ModalDetail::full, ws.modal, path.modal[i]);
     if (path.modal[i].status != Status::ok) continue;
     if (last < ns) track_modes(path.modal[last], path.modal[i], ws.modal);
@@ -153,9 +154,8 @@ StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& 
   path.sensitivities.resize(ns);
   tbb::enumerable_thread_specific<Workspace> tls;
   detail::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
-    path.sensitivities[i] =
-        sensitivities(model, tls.local(), study.parameters, study.speeds[i], path.equilibria[i],
-                      path.linearisations[i], path.modal[i], path.variables);
+    sensitivities(model, tls.local(), study.parameters, study.speeds[i], path.equilibria[i],
+                  path.linearisations[i], path.modal[i], path.variables, path.sensitivities[i]);
   });
   return {since(t), static_cast<long>(ns), cpu_now() - c0};
 }

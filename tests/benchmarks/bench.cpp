@@ -241,6 +241,22 @@ std::string describe(const Equilibrium& eq, const ModalResult& modal) {
   return s;
 }
 
+// A sweep's point into results of the last point's sizes: the equilibrium from `previous` (its q
+// the guess, its K the chord stiffness), the linearisation, the modes and the sensitivities.
+void first_order_point(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+                       const Equilibrium& previous, const EquilibriumOptions& options,
+                       std::span<const std::size_t> vars, Equilibrium& eq, Linearisation& lin,
+                       Eigen::MatrixXd& work, ModalResult& modal, Sensitivity& sens) {
+  solve_equilibrium(model, ws, p, speed, previous.q, options, &previous.tangent,
+                    &previous.multipliers, eq);
+  linearise(eq, lin, work);
+  modal_analysis(lin, ModalDetail::full, ws.modal, modal);
+  // The stability check's decomposition, shared for the modal analysis: released, so that the
+  // next solve writes into it rather than a new one.
+  lin.spectrum.reset();
+  sensitivities(model, ws, p, speed, eq, lin, modal, vars, sens);
+}
+
 // 1. One first-order point, as a sweep does it at `speed`: the equilibrium from the previous
 // speed's (speed - 0.05) with its K as the chord stiffness, the linearisation, the modes, the
 // sensitivities to L1 and L2, and the first-order moments of modes 1 and 2 for T = 3 %.
@@ -254,18 +270,19 @@ void BM_FirstOrderPoint(benchmark::State& state, double speed) {
   const Eigen::MatrixXd cov = covariance(t3);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(e->lengths.size()));
 
+  // The point's results, reused from one iteration to the next as a sweep's storage is.
   Equilibrium eq;
+  Linearisation lin;
+  Eigen::MatrixXd work;
   ModalResult modal;
+  Sensitivity sens;
   FirstOrderMoment fm[2];
   const EquilibriumOptions options;
   spinvar_test::allocations = 0;
   spinvar_test::counting = true;
   for (auto _ : state) {
-    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, options, &previous.tangent);
-    const Linearisation lin = linearise(eq);
-    modal = modal_analysis(lin);
-    const Sensitivity sens =
-        sensitivities(model, ws, e->nominal, speed, eq, lin, modal, e->lengths);
+    first_order_point(model, ws, e->nominal, speed, previous, options, e->lengths, eq, lin, work,
+                      modal, sens);
     for (int k = 0; k < 2; ++k) {
       const auto mi = static_cast<std::size_t>(kModes[k]);
       if (mi >= modal.modes.size() || sens.dfrequency.rows() <= static_cast<Eigen::Index>(mi)) {
@@ -471,17 +488,17 @@ void BM_GovernorFirstOrderPoint(benchmark::State& state, double speed) {
   const auto mi = static_cast<std::size_t>(kGovernorModes[0]);
 
   Equilibrium eq;
+  Linearisation lin;
+  Eigen::MatrixXd work;
   ModalResult modal;
+  Sensitivity sens;
   std::vector<FirstOrderMoment> fm(cases.size());
   const EquilibriumOptions options;
   spinvar_test::allocations = 0;
   spinvar_test::counting = true;
   for (auto _ : state) {
-    eq = solve_equilibrium(model, ws, e->nominal, speed, previous.q, options, &previous.tangent,
-                           &previous.multipliers);
-    const Linearisation lin = linearise(eq);
-    modal = modal_analysis(lin);
-    const Sensitivity sens = sensitivities(model, ws, e->nominal, speed, eq, lin, modal, e->paper);
+    first_order_point(model, ws, e->nominal, speed, previous, options, e->paper, eq, lin, work,
+                      modal, sens);
     const bool has =
         mi < modal.modes.size() && sens.dfrequency.rows() > static_cast<Eigen::Index>(mi);
     const Status st = !has                      ? Status::failed
@@ -699,11 +716,13 @@ void BM_ChainFirstOrderPoint(benchmark::State& state) {
   const Eigen::MatrixXd cov = covariance(e.lengths_case(0.03));
   FirstOrderMoment fm;
   Equilibrium eq;
+  Linearisation lin;
+  Eigen::MatrixXd work;
+  ModalResult modal;
+  Sensitivity sens;
   for (auto _ : state) {
-    eq = solve_equilibrium(model, ws, e.nominal, speed, previous.q, {}, &previous.tangent);
-    const Linearisation lin = linearise(eq);
-    const ModalResult modal = modal_analysis(lin);
-    const Sensitivity sens = sensitivities(model, ws, e.nominal, speed, eq, lin, modal, e.lengths);
+    first_order_point(model, ws, e.nominal, speed, previous, {}, e.lengths, eq, lin, work, modal,
+                      sens);
     const Eigen::VectorXd g = sens.dfrequency.row(0).transpose();
     fm = first_order_moment(modal.modes[0].frequency, g, cov, modal.modes[0].status);
     benchmark::DoNotOptimize(fm);
@@ -744,12 +763,13 @@ void first_order_variables(benchmark::State& state, const E& e, double speed, do
   for (std::int64_t i = 0; i < state.range(0); ++i)
     vars.push_back(static_cast<std::size_t>(i) % e.nominal.size());
   double f = 0.0;
+  Equilibrium eq;
+  Linearisation lin;
+  Eigen::MatrixXd work;
+  ModalResult modal;
+  Sensitivity sens;
   for (auto _ : state) {
-    const Equilibrium eq = solve_equilibrium(model, ws, e.nominal, speed, previous.q, {},
-                                             &previous.tangent, &previous.multipliers);
-    const Linearisation lin = linearise(eq);
-    const ModalResult modal = modal_analysis(lin);
-    const Sensitivity sens = sensitivities(model, ws, e.nominal, speed, eq, lin, modal, vars);
+    first_order_point(model, ws, e.nominal, speed, previous, {}, vars, eq, lin, work, modal, sens);
     f = sens.dfrequency.size() ? sens.dfrequency(0, 0) : 0.0;
     benchmark::DoNotOptimize(f);
     benchmark::ClobberMemory();

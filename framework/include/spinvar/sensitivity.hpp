@@ -39,5 +39,9 @@ ReportedDerivative reported_derivatives(const Mode& mode, std::complex<double> d
 Sensitivity sensitivities(const Model& model, Workspace& ws, std::span<const double> params,
                           double speed, const Equilibrium& eq, const Linearisation& lin,
                           const ModalResult& modal, std::span<const std::size_t> vars);
+// The same into `out`: no allocation once `ws` and `out` have held a point of these sizes.
+void sensitivities(const Model& model, Workspace& ws, std::span<const double> params, double speed,
+                   const Equilibrium& eq, const Linearisation& lin, const ModalResult& modal,
+                   std::span<const std::size_t> vars, Sensitivity& out);
 
 }  // namespace spinvar

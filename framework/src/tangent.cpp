@@ -47,6 +47,21 @@ void build_at(const Model& model, W& w, std::span<const double> p) {
   w.built_params.assign(p.begin(), p.end());
 }
 
+// A pass's unseeded state at (q, lambda): the positions in the workspace's position scalar, the
+// multipliers in its scalar, rates and accelerations zero (w sized by prepare).
+template <class W>
+void set_state(W& w, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda) {
+  using S = typename std::decay_t<decltype(w.qd)>::value_type;
+  using X = typename std::decay_t<decltype(w.q)>::value_type;
+  for (std::size_t i = 0; i < w.lambda.size(); ++i)
+    w.lambda[i] = S(lambda(static_cast<Eigen::Index>(i)));
+  for (std::size_t i = 0; i < w.q.size(); ++i) {
+    w.q[i] = X(q(static_cast<Eigen::Index>(i)));
+    w.qd[i] = S(0.0);
+    w.qdd[i] = S(0.0);
+  }
+}
+
 // f(std::integral_constant<int, W>{}, start, count) for each first-derivative pass over `seeds`
 // seeds, in order: W = 8, 4, 2 or 1 lanes, the narrowest its remaining seeds fill. A pass costs
 // about (lanes + 1) double evaluations, so 5 or 6 seeds take 4 + 1 or 4 + 2 rather than 8.
@@ -131,12 +146,7 @@ void coordinate_pass(const Model& model, Workspace& ws, std::span<const double> 
   auto& w = ws.forward<W>();
   prepare(w, n, m);
   build_at(model, w, params);
-  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = F(lambda(static_cast<Eigen::Index>(i)));
-  for (std::size_t i = 0; i < n; ++i) {
-    w.q[i] = F(q(static_cast<Eigen::Index>(i)));
-    w.qd[i] = F(0.0);
-    w.qdd[i] = F(0.0);
-  }
+  set_state(w, q, lambda);
   for (std::size_t l = 0; l < count; ++l) w.q[start + l].d[l] = 1.0;
   dynamics_residual<F, double>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda,
                                w.out, w.kin);
@@ -171,12 +181,7 @@ void motion_pass(const Model& model, Workspace& ws, std::span<const double> para
   auto& w = ws.motion<W>();
   prepare(w, n, m);
   build_at(model, w, params);
-  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = F(lambda(static_cast<Eigen::Index>(i)));
-  for (std::size_t i = 0; i < n; ++i) {
-    w.q[i] = Plain(q(static_cast<Eigen::Index>(i)));
-    w.qd[i] = F(0.0);
-    w.qdd[i] = F(0.0);
-  }
+  set_state(w, q, lambda);
   for (std::size_t l = 0; l < count; ++l) {
     const std::size_t s = start + l;
     const std::size_t j = s < d ? s : s - d;
@@ -306,12 +311,7 @@ void parameter_pass(const Model& model, Workspace& ws, std::span<const double> p
   // Added, not assigned: a variable listed twice gets both seeds (both columns).
   for (std::size_t l = 0; l < count; ++l) w.params[vars[start + l]].d[l] += 1.0;
   build(model, w);
-  for (std::size_t i = 0; i < n; ++i) {
-    w.q[i] = F(q(static_cast<Eigen::Index>(i)));
-    w.qd[i] = F(0.0);
-    w.qdd[i] = F(0.0);
-  }
-  for (std::size_t i = 0; i < m; ++i) w.lambda[i] = F(lambda(static_cast<Eigen::Index>(i)));
+  set_state(w, q, lambda);
   dynamics_residual<F>(w.mechanism, model.topology(), speed, w.q, w.qd, w.qdd, w.lambda, w.out,
                        w.kin);
   for (std::size_t r = 0; r < n; ++r)

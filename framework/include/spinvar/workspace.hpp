@@ -74,6 +74,21 @@ class StepScratch {
   const char* type_ = nullptr;
 };
 
+namespace detail {
+// The one of a8, a4, a2, a1 for W = 8, 4, 2 or 1 lanes.
+template <int W, class A8, class A4, class A2, class A1>
+auto& by_width(A8& a8, A4& a4, A2& a2, A1& a1) {
+  if constexpr (W == 8)
+    return a8;
+  else if constexpr (W == 4)
+    return a4;
+  else if constexpr (W == 2)
+    return a2;
+  else
+    return a1;
+}
+}  // namespace detail
+
 struct Workspace {
   ScalarWorkspace<double> d;
   // First derivatives along coordinates, rates and accelerations, at constant parameters: a pass
@@ -105,36 +120,15 @@ struct Workspace {
 
   template <int W>
   auto& forward() {
-    if constexpr (W == 8)
-      return f;
-    else if constexpr (W == 4)
-      return f4;
-    else if constexpr (W == 2)
-      return f2;
-    else
-      return f1;
+    return detail::by_width<W>(f, f4, f2, f1);
   }
   template <int W>
   auto& motion() {
-    if constexpr (W == 8)
-      return m;
-    else if constexpr (W == 4)
-      return m4;
-    else if constexpr (W == 2)
-      return m2;
-    else
-      return m1;
+    return detail::by_width<W>(m, m4, m2, m1);
   }
   template <int W>
   auto& forward_params() {
-    if constexpr (W == 8)
-      return fp;
-    else if constexpr (W == 4)
-      return fp4;
-    else if constexpr (W == 2)
-      return fp2;
-    else
-      return fp1;
+    return detail::by_width<W>(fp, fp4, fp2, fp1);
   }
   template <class H>
   auto& hyper() {

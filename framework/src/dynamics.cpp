@@ -1,7 +1,6 @@
 #include "spinvar/dynamics.hpp"
 
 #include "dynamics_kernel.hpp"
-#include "hyper_dual.hpp"  // AD3, for the exact second derivatives (second_order.cpp)
 
 namespace spinvar {
 
@@ -16,20 +15,7 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
   }
 }
 
-#define SPINVAR_DYNAMICS_INSTANTIATE(S, P)                                                        \
-  template void dynamics_residual<S, P>(                                                          \
-      const Mechanism<P>&, const Topology&, double, std::span<const S>, std::span<const S>,       \
-      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);                \
-  template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,                   \
-                                          std::span<const S>, std::span<S>, KinematicScratch<S>&, \
-                                          bool);
-SPINVAR_KERNEL_SCALARS(SPINVAR_DYNAMICS_INSTANTIATE)
-#define SPINVAR_MOTION_INSTANTIATE(S)                                            \
-  template void dynamics_residual<S, double, Plain>(                             \
-      const Mechanism<double>&, const Topology&, double, std::span<const Plain>, \
-      std::span<const S>, std::span<const S>, std::span<const S>, std::span<S>,  \
-      KinematicScratch<S, Plain>&);
-SPINVAR_MOTION_SCALARS(SPINVAR_MOTION_INSTANTIATE)
-SPINVAR_DYNAMICS_INSTANTIATE(AD3, AD3)
+// The other scalars' instantiations are in dynamics_*.cpp (dynamics.hpp).
+SPINVAR_KERNEL_SCALARS_DOUBLE(SPINVAR_DYNAMICS_INSTANTIATE)
 
 }  // namespace spinvar

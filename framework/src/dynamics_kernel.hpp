@@ -236,4 +236,19 @@ SPINVAR_FLATTEN void constraint_residual(const Mechanism<P>& m, const Topology& 
   }
 }
 
+// The explicit instantiations for one (coordinate, parameter) pair, and for a motion pass's
+// scalar over Plain positions (dynamics*.cpp, by the groups of dynamics.hpp).
+#define SPINVAR_DYNAMICS_INSTANTIATE(S, P)                                                        \
+  template void dynamics_residual<S, P>(                                                          \
+      const Mechanism<P>&, const Topology&, double, std::span<const S>, std::span<const S>,       \
+      std::span<const S>, std::span<const S>, std::span<S>, KinematicScratch<S>&);                \
+  template void constraint_residual<S, P>(const Mechanism<P>&, const Topology&,                   \
+                                          std::span<const S>, std::span<S>, KinematicScratch<S>&, \
+                                          bool);
+#define SPINVAR_MOTION_INSTANTIATE(S)                                            \
+  template void dynamics_residual<S, double, Plain>(                             \
+      const Mechanism<double>&, const Topology&, double, std::span<const Plain>, \
+      std::span<const S>, std::span<const S>, std::span<const S>, std::span<S>,  \
+      KinematicScratch<S, Plain>&);
+
 }  // namespace spinvar

@@ -43,24 +43,25 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
                                                  std::span<const S>, std::span<S>,          \
                                                  KinematicScratch<S>&, bool);
 // The (coordinate, parameter) scalar pairs the kernel is compiled for, one list for the
-// declarations here and the instantiations in dynamics.cpp (which adds AD3, internal to it).
-#define SPINVAR_KERNEL_SCALARS(X) \
-  X(double, double)               \
-  X(AD1, AD1)                     \
-  X(AD2, AD2)                     \
-  X(AD1X, AD1X)                   \
-  X(AD2X, AD2X)                   \
-  X(Fwd, Fwd)                     \
-  X(Fwd, double)                  \
-  X(FwdOf<4>, double)             \
-  X(FwdOf<2>, double)             \
-  X(FwdOf<1>, double)             \
-  X(FwdOf<4>, FwdOf<4>)           \
-  X(FwdOf<2>, FwdOf<2>)           \
-  X(FwdOf<1>, FwdOf<1>)           \
-  X(Hyper, VarOf<kVarLanes>)      \
-  X(Hyper2, VarOf<2>)             \
-  X(Hyper1, VarOf<1>)
+// declarations here and the instantiations. Each group is instantiated in a source of its own,
+// so that a parallel build compiles them side by side: dynamics.cpp (double; AD3, internal to
+// the library, in dynamics_second_order.cpp), dynamics_autodiff.cpp (Eigen's AutoDiffScalar: the tests' reference engine),
+// dynamics_forward.cpp (first derivatives at constant parameters, with the motion passes below),
+// dynamics_parameters.cpp (along parameters) and dynamics_hyper.cpp (contracted second
+// derivatives).
+#define SPINVAR_KERNEL_SCALARS_DOUBLE(X) X(double, double)
+#define SPINVAR_KERNEL_SCALARS_AUTODIFF(X) X(AD1, AD1) X(AD2, AD2) X(AD1X, AD1X) X(AD2X, AD2X)
+#define SPINVAR_KERNEL_SCALARS_FORWARD(X) \
+  X(Fwd, double) X(FwdOf<4>, double) X(FwdOf<2>, double) X(FwdOf<1>, double)
+#define SPINVAR_KERNEL_SCALARS_PARAMETERS(X) \
+  X(Fwd, Fwd) X(FwdOf<4>, FwdOf<4>) X(FwdOf<2>, FwdOf<2>) X(FwdOf<1>, FwdOf<1>)
+#define SPINVAR_KERNEL_SCALARS_HYPER(X) \
+  X(Hyper, VarOf<kVarLanes>) X(Hyper2, VarOf<2>) X(Hyper1, VarOf<1>)
+#define SPINVAR_KERNEL_SCALARS(X)    \
+  SPINVAR_KERNEL_SCALARS_DOUBLE(X)   \
+  SPINVAR_KERNEL_SCALARS_AUTODIFF(X) \
+  SPINVAR_KERNEL_SCALARS_FORWARD(X)  \
+  SPINVAR_KERNEL_SCALARS_PARAMETERS(X) SPINVAR_KERNEL_SCALARS_HYPER(X)
 SPINVAR_KERNEL_SCALARS(SPINVAR_DYNAMICS_EXTERN)
 #undef SPINVAR_DYNAMICS_EXTERN
 
@@ -69,7 +70,8 @@ SPINVAR_KERNEL_SCALARS(SPINVAR_DYNAMICS_EXTERN)
       const Mechanism<double>&, const Topology&, double, std::span<const Plain>, \
       std::span<const S>, std::span<const S>, std::span<const S>, std::span<S>,  \
       KinematicScratch<S, Plain>&);
-// Rates and accelerations seeded, positions Plain (tangent.cpp's motion passes).
+// Rates and accelerations seeded, positions Plain (tangent.cpp's motion passes; instantiated in
+// dynamics_forward.cpp).
 #define SPINVAR_MOTION_SCALARS(X) X(Fwd) X(FwdOf<4>) X(FwdOf<2>) X(FwdOf<1>)
 SPINVAR_MOTION_SCALARS(SPINVAR_MOTION_EXTERN)
 #undef SPINVAR_MOTION_EXTERN

@@ -1,5 +1,18 @@
 find_path(CATCH2_INCLUDE_DIR catch2/catch.hpp REQUIRED)
 file(GLOB SPINVAR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+if(SPINVAR_TSAN)
+  # The ThreadSanitizer build runs only the [parallel] cases (below): it compiles only the files
+  # that have some, the rest would cost CI minutes for nothing.
+  set(parallel_sources)
+  foreach(src ${SPINVAR_TEST_SOURCES})
+    file(STRINGS ${src} parallel_tags REGEX "\\[parallel\\]")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})  # a new tag re-selects
+    if(parallel_tags)
+      list(APPEND parallel_sources ${src})
+    endif()
+  endforeach()
+  set(SPINVAR_TEST_SOURCES ${parallel_sources})
+endif()
 add_executable(spinvar_tests main.cpp ${SPINVAR_TEST_SOURCES})
 target_include_directories(spinvar_tests PRIVATE ${CATCH2_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spinvar_tests PRIVATE spinvar_core double_pendulum_closed_form governor_closed_form

@@ -622,9 +622,9 @@ TEST_CASE("governor with heavy balls: the dead centre at rest is a singular conf
     const ModalResult mr = modal_analysis(linearise(path[1]));
     REQUIRE(mr.status == Status::ok);
     CHECK(rel_err(mr.modes[0].frequency, gv::solve(cp, 10.0).frequency) <= 1e-8);
-    Study s = make_study(model, "governor", {0.0, 5.0, 10.0},
-                         {tolerance_case("T", {gv::kBallMass1, gv::kBallMass2}, 0.03, p)}, 100,
-                         {1});
+    Study s =
+        make_study(model, "governor", {0.0, 5.0, 10.0},
+                   {tolerance_case("T", {gv::kBallMass1, gv::kBallMass2}, 0.03, p)}, 100, {1});
     s.parameters = p;
     const StudyResult r = run_study(model, s);
     check_sound(r);

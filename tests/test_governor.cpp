@@ -301,8 +301,8 @@ TEST_CASE("governor: the reduced tangent of a Monte Carlo sample gives the full 
   REQUIRE(full.eq.status == Status::ok);
   EquilibriumOptions opt;
   opt.reduced_tangent = true;
-  const Equilibrium eq = solve_equilibrium(model, ws, p, 12.0, full.eq.q, opt, &full.eq.tangent,
-                                           &full.eq.multipliers);
+  const Equilibrium eq =
+      solve_equilibrium(model, ws, p, 12.0, full.eq.q, opt, &full.eq.tangent, &full.eq.multipliers);
   REQUIRE(eq.status == Status::ok);
   CHECK(eq.tangent.C.size() == 0);
   CHECK(eq.tangent.M.size() == 0);

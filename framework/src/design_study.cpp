@@ -187,9 +187,9 @@ MonteCarloCheck read_check(const Reader& r, const json::value& v) {
   r.check_keys(m, pm, {"samples", "seed"});
   c.enabled = true;
   if (const json::value* x = m.if_contains("samples"))
-    c.samples = static_cast<std::size_t>(
-        r.integer(*x, pm + ".samples", 2, max_samples,
-                  "an integer from 2 to " + std::to_string(max_samples)));
+    c.samples =
+        static_cast<std::size_t>(r.integer(*x, pm + ".samples", 2, max_samples,
+                                           "an integer from 2 to " + std::to_string(max_samples)));
   if (const json::value* x = m.if_contains("seed")) c.seed = r.seed(*x, pm + ".seed");
   return c;
 }

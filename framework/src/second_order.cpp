@@ -200,8 +200,8 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
   if (without_equilibrium(eq.status) || without_equilibrium(lin.status) ||
       lin.status == Status::failed || modal.status != Status::ok || !eq.reduction.valid) {
     s.status = without_equilibrium(eq.status) ? eq.status
-               : modal.status != Status::ok        ? modal.status
-                                                   : Status::failed;
+               : modal.status != Status::ok   ? modal.status
+                                              : Status::failed;
     std::fill(s.mode_status.begin(), s.mode_status.end(), s.status);
     return s;
   }

@@ -393,8 +393,8 @@ Tolerance read_tolerance(const Reader& r, const json::value& v, const std::strin
   const double lo = value - t.half_width, hi = value + t.half_width;
   if (lo < param.lower || hi > param.upper)
     r.fail(path, "the tolerance band [" + format_number(lo) + ", " + format_number(hi) + "] of " +
-                     param.name + " leaves its valid range [" + format_number(param.lower) +
-                     ", " + format_number(param.upper) +
+                     param.name + " leaves its valid range [" + format_number(param.lower) + ", " +
+                     format_number(param.upper) +
                      "]: designs outside it cannot be evaluated; narrow the tolerance");
   if (const json::value* d = o.if_contains("distribution")) {
     const std::string p = path + ".distribution";

@@ -35,7 +35,17 @@ Eigen::MatrixXd correlation_factor(const ToleranceCase& c) {
 }
 
 double propagate(const Eigen::VectorXd& g, const Eigen::MatrixXd& cov) {
-  const double v = g.dot(cov * g);
+  // cov g on the stack up to kOnStack variables (no allocation a point), by the product Eigen
+  // evaluates g.dot(cov * g) with.
+  constexpr int kOnStack = 16;
+  double v;
+  if (g.size() <= kOnStack) {
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kOnStack, 1> cg(g.size());
+    cg.noalias() = cov * g;
+    v = g.dot(cg);
+  } else {
+    v = g.dot(cov * g);
+  }
   return std::sqrt(std::max(v, 0.0));
 }
 

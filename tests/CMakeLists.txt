@@ -15,6 +15,11 @@ if(SPINVAR_TSAN)
 endif()
 add_executable(spinvar_tests main.cpp ${SPINVAR_TEST_SOURCES})
 target_include_directories(spinvar_tests PRIVATE ${CATCH2_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+if(SPINVAR_SANITIZE OR SPINVAR_TSAN)
+  # The sanitizers' -O1 is for the library, where the tests spend their time; the test files
+  # themselves compile in half the time unoptimised, and are checked as thoroughly.
+  target_compile_options(spinvar_tests PRIVATE -O0)
+endif()
 target_link_libraries(spinvar_tests PRIVATE spinvar_core double_pendulum_closed_form governor_closed_form
                       rotating_chain_closed_form)
 

@@ -37,7 +37,7 @@ inline bool world_axes(const Topology& t, int body) {
 
 // Rodrigues with K^2 = u u^T - I for a unit axis: fewer operations on autodiff scalars.
 template <class S, class P>
-Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
+SPINVAR_FLATTEN Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
   using std::cos;
   using std::sin;
   const S s = sin(angle);
@@ -57,9 +57,9 @@ Mat3<S> rotation(const Vec3<P>& u, const S& angle) {
 // Positions in X (and, when `motion`, velocities and accelerations in S) of every body frame,
 // world axes.
 template <class X, class S, class P>
-void kinematics(const Mechanism<P>& m, const Topology& t, double speed, std::span<const X> q,
-                std::span<const S> qd, std::span<const S> qdd, bool motion,
-                KinematicScratch<S, X>& k) {
+SPINVAR_FLATTEN void kinematics(const Mechanism<P>& m, const Topology& t, double speed,
+                                std::span<const X> q, std::span<const S> qd, std::span<const S> qdd,
+                                bool motion, KinematicScratch<S, X>& k) {
   const std::size_t nb = m.bodies.size();
   k.resize(nb);
   const Vec3<S> zero = Vec3<S>::Zero();

@@ -4,8 +4,10 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <complex>
+#include <cstring>
 #include <memory>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include "../plugins/double_pendulum/closed_form.hpp"
@@ -17,6 +19,19 @@
 #include "spinvar/plugin_api.hpp"
 
 namespace spinvar::test {
+
+// a and b of one size with every entry's bits alike, real or complex (so 0 and -0 differ);
+// expressions (a solve, say) are evaluated first.
+template <class A, class B>
+bool bitwise(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  using Scalar = typename A::Scalar;
+  static_assert(std::is_same_v<Scalar, typename B::Scalar>);
+  const auto x = a.eval();
+  const auto y = b.eval();
+  return x.rows() == y.rows() && x.cols() == y.cols() &&
+         (x.size() == 0 || std::memcmp(x.data(), y.data(),
+                                       sizeof(Scalar) * static_cast<std::size_t>(x.size())) == 0);
+}
 
 inline const Model& pendulum_model() {
   static const Model model(

@@ -27,6 +27,8 @@
 #include "spinvar/study.hpp"
 #include "spinvar/tangent.hpp"
 #include "spinvar/uncertainty.hpp"
+#include "support.hpp"
+using spinvar::test::bitwise;
 using spinvar_test::allocations;
 using spinvar_test::counting;
 
@@ -474,16 +476,6 @@ TEST_CASE("engine: contracted sensitivities against central differences of the w
 }
 
 #if SPINVAR_COUNT_ALLOCATIONS
-namespace {
-// The bits of every entry of a and b alike (sizes included).
-template <class M>
-bool identical(const M& a, const M& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         (a.size() == 0 ||
-          std::memcmp(a.data(), b.data(), sizeof(typename M::Scalar) * a.size()) == 0);
-}
-}  // namespace
-
 // Item 4: a sweep's point (the equilibrium from the previous speed's, the linearisation, the
 // modes, the sensitivities to every design variable), into the results of the last point, allocates
 // nothing once the workspace and those results have held every point of the sweep; and gives
@@ -534,21 +526,21 @@ TEST_CASE("engine: a warm workspace evaluates a sweep's points without allocatin
         const Sensitivity s0 = sensitivities(model, fresh, p, speed, e0, l0, m0, vars);
         INFO("speed " << speed);
         CHECK(eq.status == e0.status);
-        CHECK(identical(eq.q, e0.q));
-        CHECK(identical(lin.K, l0.K));
+        CHECK(bitwise(eq.q, e0.q));
+        CHECK(bitwise(lin.K, l0.K));
         REQUIRE(modal.modes.size() == m0.modes.size());
         for (std::size_t j = 0; j < m0.modes.size(); ++j) {
           CHECK(std::memcmp(&modal.modes[j].eigenvalue, &m0.modes[j].eigenvalue,
                             sizeof(std::complex<double>)) == 0);
-          CHECK(identical(modal.modes[j].right, m0.modes[j].right));
+          CHECK(bitwise(modal.modes[j].right, m0.modes[j].right));
         }
         CHECK(sens.status == s0.status);
-        CHECK(identical(sens.dlambda, s0.dlambda));
-        CHECK(identical(sens.dpartner, s0.dpartner));
-        CHECK(identical(sens.dfrequency, s0.dfrequency));
-        CHECK(identical(sens.dnatural, s0.dnatural));
-        CHECK(identical(sens.ddamping, s0.ddamping));
-        CHECK(identical(sens.dq, s0.dq));
+        CHECK(bitwise(sens.dlambda, s0.dlambda));
+        CHECK(bitwise(sens.dpartner, s0.dpartner));
+        CHECK(bitwise(sens.dfrequency, s0.dfrequency));
+        CHECK(bitwise(sens.dnatural, s0.dnatural));
+        CHECK(bitwise(sens.ddamping, s0.ddamping));
+        CHECK(bitwise(sens.dq, s0.dq));
         compared += s0.status == Status::ok ? 1 : 0;
       }
     }

@@ -149,18 +149,6 @@ TEST_CASE("the bordered system's one-column solve equals FullPivLU::solve to the
   CHECK(deficient > 0);  // the rank-deficient path was taken
 }
 
-namespace {
-
-bool bitwise(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
-  for (Eigen::Index i = 0; i < a.size(); ++i)
-    if (std::bit_cast<std::uint64_t>(a.data()[i]) != std::bit_cast<std::uint64_t>(b.data()[i]))
-      return false;
-  return true;
-}
-
-}  // namespace
-
 TEST_CASE("the kept-buffer decompositions equal Eigen's to the last bit", "[equilibrium]") {
   // Random symmetric, definite, indefinite and singular matrices of 1 to 12 rows: the symmetric
   // and generalized symmetric eigensolvers, FullPivLU's solves and its rcond estimate as the

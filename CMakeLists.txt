@@ -37,21 +37,26 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 set(SPINVAR_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/plugins)
 
-file(GLOB SPINVAR_CORE_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
-list(REMOVE_ITEM SPINVAR_CORE_SOURCES ${CMAKE_SOURCE_DIR}/framework/src/main.cpp)
+# The library by stage of the flow (framework/src/<stage>/); the command is cli/.
+file(GLOB_RECURSE SPINVAR_CORE_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
+list(FILTER SPINVAR_CORE_SOURCES EXCLUDE REGEX "/framework/src/cli/")
 add_library(spinvar_core SHARED ${SPINVAR_CORE_SOURCES})
 add_library(spinvar::framework ALIAS spinvar_core)
 set_target_properties(spinvar_core PROPERTIES EXPORT_NAME framework)
 target_compile_features(spinvar_core PUBLIC cxx_std_20)
 target_include_directories(spinvar_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/framework/include> $<INSTALL_INTERFACE:include>)
+# The library's internal headers (framework/src/<stage>/*.hpp), never installed.
+target_include_directories(spinvar_core PRIVATE ${CMAKE_SOURCE_DIR}/framework/src)
 target_link_libraries(spinvar_core PUBLIC Eigen3::Eigen Boost::json Boost::filesystem
                       TBB::tbb NLopt::nlopt ${CMAKE_DL_LIBS})
 # Single-threaded kernels: no threaded BLAS or OpenMP inside TBB tasks.
 target_compile_definitions(spinvar_core PUBLIC EIGEN_DONT_PARALLELIZE BOOST_DLL_USE_STD_FS)
 
-add_executable(spinvar framework/src/main.cpp)
+file(GLOB SPINVAR_CLI_SOURCES CONFIGURE_DEPENDS framework/src/cli/*.cpp)
+add_executable(spinvar ${SPINVAR_CLI_SOURCES})
 target_link_libraries(spinvar PRIVATE spinvar_core Boost::program_options)
+target_include_directories(spinvar PRIVATE ${CMAKE_SOURCE_DIR}/framework/src)
 set_target_properties(spinvar PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
 
 # A model plugin: a MODULE library in the build's plugins/ folder, loaded at run time.
@@ -69,7 +74,13 @@ endforeach()
 include(CMakePackageConfigHelpers)
 install(TARGETS spinvar_core EXPORT spinvarTargets LIBRARY DESTINATION lib)
 install(TARGETS spinvar RUNTIME DESTINATION bin)
-install(DIRECTORY framework/include/ DESTINATION include)
+# The kit's headers: the stages marked "kit" in framework/layers.txt (the plugin API and what it
+# includes); the other stages' headers are the library's own and are not installed.
+file(STRINGS framework/layers.txt SPINVAR_KIT_LINES REGEX "^[a-z]+ +kit( |$)")
+foreach(line ${SPINVAR_KIT_LINES})
+  string(REGEX MATCH "^[a-z]+" stage "${line}")
+  install(DIRECTORY framework/include/spinvar/${stage} DESTINATION include/spinvar)
+endforeach()
 install(EXPORT spinvarTargets NAMESPACE spinvar:: DESTINATION lib/cmake/spinvar)
 configure_package_config_file(cmake/spinvarConfig.cmake.in
   ${CMAKE_BINARY_DIR}/spinvarConfig.cmake INSTALL_DESTINATION lib/cmake/spinvar)

@@ -5,7 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build -j"$(nproc)"
+# Only what the run needs: the library, the command and the shipped plugins.
+cmake --build build -j"$(nproc)" --target spinvar
 for s in spring damping mass length asymmetric; do
   ./build/spinvar run "studies/governor_$s.json" --out out "$@"
 done

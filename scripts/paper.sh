@@ -4,5 +4,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build -j"$(nproc)"
+# Only what the run needs: the library, the command and the shipped plugins.
+cmake --build build -j"$(nproc)" --target spinvar
 ./build/spinvar run studies/double_pendulum_paper.json --out out "$@"

@@ -1,6 +1,9 @@
-spinvar_add_plugin(double_pendulum SOURCES plugin.cpp closed_form.cpp)
-target_include_directories(spinvar_plugin_double_pendulum PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# The closed form is also linked into the tests directly, as an independent reference.
+# The closed form, compiled once: linked into the plugin (its reference()) and into the tests,
+# directly, as an independent reference.
 add_library(double_pendulum_closed_form STATIC closed_form.cpp)
 target_include_directories(double_pendulum_closed_form PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(double_pendulum_closed_form PUBLIC Eigen3::Eigen)
+set_target_properties(double_pendulum_closed_form PROPERTIES POSITION_INDEPENDENT_CODE ON)
+spinvar_add_plugin(double_pendulum SOURCES plugin.cpp)
+target_include_directories(spinvar_plugin_double_pendulum PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(spinvar_plugin_double_pendulum PRIVATE double_pendulum_closed_form)

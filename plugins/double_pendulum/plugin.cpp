@@ -1,7 +1,7 @@
 // The paper's rotating double pendulum (model card in shared/model-cards.md): a driven vertical
 // shaft and two uniform slender arms on horizontal pins that turn with it.
 #include "closed_form.hpp"
-#include "spinvar/plugin_api.hpp"
+#include "spinvar/model/plugin_api.hpp"
 
 namespace spinvar::double_pendulum {
 

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "closed_form.hpp"
-#include "spinvar/plugin_api.hpp"
+#include "spinvar/model/plugin_api.hpp"
 
 namespace spinvar::rotating_chain {
 

@@ -38,26 +38,26 @@
 #include <string>
 #include <vector>
 
-#include "../../framework/src/dynamics_kernel.hpp"  // the kernel, for scalars the library lacks
-#include "../../framework/src/instantiate.hpp"
-#include "../malloc_counter.hpp"  // allocations per Monte Carlo point
-#include "spinvar/design_study.hpp"
-#include "spinvar/dynamics.hpp"
-#include "spinvar/equilibrium.hpp"
-#include "spinvar/linearisation.hpp"
-#include "spinvar/modal.hpp"
-#include "spinvar/model.hpp"
-#include "spinvar/moments.hpp"
-#include "spinvar/monte_carlo.hpp"
-#include "spinvar/optimise.hpp"
-#include "spinvar/plugin.hpp"
-#include "spinvar/results.hpp"
-#include "spinvar/sensitivity.hpp"
-#include "spinvar/study.hpp"
-#include "spinvar/sweep.hpp"
-#include "spinvar/tangent.hpp"
-#include "spinvar/uncertainty.hpp"
-#include "spinvar/workspace.hpp"
+#include "kernel/dynamics.hxx"  // the kernel, for scalars the library lacks
+#include "model/instantiate.hpp"
+#include "spinvar/analysis/equilibrium.hpp"
+#include "spinvar/analysis/linearisation.hpp"
+#include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/design/optimise.hpp"
+#include "spinvar/kernel/dynamics.hpp"
+#include "spinvar/kernel/tangent.hpp"
+#include "spinvar/kernel/workspace.hpp"
+#include "spinvar/methods/results.hpp"
+#include "spinvar/model/model.hpp"
+#include "spinvar/model/plugin.hpp"
+#include "spinvar/model/uncertainty.hpp"
+#include "spinvar/run/sweep.hpp"
+#include "spinvar/study/design_study.hpp"
+#include "spinvar/study/study.hpp"
+#include "spinvar/uncertainty/moments.hpp"
+#include "spinvar/uncertainty/monte_carlo.hpp"
+#include "support/malloc_counter.hpp"  // allocations per Monte Carlo point
 
 namespace {
 
@@ -71,7 +71,7 @@ constexpr double kStep = kMaxSpeed / static_cast<double>(kSpeeds - 1);  // 0.05 
 constexpr int kModes[] = {0, 1};                                        // modes 1 and 2, 0-based
 
 // Targets and the paper's timing table (double pendulum).
-// (issue 8: first-order point <= 8 us, Monte Carlo (sample, speed) point <= 3 us, study <= 5 s)
+// (targets: first-order point <= 8 us, Monte Carlo (sample, speed) point <= 3 us, study <= 5 s)
 constexpr double kTargetPointMicros = 8.0;
 constexpr double kTargetMonteCarloPointMicros = 3.0;
 constexpr double kTargetStudySeconds = 5.0;
@@ -87,7 +87,7 @@ constexpr double kGovernorStep =
 constexpr int kGovernorModes[] = {0};                              // mode 1, 0-based
 constexpr const char* kGovernorStudies[] = {"governor_spring", "governor_damping", "governor_mass",
                                             "governor_length"};
-// (issue 8: point <= 30 us, Monte Carlo point <= 8 us, the four studies <= 25 s)
+// (targets: point <= 30 us, Monte Carlo point <= 8 us, the four studies <= 25 s)
 constexpr double kTargetGovernorPointMicros = 30.0;
 constexpr double kTargetGovernorMonteCarloPointMicros = 8.0;
 constexpr double kTargetGovernorStudySeconds = 25.0;
@@ -844,7 +844,8 @@ void BM_KernelScalar(benchmark::State& state) {
   std::vector<S> q(n), qd(n), qdd(n), lambda, out(n);
   for (double x : e->nominal) params.push_back(lift(x));
   Mechanism<P> mech;
-  detail::instantiate<P>(model, std::span<const P>(params), nodes, lift, mech);
+  detail::instantiate<P>(model.tape(), model.mechanism_template(), std::span<const P>(params),
+                         nodes, lift, mech);
   KinematicScratch<S> kin;
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(i);

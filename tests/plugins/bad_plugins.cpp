@@ -2,7 +2,7 @@
 // the macro SPINVAR_BAD_PLUGIN: each must be refused with the file and the reason.
 #include <stdexcept>
 
-#include "spinvar/plugin_api.hpp"
+#include "spinvar/model/plugin_api.hpp"
 
 namespace {
 

@@ -1,0 +1,129 @@
+#pragma once
+// Dynamic equilibrium at constant speed (eq. 10): Newton with a line search, a stability check
+// on the linearised motion, branch switching where the equilibrium has lost stability, and
+// continuation along the speed.
+#include <Eigen/Dense>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "spinvar/common/status.hpp"
+#include "spinvar/kernel/bordered_system.hpp"
+#include "spinvar/kernel/reduction.hpp"
+#include "spinvar/kernel/tangent.hpp"
+#include "spinvar/kernel/workspace.hpp"
+#include "spinvar/model/model.hpp"
+
+namespace spinvar {
+
+struct EquilibriumOptions {
+  int max_iterations = 60;
+  double step_tolerance = 1e-12;  // converged when |dq| <= tol (1 + |q|), infinity norms,
+  // and the residual is small on its own scale (scaled_residual <= residual_tolerance): the
+  // step alone can be small where the Jacobian is large or the line search stalls.
+  double residual_tolerance = 1e-9;
+  double max_step = 0.5;  // largest Newton step per iteration, in coordinate units
+  // Trial distances along an unstable mode when stepping off a lost equilibrium.
+  std::vector<double> branch_steps{0.05, 0.15, 0.4, 1.0};
+  double stability_tolerance = 1e-10;  // relative; marginal (zero) eigenvalues count as stable
+  // Keep of a closed loop's C and M only C R and M R (evaluate_reduced_tangent): what the
+  // stability check and the modes need, not the sensitivities (which then evaluate the full
+  // tangent themselves). Monte Carlo samples set it.
+  bool reduced_tangent = false;
+  void validate() const;  // throws std::invalid_argument
+};
+
+// The eigen-decomposition the stability check made of the linearised motion, kept so that the
+// modal analysis of the very same matrices (compared entry by entry) need not repeat it.
+struct Spectrum {
+  Eigen::MatrixXd K, C, M;  // the reduced matrices it was computed from (linearise's)
+  bool symmetric = false;   // (K, M) symmetric-definite: values and vectors below
+  Eigen::VectorXd values;   // ascending, with M-normalised vectors
+  Eigen::MatrixXd vectors;
+  Eigen::VectorXcd first_order;  // otherwise: the eigenvalues of x' = A x, x = (v, vd)
+};
+
+struct Equilibrium {
+  Status status = Status::no_equilibrium;  // ok (stable), unstable, no_equilibrium
+  Eigen::VectorXd q;                       // relative coordinates, non-driven joints
+  Eigen::VectorXd multipliers;  // one per cut-joint equation (a distance joint: tension, N)
+  Reduction reduction;          // independent coordinates and qd = R vd (R = I if open)
+  bool stable = false;
+  bool switched_branch = false;  // found by stepping off an equilibrium that lost stability
+  int iterations = 0;
+  double residual = 0.0;  // |F| (infinity norm) at q
+  // |F| / (|K| (1 + |q|) + |Phi| weight), infinity norms: the residual against the forces the
+  // stiffness makes over the coordinates' size (and the constraint violation likewise).
+  double scaled_residual = 0.0;
+  double min_stiffness = 0.0;  // smallest eigenvalue of (sym K, M): where it crosses 0, a branch
+  Tangent tangent;  // F, K, C, M (and Phi, A) at q, all coordinates (or C R, M R: reduced_tangent)
+  std::shared_ptr<const Spectrum> spectrum;  // from the stability check, if it got that far
+};
+
+// The stable equilibrium at `speed` reached from `guess`; if Newton lands on an unstable
+// one, steps off along its unstable modes (positive first component first, so a symmetric
+// pitchfork takes the conventional side) and keeps the first stable equilibrium found.
+// `chord`, if given (say, the tangent at the previous speed), is used for chord iterations
+// first; `multipliers` start the closed-loop iteration (least squares at `guess` otherwise).
+Equilibrium solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> params,
+                              double speed, const Eigen::VectorXd& guess,
+                              const EquilibriumOptions& opt = {}, const Tangent* chord = nullptr,
+                              const Eigen::VectorXd* multipliers = nullptr);
+// The same into `out`, whose buffers (and spectrum, if nothing else shares it) are reused: where
+// Newton lands on a stable equilibrium, no allocation once they have their sizes. `guess`,
+// `chord` and `multipliers` must not be parts of `out`.
+void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> params,
+                       double speed, const Eigen::VectorXd& guess, const EquilibriumOptions& opt,
+                       const Tangent* chord, const Eigen::VectorXd* multipliers, Equilibrium& out);
+
+// What a Continuation keeps: the start, the predictor's guess and the last two equilibria.
+// Given to one Continuation after another (one sample after the next), its buffers are reused.
+struct ContinuationState {
+  Eigen::VectorXd start, guess;
+  Equilibrium last, before;
+};
+
+// Continuation one speed at a time from the plugin's initial coordinates, with a secant
+// predictor through the last two equilibria, which are all it keeps: for a caller that uses each
+// point and moves on (a Monte Carlo sample stores no tangents of its other speeds). The model,
+// workspace, parameters and options must outlive it.
+class Continuation {
+ public:
+  // `state`, if given, holds what it keeps (else the Continuation itself does); it must outlive
+  // the Continuation and serve one at a time.
+  Continuation(const Model& model, Workspace& ws, std::span<const double> params,
+               const EquilibriumOptions& opt, ContinuationState* state = nullptr);
+  // The equilibrium at the next speed of the sequence; valid until the next call.
+  const Equilibrium& next(double speed);
+
+ private:
+  const Model& model_;
+  Workspace& ws_;
+  std::span<const double> params_;
+  const EquilibriumOptions& opt_;
+  ContinuationState own_;
+  ContinuationState& s_;
+  double last_speed_ = 0.0, before_speed_ = 0.0;
+  int count_ = 0;
+};
+
+// Continuation along `speeds` (in the given order) from the plugin's initial coordinates,
+// with a secant predictor. One result per speed.
+std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
+                                            std::span<const double> params,
+                                            std::span<const double> speeds,
+                                            const EquilibriumOptions& opt = {});
+
+// The stable equilibrium at `speed` as a machine spinning up from rest reaches it: continuation
+// from 0 in steps of at most `step` (and at most 2000 steps).
+Equilibrium equilibrium_at(const Model& model, Workspace& ws, std::span<const double> params,
+                           double speed, const EquilibriumOptions& opt = {}, double step = 0.05);
+
+// The speed in [lo, hi] where the smallest stiffness eigenvalue of the equilibrium reached
+// from `guess` crosses zero (bisection along the branch from lo). Returns a negative value if
+// it does not change sign.
+double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> params,
+                           double lo, double hi, const Eigen::VectorXd& guess,
+                           double tolerance = 1e-10);
+
+}  // namespace spinvar

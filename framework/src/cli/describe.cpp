@@ -1,0 +1,50 @@
+// spinvar describe: the parameters, units and design variables of a plugin.
+#include <iomanip>
+#include <iostream>
+#include <optional>
+
+#include "cli/command.hpp"
+#include "spinvar/common/errors.hpp"
+
+namespace spinvar::cli {
+
+int describe(const std::vector<std::string>& args) {
+  po::options_description opts("spinvar describe PLUGIN: parameters, units, design variables");
+  opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
+                                                 "plugin name");
+  add_model_options(opts);
+  const std::optional<po::variables_map> parsed = parse_command(args, opts, "plugin");
+  if (!parsed) return 0;  // --help
+  const po::variables_map& vm = *parsed;
+  const PluginRegistry reg;
+  const Chosen chosen = choose_model(reg, vm["plugin"].as<std::string>(), vm);
+  const Model& model = *chosen.model;
+  std::cout << model.name() << ": " << model.plugin().description() << "\n\n";
+  if (!model.plugin().options().empty()) {
+    std::cout << "options:\n";
+    for (const OptionSpec& o : model.plugin().options())
+      std::cout << "  " << std::left << std::setw(14) << o.name << std::setw(6)
+                << model.options().at(o.name) << "[" << o.lower << ", " << o.upper << "]  "
+                << o.description << "\n";
+    std::cout << "\n";
+  }
+  std::cout << std::left << std::setw(16) << "parameter" << std::setw(10) << "unit" << std::setw(12)
+            << "nominal" << std::setw(24) << "range" << std::setw(8) << "design"
+            << "description\n";
+  for (const Parameter& p : model.parameters().all()) {
+    std::ostringstream range;
+    range << "[" << p.lower << ", " << p.upper << "]";
+    std::cout << std::setw(16) << p.name << std::setw(10) << p.unit << std::setw(12) << p.nominal
+              << std::setw(24) << range.str() << std::setw(8) << (p.design ? "yes" : "no")
+              << p.description << "\n";
+  }
+  std::cout << "\ncoordinates:";
+  for (const auto& c : model.topology().coordinate_names) std::cout << " " << c;
+  std::cout << "\noutputs:";
+  for (const auto& c : model.output_names()) std::cout << " " << c;
+  std::cout << "\nclosed-form reference: " << (model.plugin().has_reference() ? "yes" : "no")
+            << "\n";
+  return 0;
+}
+
+}  // namespace spinvar::cli

@@ -1,0 +1,59 @@
+// The spinvar command: plugins, describe, modal, check, run (one source each in this folder).
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli/command.hpp"
+#include "spinvar/common/errors.hpp"
+
+using namespace spinvar;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: spinvar <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  plugins                 list the model plugins on the plugin path\n"
+    "  describe PLUGIN         parameters, units and design variables of a plugin\n"
+    "  modal PLUGIN --speed W  equilibrium, eigenvalues, frequencies and sensitivities\n"
+    "  run STUDY.json          run a study: CSV, JSON and PNG plots in --out\n"
+    "  check PLUGIN [--speed W] checks for plugin authors: parameters, assembly, mass matrix,\n"
+    "                          equilibrium, sensitivities against central differences\n"
+    "\n"
+    "'spinvar <command> --help' describes a command. Plugins are searched in\n"
+    "$SPINVAR_PLUGIN_PATH (':'-separated), then in the plugins/ folder beside this program.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty()) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  try {
+    if (cmd == "plugins") return cli::plugins(args);
+    if (cmd == "describe") return cli::describe(args);
+    if (cmd == "modal") return cli::modal(args);
+    if (cmd == "run") return cli::run(args);
+    if (cmd == "check") return cli::check(args);
+    std::cerr << "spinvar: unknown command '" << cmd << "'\n\n" << kUsage;
+    return 2;
+  } catch (const cli::Usage& e) {
+    std::cerr << "spinvar " << cmd << ": " << e.what() << " (see 'spinvar " << cmd << " --help')\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "spinvar: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "spinvar: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,8 +1,0 @@
-// The kernel compiled for the contracted second derivatives (dynamics.hpp's groups).
-#include "dynamics_kernel.hpp"
-
-namespace spinvar {
-
-SPINVAR_KERNEL_SCALARS_HYPER(SPINVAR_DYNAMICS_INSTANTIATE)
-
-}  // namespace spinvar

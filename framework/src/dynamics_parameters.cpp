@@ -1,8 +1,0 @@
-// The kernel compiled for first derivatives along parameters (dynamics.hpp's groups).
-#include "dynamics_kernel.hpp"
-
-namespace spinvar {
-
-SPINVAR_KERNEL_SCALARS_PARAMETERS(SPINVAR_DYNAMICS_INSTANTIATE)
-
-}  // namespace spinvar

@@ -1,0 +1,72 @@
+#include "spinvar/report/report_contributions.hpp"
+
+#include <cmath>
+#include <map>
+
+#include "spinvar/io/csv.hpp"
+#include "spinvar/io/gnuplot.hpp"
+#include "spinvar/io/number_text.hpp"
+
+namespace spinvar {
+
+std::string contributions_csv(const std::vector<ContributionRow>& rows) {
+  std::string out =
+      csv_row({"case", "speed", "mode", "parameter", "sensitivity", "std_part", "share"});
+  for (const ContributionRow& c : rows)
+    out += csv_row({c.case_name, number_text(c.speed), std::to_string(c.mode), c.parameter,
+                    number_text(c.sensitivity), number_text(c.std_part), number_text(c.share)});
+  return out;
+}
+
+std::string shares_script(const std::vector<ContributionRow>& rows,
+                          const std::vector<std::string>& cases, int mode, const std::string& title,
+                          const std::filesystem::path& out) {
+  std::string s = gnuplot::png_terminal();
+  s += "reset\nset output " + gnuplot::quote_path(out) + "\nset multiplot layout " +
+       std::to_string(cases.size()) + ",1\n";
+  std::size_t block = 0;
+  for (const std::string& name : cases) {
+    // Parameters in the order they first appear, speeds ascending.
+    std::vector<std::string> params;
+    std::map<double, std::map<std::string, double>> by_speed;
+    for (const ContributionRow& c : rows) {
+      if (c.case_name != name || c.mode != mode) continue;
+      if (std::find(params.begin(), params.end(), c.parameter) == params.end())
+        params.push_back(c.parameter);
+      by_speed[c.speed][c.parameter] = c.share;
+    }
+    const std::string data = "$s" + std::to_string(block++);
+    s += data + " << EOD\n";
+    for (const auto& [w, shares] : by_speed) {
+      s += number_text(w);
+      double acc = 0.0;
+      for (const auto& p : params) {
+        const auto it = shares.find(p);
+        acc += it == shares.end() ? 0.0 : it->second;
+        s += " " + number_text(acc);
+      }
+      s += "\n";
+    }
+    s += "EOD\nset title " +
+         gnuplot::quote_text(title + ", " + name + ": share of the first-order variance, mode " +
+                             std::to_string(mode)) +
+         "\nset xlabel 'speed (rad/s)'\nset ylabel 'share'\nset yrange [0:1.05]\nset grid\n"
+         "set key outside right\n";
+    if (params.empty()) {
+      s += "set label 1 'no first-order variance here' at graph 0.4, graph 0.5\n"
+           "plot [0:1] NaN notitle\nunset label 1\n";
+      continue;
+    }
+    s += "plot ";
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      const std::string lo = i == 0 ? "(0)" : "($" + std::to_string(i + 1) + ")";
+      s += std::string(i ? ", " : "") + data + " using 1:" + lo + ":" + std::to_string(i + 2) +
+           " with filledcurves fs solid 0.7 lc rgb '" + gnuplot::colour(i) + "' title " +
+           gnuplot::quote_text(params[i]);
+    }
+    s += "\n";
+  }
+  return s + "unset multiplot\nunset output\n";
+}
+
+}  // namespace spinvar

@@ -1,0 +1,204 @@
+// The study's PNG plots (the paper's Figs. 2-8 and the damping ratio), built for gnuplot.hpp.
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+#include "report/report_detail.hpp"
+#include "spinvar/methods/method.hpp"
+
+namespace spinvar::detail {
+namespace {
+
+namespace fs = std::filesystem;
+using gnuplot::colour;
+using gnuplot::Plot;
+using gnuplot::Series;
+
+// Each method's curves as its table entry says (first order lines, analytic dashed, Monte
+// Carlo points: the paper's convention); a name outside the table gets dotted linespoints.
+std::string method_style(std::string_view method) {
+  if (const Method* m = find_method(method)) return std::string(m->plot_style);
+  return "with linespoints lw 1 dt 3 pt 6 ps 0.8";
+}
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  std::size_t k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+}
+
+// A first-order std that blows up near a bifurcation would squash everything else to the axis.
+// The cap is 1.5x the larger of (a) the largest std of the other methods, which are trusted
+// there, and (b) the 90th percentile of every plotted std, so a few spiking speeds (<10%) are
+// cut off while a curve that is honestly larger everywhere is still shown whole. It applies
+// only when something exceeds it, and the plot says so.
+void clip_std(Plot& p, const std::vector<bool>& is_first_order) {
+  std::vector<double> all;
+  double others = 0.0, fo_max = 0.0;
+  for (std::size_t i = 0; i < p.series.size(); ++i)
+    for (const auto& pt : p.series[i].points) {
+      if (!std::isfinite(pt.second)) continue;
+      all.push_back(pt.second);
+      double& m = is_first_order[i] ? fo_max : others;
+      m = std::max(m, pt.second);
+    }
+  if (all.empty()) return;
+  const double cap = 1.5 * std::max(others, percentile(all, 0.9));
+  const double top = *std::max_element(all.begin(), all.end());
+  if (!(cap > 0.0) || top <= cap) return;
+  p.y_max = cap;
+  std::ostringstream note;
+  note << std::setprecision(3) << "y range clipped at " << cap << " rad/s; "
+       << (fo_max >= top ? "first order" : "the largest std") << " reaches " << top << " rad/s";
+  p.note = note.str();
+}
+
+}  // namespace
+
+std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::path& dir) {
+  std::vector<Plot> plots;
+  auto path = [&](const std::string& suffix) { return dir / (r.study + suffix + ".png"); };
+  std::vector<const NominalRow*> nominal;
+  for (const auto& n : r.nominal) nominal.push_back(&n);
+  std::stable_sort(nominal.begin(), nominal.end(),
+                   [](const NominalRow* a, const NominalRow* b) { return a->speed < b->speed; });
+
+  // 1. Equilibrium (paper Fig. 2). An unstable equilibrium still exists, so it is drawn.
+  {
+    Plot p{path("_equilibrium"), r.study + ": equilibrium vs speed",
+           "equilibrium coordinate (rad for angles)"};
+    for (std::size_t k = 0; k < r.output_names.size(); ++k) {
+      Series s{r.output_names[k], "with lines lw 2", colour(k), {}};
+      for (const NominalRow* n : nominal) {
+        bool ok =
+            (n->status == Status::ok || n->status == Status::unstable) && k < n->outputs.size();
+        s.points.emplace_back(n->speed, ok ? n->outputs[k] : nan_v);
+      }
+      p.series.push_back(std::move(s));
+    }
+    plots.push_back(std::move(p));
+  }
+
+  // 2. Nominal damped frequencies (Fig. 3; Im lambda, 0 for an overdamped mode).
+  {
+    Plot p{path("_frequencies"), r.study + ": nominal damped frequencies vs speed",
+           "damped frequency (rad/s)"};
+    p.y_from_zero = true;
+    for (std::size_t k = 0; k < r.modes.size(); ++k) {
+      Series s{"mode " + std::to_string(r.modes[k]), "with lines lw 2", colour(k), {}};
+      for (const NominalRow* n : nominal) {
+        bool ok = k < n->frequencies.size() && k < n->mode_status.size() &&
+                  (n->mode_status[k] == Status::ok || n->mode_status[k] == Status::overdamped);
+        s.points.emplace_back(n->speed, ok ? n->frequencies[k] : nan_v);
+      }
+      p.series.push_back(std::move(s));
+    }
+    plots.push_back(std::move(p));
+  }
+
+  // 3. Means (Fig. 4): colour per case, style per method; one key entry per case and method.
+  {
+    Plot p{path("_mean"), r.study + ": mean damped frequency vs speed",
+           "mean damped frequency (rad/s)"};
+    p.y_from_zero = true;
+    for (std::size_t c = 0; c < l.cases.size(); ++c)
+      for (const auto& method : l.methods) {
+        bool titled = false;
+        for (int mode : l.modes) {
+          Series s{"", method_style(method), colour(c), {}};
+          for (const MomentRow* row : select(r, l.cases[c], method, mode))
+            s.points.emplace_back(row->speed, usable(row->status) ? row->mean : nan_v);
+          if (!s.has_data()) continue;
+          if (!titled) s.title = l.cases[c] + ", " + method_label(method);
+          titled = true;
+          p.series.push_back(std::move(s));
+        }
+      }
+    plots.push_back(std::move(p));
+  }
+
+  // 4. Standard deviations (Figs. 5-8): first order against each other method, per mode.
+  std::vector<std::string> others;
+  for (const auto& m : l.methods)
+    if (m != baseline_method) others.push_back(m);
+  const std::string base(baseline_method);
+  const bool fo = has_method(l, base);
+  auto std_series = [&](const std::string& c, std::size_t ci, const std::string& method, int mode) {
+    Series s{c + ", " + method_label(method), method_style(method), colour(ci), {}};
+    for (const MomentRow* row : select(r, c, method, mode))
+      s.points.emplace_back(row->speed, usable(row->status) ? row->std : nan_v);
+    return s;
+  };
+  for (int mode : l.modes) {
+    const std::string m = std::to_string(mode);
+    auto make = [&](const std::string& suffix, const std::string& title,
+                    const std::optional<std::string>& other) {
+      Plot p{path(suffix), title, "std of damped frequency (rad/s)"};
+      p.y_from_zero = true;
+      std::vector<bool> is_fo;
+      for (std::size_t c = 0; c < l.cases.size(); ++c) {
+        if (fo) {
+          p.series.push_back(std_series(l.cases[c], c, base, mode));
+          is_fo.push_back(true);
+        }
+        if (other) {
+          p.series.push_back(std_series(l.cases[c], c, *other, mode));
+          is_fo.push_back(false);
+        }
+      }
+      clip_std(p, is_fo);
+      plots.push_back(std::move(p));
+    };
+    if (others.empty()) {
+      make("_std_mode" + m, r.study + ": std of mode " + m + " damped frequency, first order", {});
+    } else {
+      for (const auto& o : others)
+        make("_std_mode" + m + "_" + o,
+             r.study + ": std of mode " + m + " damped frequency, " +
+                 (fo ? "first order vs " + method_label(o) : method_label(o)),
+             o);
+    }
+  }
+
+  // 5. Damping ratios, only when the model has damping.
+  bool damped = std::any_of(r.rows.begin(), r.rows.end(), [](const MomentRow& row) {
+    return std::isfinite(row.damping_ratio) && row.damping_ratio != 0.0;
+  });
+  bool nominal_damped = false;
+  for (const NominalRow* n : nominal)
+    for (double z : n->damping_ratios)
+      nominal_damped = nominal_damped || (std::isfinite(z) && z != 0.0);
+  if (damped || nominal_damped) {
+    Plot p{path("_damping"), r.study + ": damping ratio vs speed", "damping ratio (-)"};
+    if (nominal_damped) {
+      for (std::size_t k = 0; k < r.modes.size(); ++k) {
+        Series s{"nominal, mode " + std::to_string(r.modes[k]), "with lines lw 2", colour(k), {}};
+        for (const NominalRow* n : nominal) {
+          bool ok = k < n->damping_ratios.size() && k < n->mode_status.size() &&
+                    (n->mode_status[k] == Status::ok || n->mode_status[k] == Status::overdamped);
+          s.points.emplace_back(n->speed, ok ? n->damping_ratios[k] : nan_v);
+        }
+        p.series.push_back(std::move(s));
+      }
+    } else {
+      // No nominal data: the mean damping ratio of the first method, per case and mode.
+      for (std::size_t c = 0; c < l.cases.size(); ++c)
+        for (std::size_t k = 0; k < l.modes.size(); ++k) {
+          Series s{l.cases[c] + ", mode " + std::to_string(l.modes[k]),
+                   k == 0 ? "with lines lw 2 dt 1" : "with lines lw 2 dt 2",
+                   colour(c),
+                   {}};
+          for (const MomentRow* row : select(r, l.cases[c], l.methods.front(), l.modes[k]))
+            s.points.emplace_back(row->speed, usable(row->status) ? row->damping_ratio : nan_v);
+          p.series.push_back(std::move(s));
+        }
+    }
+    plots.push_back(std::move(p));
+  }
+
+  std::erase_if(plots, [](const Plot& p) { return !p.has_data(); });
+  return plots;
+}
+
+}  // namespace spinvar::detail

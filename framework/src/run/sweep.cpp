@@ -1,0 +1,339 @@
+#include "spinvar/run/sweep.hpp"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <limits>
+
+#include "common/parallel.hpp"
+#include "spinvar/common/errors.hpp"
+#include "spinvar/methods/method_context.hpp"
+
+namespace spinvar {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// CPU time of the whole process (every thread), seconds.
+double cpu_now() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Wall time, CPU time and model evaluations of one shared step of the nominal path.
+struct StepCost {
+  double seconds = 0.0;
+  long evaluations = 0;
+  double cpu = 0.0;
+};
+
+// What the checks found: the modes as 0-based indices and what the methods need together.
+struct Plan {
+  std::vector<int> modes;
+  MethodNeeds needs;
+};
+
+// Everything the study asks that the model cannot give is an input error, before any work.
+Plan check(const Model& model, const Study& study, const RunOptions& opt) {
+  opt.equilibrium.validate();
+  const std::string file = study.file.string();
+  model.check_parameters(study.parameters);
+  Plan plan;
+  const std::size_t dof =
+      model.coordinates() - static_cast<std::size_t>(model.topology().constraints);
+  for (std::size_t i = 0; i < study.modes.size(); ++i) {
+    if (study.modes[i] < 1 || static_cast<std::size_t>(study.modes[i]) > dof)
+      throw InputError(file, "modes[" + std::to_string(i) + "]",
+                       "model '" + model.name() + "' has " + std::to_string(dof) +
+                           " modes, got mode " + std::to_string(study.modes[i]));
+    plan.modes.push_back(study.modes[i] - 1);
+  }
+  for (std::size_t k = 0; k < study.methods.size(); ++k) {
+    const Method* m = study.methods[k].method;
+    if (m == nullptr || m->run == nullptr)
+      throw std::invalid_argument("run_study: methods[" + std::to_string(k) + "] has no method");
+    if (m->needs.closed_form && !model.plugin().has_reference())
+      throw InputError(file, "methods[" + std::to_string(k) + "]",
+                       "plugin '" + model.name() + "' has no closed-form reference");
+    plan.needs.nominal_path |= m->needs.nominal_path || m->needs.sensitivities;
+    plan.needs.sensitivities |= m->needs.sensitivities;
+    plan.needs.closed_form |= m->needs.closed_form;
+  }
+  return plan;
+}
+
+// A run that would not fit is refused before any work, with the estimate.
+void check_memory(const Model& model, const Study& study, const RunOptions& opt, int threads) {
+  const std::size_t need = estimate_memory(model, study, threads);
+  const std::size_t limit = opt.memory_limit > 0 ? opt.memory_limit : default_memory_limit();
+  constexpr double MiB = 1024.0 * 1024.0;
+  if (need > limit)
+    throw InputError(study.file.string(), "",
+                     "expected a run within the memory limit of " +
+                         std::to_string(static_cast<long long>(std::ceil(limit / MiB))) +
+                         " MiB, got an estimate of " +
+                         std::to_string(static_cast<long long>(std::ceil(need / MiB))) + " MiB (" +
+                         std::to_string(study.speeds.size()) + " speeds x " +
+                         std::to_string(study.modes.size()) + " modes x " +
+                         std::to_string(study.cases.size()) + " cases x " +
+                         std::to_string(study.methods.size()) + " methods, " +
+                         std::to_string(threads) + " threads)");
+}
+
+// The nominal path: continuation is sequential along the speed.
+NominalPath follow_nominal(const Model& model, const Study& study, const RunOptions& opt) {
+  const std::size_t ns = study.speeds.size();
+  Workspace ws;
+  NominalPath path;
+  path.equilibria = follow_equilibrium(model, ws, study.parameters, study.speeds, opt.equilibrium);
+  path.linearisations.resize(ns);
+  path.modal.resize(ns);
+  // Modes tracked from the last speed with a modal result, across failed points, as in the
+  // samples (evaluate_sample).
+  std::size_t last = ns;
+  Eigen::MatrixXd work;
+  for (std::size_t i = 0; i < ns; ++i) {
+    linearise(path.equilibria[i], path.linearisations[i], work);
+    modal_analysis(path.linearisations[i], ModalDetail::full, ws.modal, path.modal[i]);
+    if (path.modal[i].status != Status::ok) continue;
+    if (last < ns) track_modes(path.modal[last], path.modal[i], ws.modal);
+    last = i;
+  }
+  return path;
+}
+
+// The nominal CSV's rows: equilibrium outputs and each reported mode at each speed.
+std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
+                                     const NominalPath& path, const std::vector<int>& modes) {
+  std::vector<NominalRow> rows(study.speeds.size());
+  std::vector<double> out(model.output_names().size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const Equilibrium& e = path.equilibria[i];
+    const ModalResult& modal = path.modal[i];
+    NominalRow& row = rows[i];
+    row.speed = study.speeds[i];
+    row.status = e.status;
+    row.stable = e.stable;
+    if (e.status != Status::no_equilibrium) {
+      model.outputs(study.parameters, std::span<const double>(e.q.data(), e.q.size()), out);
+      row.outputs = out;
+    }
+    for (int m : modes) {
+      const auto mi = static_cast<std::size_t>(m);
+      const Status st = nominal_mode_status(path, i, mi);
+      const bool has = mi < modal.modes.size();
+      row.mode_status.push_back(st);
+      row.frequencies.push_back(has ? modal.modes[mi].frequency : kNaN);  // 0 if overdamped
+      row.damping_ratios.push_back(has ? modal.modes[mi].damping_ratio : kNaN);
+    }
+  }
+  return rows;
+}
+
+// Sensitivities to every variable toleranced in some case, once for all cases.
+StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& path) {
+  const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
+  for (const auto& c : study.cases)
+    for (const auto& tol : c.tolerances) path.variables.push_back(tol.parameter);
+  std::sort(path.variables.begin(), path.variables.end());
+  path.variables.erase(std::unique(path.variables.begin(), path.variables.end()),
+                       path.variables.end());
+  const std::size_t ns = study.speeds.size();
+  path.sensitivities.resize(ns);
+  tbb::enumerable_thread_specific<Workspace> tls;
+  detail::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
+    sensitivities(model, tls.local(), study.parameters, study.speeds[i], path.equilibria[i],
+                  path.linearisations[i], path.modal[i], path.variables, path.sensitivities[i]);
+  });
+  return {since(t), static_cast<long>(ns), cpu_now() - c0};
+}
+
+// The plugin's closed form at every speed.
+StepCost add_references(const Model& model, const Study& study, NominalPath& path) {
+  const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
+  const std::size_t ns = study.speeds.size();
+  path.references.resize(ns);
+  detail::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
+    path.references[i] = model.reference(study.parameters, study.speeds[i]);
+  });
+  return {since(t), static_cast<long>(ns), cpu_now() - c0};
+}
+
+// The shared steps' cost charged to a method: each step it needs, once for the study.
+StepCost shared_cost(const MethodNeeds& needs, const StepCost& nominal, const StepCost& sens,
+                     const StepCost& refs) {
+  StepCost c;
+  if (needs.nominal_path || needs.sensitivities) c.seconds += nominal.seconds, c.cpu += nominal.cpu;
+  if (needs.sensitivities)
+    c.seconds += sens.seconds, c.evaluations += sens.evaluations, c.cpu += sens.cpu;
+  if (needs.closed_form)
+    c.seconds += refs.seconds, c.evaluations += refs.evaluations, c.cpu += refs.cpu;
+  return c;
+}
+
+// The result's description of the study, before anything is computed.
+StudyResult result_header(const Model& model, const Study& study, int threads) {
+  StudyResult r;
+  r.study = study.name;
+  r.plugin = model.name();
+  r.output_names = model.output_names();
+  r.modes = study.modes;
+  for (const auto& c : study.cases) r.cases.push_back(c.name);
+  for (const auto& m : study.methods) r.methods.emplace_back(m.name());
+  r.threads = threads;
+  r.settings = study.source;
+  r.paper = study.paper;
+  return r;
+}
+
+// Seconds between checkpoint writes while a sampling run folds its blocks (and after every
+// finished run, and when stopped).
+constexpr double kCheckpointInterval = 2.0;
+
+// Method k's run for case ci through the checkpoint, if any: a run finished before is read back
+// (`prior` its time then), a sampling run resumes from its folded blocks (`prior` the time they
+// took), and a stop request ends the study with the checkpoint written.
+MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const MethodContext& context,
+                           std::size_t ci, std::size_t k, const RunOptions& opt, RunTime& prior) {
+  Checkpoint* ck = opt.checkpoint;
+  prior = {};
+  if (ck)
+    if (const Checkpoint::Finished* f = ck->finished(ci, k)) {
+      prior = f->time;
+      return f->output;
+    }
+  const std::string what = std::string(spec.name()) + ", case " + study.cases[ci].name;
+  auto interrupt = [&](const std::string& where) {
+    std::string m = "stopped " + where;
+    if (ck) {
+      ck->write();
+      m += "; " + std::to_string(ck->finished_count()) + " of " +
+           std::to_string(study.cases.size() * study.methods.size()) +
+           " method runs finished, kept with the finished blocks of samples in " +
+           ck->file().string();
+    }
+    throw Interrupted(m);
+  };
+  if (opt.stop && opt.stop->load()) interrupt("before " + what);
+  SamplingCheckpoint sc;
+  sc.stop = opt.stop;
+  if (ck)
+    if (const Checkpoint::Partial* p = ck->partial(ci, k)) {
+      sc.resume = p->state;
+      prior = p->time;
+    }
+  const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
+  auto so_far = [&] { return RunTime{prior.wall + since(t), prior.cpu + cpu_now() - c0}; };
+  Clock::time_point written = t;
+  std::size_t folded = sc.resume ? sc.resume->samples : 0;
+  sc.folded = [&](const SampleReduction& s) {
+    folded = s.samples;
+    if (!ck) return;
+    ck->set_partial(ci, k, s, so_far());
+    if (since(written) >= kCheckpointInterval) {
+      ck->write();
+      written = Clock::now();
+    }
+  };
+  MethodContext cx = context;
+  cx.sampling = &sc;
+  MethodOutput out = spec.method->run(cx, study.cases[ci], spec.options);
+  if (out.interrupted) interrupt("in " + what + " after " + std::to_string(folded) + " samples");
+  if (ck) {
+    ck->finish(ci, k, out, so_far());
+    ck->write();
+  }
+  return out;
+}
+
+// Each method once per case, case-major, into r.rows and r.timings. A method's time is the
+// shared steps it needs (`shared[k]`, once for the study) plus its own runs; each row gets the
+// time of its case's run and shared steps spread over the case's rows.
+void run_methods(const Study& study, const MethodContext& context,
+                 const std::vector<StepCost>& shared, const RunOptions& opt, StudyResult& r) {
+  const std::size_t rows_per_case = context.speeds.size() * context.modes.size();
+  for (std::size_t k = 0; k < study.methods.size(); ++k)
+    r.timings.push_back({std::string(study.methods[k].name()), shared[k].seconds,
+                         shared[k].evaluations, shared[k].cpu});
+  for (const ToleranceCase& c : study.cases)
+    for (std::size_t k = 0; k < study.methods.size(); ++k) {
+      const MethodSpec& spec = study.methods[k];
+      const Clock::time_point t = Clock::now();
+      const double c0 = cpu_now();
+      RunTime prior;  // the time of a run (or its blocks) read back from the checkpoint
+      MethodOutput out =
+          run_resumable(study, spec, context, &c - study.cases.data(), k, opt, prior);
+      const double own = since(t) + prior.wall, own_cpu = cpu_now() - c0 + prior.cpu;
+      assert(out.rows.size() == rows_per_case);
+      r.timings[k].seconds += own;
+      r.timings[k].cpu_seconds += own_cpu;
+      r.timings[k].evaluations += out.evaluations;
+      r.case_timings.push_back({c.name, std::string(spec.name()), shared[k].seconds + own,
+                                shared[k].cpu + own_cpu, shared[k].evaluations + out.evaluations});
+      const double per_row = (shared[k].seconds + own) / static_cast<double>(rows_per_case);
+      for (MomentRow& row : out.rows) {
+        row.seconds = per_row;
+        r.rows.push_back(std::move(row));
+      }
+      r.contributions.insert(r.contributions.end(), out.contributions.begin(),
+                             out.contributions.end());
+    }
+}
+
+}  // namespace
+
+StudyResult run_study(const Model& model, const Study& study, const RunOptions& opt) {
+  const Clock::time_point start = Clock::now();
+  const Plan plan = check(model, study, opt);
+  const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
+  check_memory(model, study, opt, threads);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(threads));
+  auto say = [&](const std::string& s) {
+    if (opt.progress) opt.progress(s);
+  };
+  const std::size_t ns = study.speeds.size();
+  StudyResult r = result_header(model, study, threads);
+
+  // The nominal path is always followed: the nominal CSV reports it. The other shared steps
+  // only when a method needs them.
+  const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
+  NominalPath path = follow_nominal(model, study, opt);
+  const StepCost nominal_cost{since(t), 0, cpu_now() - c0};
+  r.nominal = nominal_rows(model, study, path, plan.modes);
+  StepCost sens_cost, refs_cost;
+  if (plan.needs.sensitivities) {
+    say("first order: sensitivities at " + std::to_string(ns) + " speeds");
+    sens_cost = add_sensitivities(model, study, path);
+  }
+  if (plan.needs.closed_form) {
+    say("analytic: closed form at " + std::to_string(ns) + " speeds");
+    refs_cost = add_references(model, study, path);
+  }
+
+  std::vector<StepCost> shared;
+  for (const MethodSpec& spec : study.methods)
+    shared.push_back(shared_cost(spec.method->needs, nominal_cost, sens_cost, refs_cost));
+  const MethodContext context{model, study.parameters, study.speeds, plan.modes,
+                              path,  opt.equilibrium,  opt.progress};
+  run_methods(study, context, shared, opt, r);
+  r.seconds = since(start);
+  return r;
+}
+
+}  // namespace spinvar

@@ -1,0 +1,92 @@
+// Eigenvalue sensitivities against central differences of the whole pipeline and against
+// closed forms; the equilibrium shift dq*/db against the closed form's implicit derivative.
+#include <catch2/catch.hpp>
+#include <random>
+
+#include "spinvar/analysis/equilibrium.hpp"
+#include "spinvar/analysis/linearisation.hpp"
+#include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/sensitivity.hpp"
+#include "support/support.hpp"
+
+using namespace spinvar;
+using namespace spinvar::test;
+
+TEST_CASE("double pendulum sensitivities match central differences of the whole pipeline",
+          "[sensitivity]") {
+  const Model& model = pendulum_model();
+  Workspace ws;
+  std::mt19937_64 rng(11);
+  const std::vector<std::size_t> vars{0, 1, 2, 3};
+  for (int set = 0; set < 4; ++set) {
+    std::vector<double> p = model.parameters().nominal();
+    if (set > 0) p = random_dp_params(rng);
+    const double wc = double_pendulum::critical_speed(dp_params(p));
+    for (double ratio : {0.0, 0.5, 0.9, 1.2, 2.0, 3.5}) {
+      const double speed = ratio * wc;
+      std::vector<double> speeds;
+      for (int i = 0; i <= 40; ++i) speeds.push_back(speed * i / 40.0);
+      const Equilibrium base = follow_equilibrium(model, ws, p, speeds).back();
+      REQUIRE(base.status == Status::ok);
+      const Pipeline nominal = run(model, ws, p, speed, base.q);
+      const Sensitivity s =
+          sensitivities(model, ws, p, speed, nominal.eq, nominal.lin, nominal.modal, vars);
+      REQUIRE(s.status == Status::ok);
+      const auto ref = double_pendulum::solve(dp_params(p), speed);
+      const Eigen::Matrix2d Tinv = dp_transform().inverse();
+      for (std::size_t k = 0; k < vars.size(); ++k) {
+        INFO("set " << set << " speed " << speed << " variable " << vars[k]);
+        std::vector<double> lo = p, hi = p;
+        const double h = 1e-6 * p[vars[k]];
+        lo[vars[k]] -= h;
+        hi[vars[k]] += h;
+        const Pipeline a = run(model, ws, lo, speed, base.q), b = run(model, ws, hi, speed, base.q);
+        const auto kk = static_cast<Eigen::Index>(k);
+        for (std::size_t j = 0; j < 2; ++j) {
+          const double fd = (b.modal.modes[j].frequency - a.modal.modes[j].frequency) / (2 * h);
+          const double ad = s.dfrequency(static_cast<Eigen::Index>(j), kk);
+          CHECK(std::abs(ad - fd) < 1e-6 * (1.0 + std::abs(fd)));
+          // Against the closed form's analytic sensitivity (the paper's analytical method).
+          CHECK(std::abs(ad - ref.domega(static_cast<Eigen::Index>(j), kk)) <
+                1e-8 * (1.0 + std::abs(ad)));
+        }
+        const Eigen::Vector2d dq_ref = Tinv * ref.dtheta.col(kk);
+        CHECK((s.dq.col(kk) - dq_ref).norm() < 1e-8 * (1.0 + dq_ref.norm()));
+        const Eigen::VectorXd dq_fd = (b.eq.q - a.eq.q) / (2 * h);
+        CHECK((s.dq.col(kk) - dq_fd).norm() < 1e-6 * (1.0 + dq_fd.norm()));
+      }
+    }
+  }
+}
+
+TEST_CASE("damped slider: complex eigenvalue sensitivities by left and right modes",
+          "[sensitivity]") {
+  const Model& model = slider_model();
+  Workspace ws;
+  const double m = 2.0, k = 800.0, c = 30.0, w = 9.0;
+  const std::vector<double> p{m, k, c, 0.3};
+  Eigen::VectorXd guess(1);
+  guess << 0.3;
+  const Pipeline r = run(model, ws, p, w, guess);
+  const std::vector<std::size_t> vars{0, 1, 2, 3};
+  const Sensitivity s = sensitivities(model, ws, p, w, r.eq, r.lin, r.modal, vars);
+  const std::complex<double> l = slider_lambda(m, k, c, w), d = 2.0 * m * l + c;
+  // From m l^2 + c l + (k - m w^2) = 0.
+  const std::complex<double> expect[4] = {-(l * l - w * w) / d, -1.0 / d, -l / d, 0.0};
+  for (int j = 0; j < 4; ++j) {
+    INFO("variable " << j);
+    CHECK(std::abs(s.dlambda(0, j) - expect[j]) < 1e-10 * (1.0 + std::abs(expect[j])));
+    CHECK(std::abs(s.dfrequency(0, j) - expect[j].imag()) < 1e-10 * (1.0 + std::abs(expect[j])));
+  }
+  // Damping ratio zeta = c / (2 sqrt(m K)): its derivative in c by differences of the pipeline.
+  std::vector<double> hi = p, lo = p;
+  hi[2] += 1e-5;
+  lo[2] -= 1e-5;
+  const double fd = (run(model, ws, hi, w, guess).modal.modes[0].damping_ratio -
+                     run(model, ws, lo, w, guess).modal.modes[0].damping_ratio) /
+                    2e-5;
+  CHECK(std::abs(s.ddamping(0, 2) - fd) < 1e-7);
+  const double fdn =
+      (std::abs(slider_lambda(m, k, hi[2], w)) - std::abs(slider_lambda(m, k, lo[2], w))) / 2e-5;
+  CHECK(std::abs(s.dnatural(0, 2) - fdn) < 1e-7);
+}

@@ -1,0 +1,3 @@
+#include "low/b.hpp"
+
+#include "low/a.hpp"  // b.cpp needs a, a.hpp needs b

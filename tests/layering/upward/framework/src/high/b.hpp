@@ -1,0 +1,2 @@
+#pragma once
+#include "spinvar/low/api.hpp"

@@ -1,0 +1,3 @@
+#include "spinvar/low/api.hpp"
+
+#include "high/b.hpp"  // the low stage reaching up

@@ -1,0 +1,144 @@
+#pragma once
+// Shared test fixtures: the double pendulum loaded as a real plugin, a test-local slider
+// mechanism with a closed form, and conversions to the closed form's coordinates.
+#include <Eigen/Dense>
+#include <cmath>
+#include <complex>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <type_traits>
+#include <vector>
+
+#include "plugins/double_pendulum/closed_form.hpp"
+#include "spinvar/analysis/equilibrium.hpp"
+#include "spinvar/analysis/linearisation.hpp"
+#include "spinvar/analysis/modal.hpp"
+#include "spinvar/model/model.hpp"
+#include "spinvar/model/plugin.hpp"
+#include "spinvar/model/plugin_api.hpp"
+
+namespace spinvar::test {
+
+// a and b of one size with every entry's bits alike, real or complex (so 0 and -0 differ);
+// expressions (a solve, say) are evaluated first.
+template <class A, class B>
+bool bitwise(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  using Scalar = typename A::Scalar;
+  static_assert(std::is_same_v<Scalar, typename B::Scalar>);
+  const auto x = a.eval();
+  const auto y = b.eval();
+  return x.rows() == y.rows() && x.cols() == y.cols() &&
+         (x.size() == 0 || std::memcmp(x.data(), y.data(),
+                                       sizeof(Scalar) * static_cast<std::size_t>(x.size())) == 0);
+}
+
+inline const Model& pendulum_model() {
+  static const Model model(
+      PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("double_pendulum"));
+  return model;
+}
+
+// Parameters of a random double pendulum: masses 1-5 kg, lengths 0.5-2 m, standard gravity.
+inline std::vector<double> random_dp_params(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> mass(1.0, 5.0), length(0.5, 2.0);
+  return {mass(rng), mass(rng), length(rng), length(rng), 9.80665};
+}
+
+inline double_pendulum::Params dp_params(std::span<const double> p) {
+  return {p[0], p[1], p[2], p[3], p[4]};
+}
+
+// theta (absolute angles) = T q (arm 1 angle, relative joint angle).
+inline Eigen::Matrix2d dp_transform() {
+  Eigen::Matrix2d T;
+  T << 1, 0, 1, 1;
+  return T;
+}
+
+inline double rel_err(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
+inline double rel_err(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).norm() / std::max(1.0, b.norm());
+}
+
+// A collar of mass m on a rod that turns about the vertical at the drive speed; a spring
+// (stiffness k, free length r0) and a damper c tie it to the axis. Closed form:
+// x* = k r0 / (k - m W^2), and m x'' + c x' + (k - m W^2) x = 0 about it.
+class Slider final : public ModelPlugin {
+ public:
+  std::string name() const override { return "slider"; }
+  std::string description() const override { return "collar on a spinning rod"; }
+  void build(ModelBuilder& b) const override {
+    const Value m = b.parameter({"m", "kg", "collar mass", 2.0, 1e-6, 1e6});
+    const Value k = b.parameter({"k", "N/m", "spring stiffness", 800.0, 0.0, 1e9});
+    const Value c = b.parameter({"c", "N s/m", "damping", 10.0, 0.0, 1e9});
+    const Value r0 = b.parameter({"r0", "m", "free length", 0.3, 1e-6, 1e3});
+    b.output("x");
+    Mechanism<Value>& mech = b.mechanism();
+    mech.gravity = Vec3<Value>(0.0, -9.80665, 0.0);
+    Body<Value> rod;
+    rod.name = "rod";
+    rod.joint_axis = Vec3<Value>::UnitY();
+    rod.driven = true;
+    rod.mass = 5.0;
+    rod.inertia = Mat3<Value>::Identity();
+    mech.bodies.push_back(rod);
+    Body<Value> collar;
+    collar.name = "collar";
+    collar.parent = 0;
+    collar.joint = JointType::prismatic;
+    collar.joint_axis = Vec3<Value>::UnitX();
+    collar.mass = m;
+    collar.inertia = Mat3<Value>::Identity() * 0.01;
+    collar.inertia(1, 1) = 0.02;
+    mech.bodies.push_back(collar);
+    SpringDamper<Value> f;
+    f.name = "spring";
+    f.body_a = 0;
+    f.body_b = 1;
+    f.stiffness = k;
+    f.damping = c;
+    f.free_length = r0;
+    mech.forces.push_back(f);
+  }
+  void initial_coordinates(const ParameterValues& p, std::span<double> q) const override {
+    q[0] = p["r0"];
+  }
+};
+
+inline const Model& slider_model() {
+  static const Model model(std::make_shared<Slider>());
+  return model;
+}
+
+// The slider's eigenvalue with the larger imaginary part (or the slower real root).
+inline std::complex<double> slider_lambda(double m, double k, double c, double speed) {
+  const double K = k - m * speed * speed;
+  const std::complex<double> disc = std::sqrt(std::complex<double>(c * c - 4 * m * K, 0.0));
+  return (-c + disc) / (2 * m);
+}
+
+// The governor loaded as a real plugin, once per test program.
+inline const Model& governor_model() {
+  static const Model model(
+      PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("governor"));
+  return model;
+}
+
+// One point of the pipeline from a guess: equilibrium, linearisation, modes.
+struct Pipeline {
+  Equilibrium eq;
+  Linearisation lin;
+  ModalResult modal;
+};
+
+inline Pipeline run(const Model& model, Workspace& ws, const std::vector<double>& p, double speed,
+                    const Eigen::VectorXd& guess) {
+  Pipeline r;
+  r.eq = solve_equilibrium(model, ws, p, speed, guess);
+  r.lin = linearise(r.eq);
+  r.modal = modal_analysis(r.lin);
+  return r;
+}
+
+}  // namespace spinvar::test

@@ -18,30 +18,45 @@ class Plugin final : public ModelPlugin {
   }
 
   void build(ModelBuilder& b) const override {
-    const Value m1 =
-        b.parameter({"m1", "kg", "mass of arm 1 (uniform slender bar)", 3.0, 1e-6, 1e6});
-    const Value m2 =
-        b.parameter({"m2", "kg", "mass of arm 2 (uniform slender bar)", 3.0, 1e-6, 1e6});
-    const Value L1 =
-        b.parameter({"L1", "m", "length of arm 1 (its mass held fixed)", 1.0, 1e-6, 1e3});
-    const Value L2 =
-        b.parameter({"L2", "m", "length of arm 2 (its mass held fixed)", 1.0, 1e-6, 1e3});
-    const Value g = b.parameter(
-        {"g", "m/s^2", "gravitational acceleration, down the shaft", 9.80665, 0.0, 1e3, false});
+    const Value m1 = b.parameter({.name = "m1",
+                                  .unit = "kg",
+                                  .description = "mass of arm 1 (uniform slender bar)",
+                                  .nominal = 3.0,
+                                  .lower = 1e-6,
+                                  .upper = 1e6});
+    const Value m2 = b.parameter({.name = "m2",
+                                  .unit = "kg",
+                                  .description = "mass of arm 2 (uniform slender bar)",
+                                  .nominal = 3.0,
+                                  .lower = 1e-6,
+                                  .upper = 1e6});
+    const Value L1 = b.parameter({.name = "L1",
+                                  .unit = "m",
+                                  .description = "length of arm 1 (its mass held fixed)",
+                                  .nominal = 1.0,
+                                  .lower = 1e-6,
+                                  .upper = 1e3});
+    const Value L2 = b.parameter({.name = "L2",
+                                  .unit = "m",
+                                  .description = "length of arm 2 (its mass held fixed)",
+                                  .nominal = 1.0,
+                                  .lower = 1e-6,
+                                  .upper = 1e3});
+    const Value g = b.parameter({.name = "g",
+                                 .unit = "m/s^2",
+                                 .description = "gravitational acceleration, down the shaft",
+                                 .nominal = 9.80665,
+                                 .lower = 0.0,
+                                 .upper = 1e3,
+                                 .design = false});
     b.output("theta1");
     b.output("theta2");
 
     Mechanism<Value>& m = b.mechanism();
     m.gravity = Vec3<Value>(0.0, -g, 0.0);
-    Body<Value> shaft;  // prescribed motion: its inertia does not enter the result
-    shaft.name = "shaft";
-    shaft.joint_axis = Vec3<Value>::UnitY();
-    shaft.driven = true;
-    shaft.mass = 1.0;
-    shaft.inertia = Mat3<Value>::Identity();
-    m.bodies.push_back(shaft);
-    m.bodies.push_back(arm("arm1", 0, Vec3<Value>::Zero(), m1, L1));
-    m.bodies.push_back(arm("arm2", 1, Vec3<Value>(0.0, -L1, 0.0), m2, L2));
+    const BodyRef shaft = add_driven_shaft(m, Vec3<Value>::UnitY());
+    const BodyRef arm1 = add_body(m, arm("arm1", shaft, Vec3<Value>::Zero(), m1, L1));
+    add_body(m, arm("arm2", arm1, Vec3<Value>(0.0, -L1, 0.0), m2, L2));
   }
 
   void outputs(const ParameterValues&, std::span<const double> q,
@@ -54,14 +69,14 @@ class Plugin final : public ModelPlugin {
   ReferencePoint reference(const ParameterValues& p, double speed) const override {
     const Point s = solve(closed_form_params(p), speed);
     ReferencePoint r;
-    r.status = !s.converged ? Status::no_equilibrium : (s.stable ? Status::ok : Status::unstable);
+    r.status = reference_status(s.converged, s.stable);
     r.outputs = {s.theta1, s.theta2};
     for (int i = 0; i < 2; ++i) {
       ReferenceMode mode;
       mode.status = r.status;
       mode.frequency = s.omega(i);
-      mode.dfrequency.assign(p.values().size(), 0.0);
-      for (int j = 0; j < kParams; ++j) mode.dfrequency[p.index(kParamNames[j])] = s.domega(i, j);
+      mode.dfrequency = by_parameter(
+          p, kParamNames, [&](std::size_t j) { return s.domega(i, static_cast<int>(j)); });
       r.modes.push_back(std::move(mode));
     }
     return r;
@@ -73,8 +88,8 @@ class Plugin final : public ModelPlugin {
 
  private:
   // Hangs down its body y axis; pin along z; inertia m L^2 / 12 across, none about its axis.
-  static Body<Value> arm(const char* name, int parent, const Vec3<Value>& pin, const Value& mass,
-                         const Value& length) {
+  static Body<Value> arm(const char* name, BodyRef parent, const Vec3<Value>& pin,
+                         const Value& mass, const Value& length) {
     Body<Value> b;
     b.name = name;
     b.parent = parent;
@@ -82,10 +97,7 @@ class Plugin final : public ModelPlugin {
     b.joint_axis = Vec3<Value>::UnitZ();
     b.mass = mass;
     b.com = Vec3<Value>(0.0, -length / 2.0, 0.0);
-    const Value across = mass * length * length / 12.0;
-    b.inertia = Mat3<Value>::Zero();
-    b.inertia(0, 0) = across;
-    b.inertia(2, 2) = across;
+    b.inertia = slender_rod_inertia(mass, length, 1);
     return b;
   }
 };

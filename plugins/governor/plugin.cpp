@@ -17,28 +17,85 @@ class Plugin final : public ModelPlugin {
   }
 
   void build(ModelBuilder& b) const override {
-    const Value k = b.parameter({"k", "N/m", "spring stiffness", 1000.0, 0.0, 1e12});
-    const Value c = b.parameter({"c", "N s/m", "damping constant", 400.0, 0.0, 1e12});
-    const Value l0 = b.parameter({"free_length", "m", "spring free length", 0.15, 0.0, 10.0});
-    const Value mb1 =
-        b.parameter({"ball_mass_1", "kg", "ball of pendulum 1 (-x side)", 1.0, 1e-9, 1e9});
-    const Value mb2 =
-        b.parameter({"ball_mass_2", "kg", "ball of pendulum 2 (+x side)", 1.0, 1e-9, 1e9});
-    const Value jb = b.parameter(
-        {"ball_inertia", "kg m^2", "each ball, about any axis through its centre", 0.1, 0.0, 1e6});
-    const Value l1 =
-        b.parameter({"arm_length_1", "m", "hinge O1 to ball 1 (massless arm)", 0.16, 1e-6, 10.0});
-    const Value l2 =
-        b.parameter({"arm_length_2", "m", "hinge O1 to ball 2 (massless arm)", 0.16, 1e-6, 10.0});
-    const Value a = b.parameter(
-        {"link_offset", "m", "hinge O1 to the link points P and Q on the arms", 0.08, 1e-6, 10.0});
-    const Value L =
-        b.parameter({"link_length", "m", "distance links P-O4 and Q-O4", 0.1092, 1e-6, 10.0});
-    const Value mc = b.parameter({"collar_mass", "kg", "collar", 1.0, 1e-9, 1e9});
-    const Value h =
-        b.parameter({"hinge_height", "m", "height of the hinge O1 on the spindle", 0.2, 0.0, 10.0});
-    const Value g = b.parameter(
-        {"g", "m/s^2", "gravitational acceleration, down the spindle", 9.80665, 0.0, 1e3, false});
+    const Value k = b.parameter({.name = "k",
+                                 .unit = "N/m",
+                                 .description = "spring stiffness",
+                                 .nominal = 1000.0,
+                                 .lower = 0.0,
+                                 .upper = 1e12});
+    const Value c = b.parameter({.name = "c",
+                                 .unit = "N s/m",
+                                 .description = "damping constant",
+                                 .nominal = 400.0,
+                                 .lower = 0.0,
+                                 .upper = 1e12});
+    const Value l0 = b.parameter({.name = "free_length",
+                                  .unit = "m",
+                                  .description = "spring free length",
+                                  .nominal = 0.15,
+                                  .lower = 0.0,
+                                  .upper = 10.0});
+    const Value mb1 = b.parameter({.name = "ball_mass_1",
+                                   .unit = "kg",
+                                   .description = "ball of pendulum 1 (-x side)",
+                                   .nominal = 1.0,
+                                   .lower = 1e-9,
+                                   .upper = 1e9});
+    const Value mb2 = b.parameter({.name = "ball_mass_2",
+                                   .unit = "kg",
+                                   .description = "ball of pendulum 2 (+x side)",
+                                   .nominal = 1.0,
+                                   .lower = 1e-9,
+                                   .upper = 1e9});
+    const Value jb = b.parameter({.name = "ball_inertia",
+                                  .unit = "kg m^2",
+                                  .description = "each ball, about any axis through its centre",
+                                  .nominal = 0.1,
+                                  .lower = 0.0,
+                                  .upper = 1e6});
+    const Value l1 = b.parameter({.name = "arm_length_1",
+                                  .unit = "m",
+                                  .description = "hinge O1 to ball 1 (massless arm)",
+                                  .nominal = 0.16,
+                                  .lower = 1e-6,
+                                  .upper = 10.0});
+    const Value l2 = b.parameter({.name = "arm_length_2",
+                                  .unit = "m",
+                                  .description = "hinge O1 to ball 2 (massless arm)",
+                                  .nominal = 0.16,
+                                  .lower = 1e-6,
+                                  .upper = 10.0});
+    const Value a = b.parameter({.name = "link_offset",
+                                 .unit = "m",
+                                 .description = "hinge O1 to the link points P and Q on the arms",
+                                 .nominal = 0.08,
+                                 .lower = 1e-6,
+                                 .upper = 10.0});
+    const Value L = b.parameter({.name = "link_length",
+                                 .unit = "m",
+                                 .description = "distance links P-O4 and Q-O4",
+                                 .nominal = 0.1092,
+                                 .lower = 1e-6,
+                                 .upper = 10.0});
+    const Value mc = b.parameter({.name = "collar_mass",
+                                  .unit = "kg",
+                                  .description = "collar",
+                                  .nominal = 1.0,
+                                  .lower = 1e-9,
+                                  .upper = 1e9});
+    const Value h = b.parameter({.name = "hinge_height",
+                                 .unit = "m",
+                                 .description = "height of the hinge O1 on the spindle",
+                                 .nominal = 0.2,
+                                 .lower = 0.0,
+                                 .upper = 10.0});
+    const Value g = b.parameter({.name = "g",
+                                 .unit = "m/s^2",
+                                 .description = "gravitational acceleration, down the spindle",
+                                 .nominal = 9.80665,
+                                 .lower = 0.0,
+                                 .upper = 1e3,
+                                 .design = false});
     for (const char* o : {"phi1", "phi2", "collar"}) b.output(o);
     // The first arm's angle: the closed form's coordinate, so reduced matrices compare directly.
     b.independent_coordinate("pendulum1");
@@ -47,40 +104,35 @@ class Plugin final : public ModelPlugin {
     m.gravity = Vec3<Value>(0.0, -g, 0.0);
     const Vec3<Value> hinge(0.0, h, 0.0);
 
-    Body<Value> spindle;
-    spindle.name = "spindle";
-    spindle.joint_axis = Vec3<Value>::UnitY();
-    spindle.driven = true;
-    spindle.mass = 200.0;
-    spindle.inertia = Vec3<Value>(25.0, 50.0, 25.0).asDiagonal();
-    m.bodies.push_back(spindle);
+    const BodyRef spindle = add_driven_shaft(m, Vec3<Value>::UnitY(), "spindle", 200.0,
+                                             Vec3<Value>(25.0, 50.0, 25.0).asDiagonal());
     // Pendulum 1 swings out to -x: about -z, so that its angle is positive outward.
-    m.bodies.push_back(pendulum("pendulum1", hinge, -1.0, mb1, l1, jb));
-    m.bodies.push_back(pendulum("pendulum2", hinge, 1.0, mb2, l2, jb));
-    Body<Value> collar;
-    collar.name = "collar";
-    collar.parent = 0;
-    collar.joint = JointType::prismatic;
-    collar.joint_axis = Vec3<Value>::UnitY();
-    collar.mass = mc;
-    collar.inertia = Vec3<Value>(0.15, 0.125, 0.15).asDiagonal();
-    m.bodies.push_back(collar);
+    const BodyRef pendulum1 = add_body(m, pendulum("pendulum1", spindle, hinge, -1.0, mb1, l1, jb));
+    const BodyRef pendulum2 = add_body(m, pendulum("pendulum2", spindle, hinge, 1.0, mb2, l2, jb));
+    Body<Value> sleeve;
+    sleeve.name = "collar";
+    sleeve.parent = spindle;
+    sleeve.joint = JointType::prismatic;
+    sleeve.joint_axis = Vec3<Value>::UnitY();
+    sleeve.mass = mc;
+    sleeve.inertia = Vec3<Value>(0.15, 0.125, 0.15).asDiagonal();
+    const BodyRef collar = add_body(m, sleeve);
 
     const Vec3<Value> link_point(0.0, -a, 0.0);
-    for (int arm : {1, 2}) {
+    for (const BodyRef arm : {pendulum1, pendulum2}) {
       CutJoint<Value> link;
-      link.name = arm == 1 ? "link_P" : "link_Q";
+      link.name = arm == pendulum1 ? "link_P" : "link_Q";
       link.body_a = arm;
       link.point_a = link_point;
-      link.body_b = 3;
+      link.body_b = collar;
       link.length = L;
       m.cut_joints.push_back(link);
     }
     SpringDamper<Value> spring;
     spring.name = "spring_damper";
-    spring.body_a = 0;
+    spring.body_a = spindle;
     spring.point_a = hinge;
-    spring.body_b = 3;
+    spring.body_b = collar;
     spring.stiffness = k;
     spring.free_length = l0;
     spring.damping = c;
@@ -108,14 +160,13 @@ class Plugin final : public ModelPlugin {
       return r;
     }
     const Point s = solve(cp, speed);
-    r.status = !s.converged ? Status::no_equilibrium : (s.stable ? Status::ok : Status::unstable);
+    r.status = reference_status(s.converged, s.stable);
     r.outputs = {s.phi, s.phi, s.collar};
     ReferenceMode mode;
     mode.status = r.status == Status::ok && s.overdamped ? Status::overdamped : r.status;
     mode.frequency = s.frequency;
     mode.damping_ratio = s.damping_ratio;
-    mode.dfrequency.assign(p.values().size(), 0.0);
-    for (int i = 0; i < kParams; ++i) mode.dfrequency[p.index(kParamNames[i])] = s.dfrequency[i];
+    mode.dfrequency = by_parameter(p, kParamNames, [&](std::size_t i) { return s.dfrequency[i]; });
     r.modes.push_back(std::move(mode));
     return r;
   }
@@ -128,16 +179,17 @@ class Plugin final : public ModelPlugin {
   }
 
  private:
-  static Body<Value> pendulum(const char* name, const Vec3<Value>& hinge, double side,
-                              const Value& mass, const Value& length, const Value& inertia) {
+  static Body<Value> pendulum(const char* name, BodyRef spindle, const Vec3<Value>& hinge,
+                              double side, const Value& mass, const Value& length,
+                              const Value& inertia) {
     Body<Value> b;
     b.name = name;
-    b.parent = 0;
+    b.parent = spindle;
     b.joint_point = hinge;
     b.joint_axis = Vec3<Value>(0.0, 0.0, side);
     b.mass = mass;
     b.com = Vec3<Value>(0.0, -length, 0.0);  // hanging down at zero angle
-    b.inertia = Mat3<Value>::Identity() * inertia;
+    b.inertia = isotropic_inertia(inertia);
     return b;
   }
 };

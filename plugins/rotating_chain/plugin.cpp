@@ -29,54 +29,66 @@ class Plugin final : public ModelPlugin {
     const bool springs = b.option("pin_springs") == 1;
     std::vector<Value> mass, length, stiffness, damping;
     for (std::size_t i = 0; i < n; ++i)
-      mass.push_back(b.parameter(
-          {numbered("mass_", i), "kg", "mass of link " + std::to_string(i + 1), 1.0, 1e-6, 1e6}));
+      mass.push_back(b.parameter({.name = numbered("mass_", i),
+                                  .unit = "kg",
+                                  .description = "mass of link " + std::to_string(i + 1),
+                                  .nominal = 1.0,
+                                  .lower = 1e-6,
+                                  .upper = 1e6}));
     for (std::size_t i = 0; i < n; ++i)
       length.push_back(b.parameter(
-          {numbered("length_", i), "m",
-           "length of link " + std::to_string(i + 1) + " (its mass held fixed)", 0.5, 1e-6, 1e3}));
+          {.name = numbered("length_", i),
+           .unit = "m",
+           .description = "length of link " + std::to_string(i + 1) + " (its mass held fixed)",
+           .nominal = 0.5,
+           .lower = 1e-6,
+           .upper = 1e3}));
     if (springs) {
       for (std::size_t i = 0; i < n; ++i)
-        stiffness.push_back(b.parameter({numbered("pin_stiffness_", i), "N m/rad",
-                                         "torsional spring at pin " + std::to_string(i + 1) +
-                                             (i == 0 ? " (shaft to link 1)" : ""),
-                                         2.0, 0.0, 1e9}));
+        stiffness.push_back(
+            b.parameter({.name = numbered("pin_stiffness_", i),
+                         .unit = "N m/rad",
+                         .description = "torsional spring at pin " + std::to_string(i + 1) +
+                                        (i == 0 ? " (shaft to link 1)" : ""),
+                         .nominal = 2.0,
+                         .lower = 0.0,
+                         .upper = 1e9}));
       for (std::size_t i = 0; i < n; ++i)
         damping.push_back(
-            b.parameter({numbered("pin_damping_", i), "N m s/rad",
-                         "torsional damper at pin " + std::to_string(i + 1), 0.02, 0.0, 1e9}));
+            b.parameter({.name = numbered("pin_damping_", i),
+                         .unit = "N m s/rad",
+                         .description = "torsional damper at pin " + std::to_string(i + 1),
+                         .nominal = 0.02,
+                         .lower = 0.0,
+                         .upper = 1e9}));
     }
-    const Value g = b.parameter(
-        {"g", "m/s^2", "gravitational acceleration, down the shaft", 9.80665, 0.0, 1e3, false});
+    const Value g = b.parameter({.name = "g",
+                                 .unit = "m/s^2",
+                                 .description = "gravitational acceleration, down the shaft",
+                                 .nominal = 9.80665,
+                                 .lower = 0.0,
+                                 .upper = 1e3,
+                                 .design = false});
     for (std::size_t i = 0; i < n; ++i) b.output(numbered("theta_", i));
 
     Mechanism<Value>& m = b.mechanism();
     m.gravity = Vec3<Value>(0.0, -g, 0.0);
-    Body<Value> shaft;  // prescribed motion: its inertia does not enter the result
-    shaft.name = "shaft";
-    shaft.joint_axis = Vec3<Value>::UnitY();
-    shaft.driven = true;
-    shaft.mass = 1.0;
-    shaft.inertia = Mat3<Value>::Identity();
-    m.bodies.push_back(shaft);
+    BodyRef above = add_driven_shaft(m, Vec3<Value>::UnitY());
     for (std::size_t i = 0; i < n; ++i) {
       // Link i hangs down its body y axis from its pin (the lower end of link i - 1).
       Body<Value> link;
       link.name = numbered("link_", i);
-      link.parent = static_cast<int>(i);
+      link.parent = above;
       link.joint_point = i == 0 ? Vec3<Value>::Zero() : Vec3<Value>(0.0, -length[i - 1], 0.0);
       link.joint_axis = Vec3<Value>::UnitZ();
       link.mass = mass[i];
       link.com = Vec3<Value>(0.0, -length[i] / 2.0, 0.0);
-      const Value across = mass[i] * length[i] * length[i] / 12.0;
-      link.inertia = Mat3<Value>::Zero();
-      link.inertia(0, 0) = across;
-      link.inertia(2, 2) = across;
-      m.bodies.push_back(link);
+      link.inertia = slender_rod_inertia(mass[i], length[i], 1);
+      above = add_body(m, link);
       if (springs) {
         JointSpring<Value> pin;
         pin.name = numbered("pin_", i);
-        pin.body = static_cast<int>(i + 1);
+        pin.body = above;
         pin.stiffness = stiffness[i];
         pin.damping = damping[i];
         m.joint_springs.push_back(pin);
@@ -98,7 +110,7 @@ class Plugin final : public ModelPlugin {
     const Params cp = closed_form_params(p);
     const Point s = solve(cp, speed);
     ReferencePoint r;
-    r.status = !s.converged ? Status::no_equilibrium : (s.stable ? Status::ok : Status::unstable);
+    r.status = reference_status(s.converged, s.stable);
     r.outputs.assign(s.theta.data(), s.theta.data() + s.theta.size());
     for (std::size_t k = 0; k < n; ++k) {
       const auto kk = static_cast<Eigen::Index>(k);

@@ -95,11 +95,30 @@ TEST_CASE("no stable equilibrium is a status, not a crash or a NaN", "[equilibri
 
 TEST_CASE("options are validated", "[equilibrium]") {
   EquilibriumOptions o;
+  CHECK_NOTHROW(o.validate());
   o.max_iterations = 0;
   CHECK_THROWS_AS(o.validate(), std::invalid_argument);
+  CHECK_THROWS_WITH(o.validate(), "EquilibriumOptions.max_iterations = 0: must be >= 1");
   o = {};
-  o.branch_steps = {-1.0};
+  o.branch_steps = {0.05, -1.0};
   CHECK_THROWS_AS(o.validate(), std::invalid_argument);
+  CHECK_THROWS_WITH(o.validate(), "EquilibriumOptions.branch_steps[1] = -1: must be > 0");
+  // Each of Newton's and the line search's named constants is checked against its rule.
+  o = {};
+  o.armijo = 1.0;
+  CHECK_THROWS_WITH(o.validate(), "EquilibriumOptions.armijo = 1: must be in [0, 1)");
+  o = {};
+  o.min_step_fraction = 0.0;
+  CHECK_THROWS_WITH(o.validate(), "EquilibriumOptions.min_step_fraction = 0: must be in (0, 1]");
+  o = {};
+  o.chord_contraction = 1.5;
+  CHECK_THROWS_WITH(o.validate(), "EquilibriumOptions.chord_contraction = 1.5: must be in (0, 1)");
+  o = {};
+  o.lm_growth = 1.0;
+  CHECK_THROWS_WITH(o.validate(), "EquilibriumOptions.lm_growth = 1: must be > 1");
+  o = {};
+  o.stability_tolerance = std::nan("");
+  CHECK_THROWS_WITH(o.validate(), "EquilibriumOptions.stability_tolerance = nan: must be >= 0");
 }
 
 TEST_CASE("the bordered system's one-column solve equals FullPivLU::solve to the last bit",

@@ -4,9 +4,12 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 #include "kernel/dense_inplace.hpp"
 #include "spinvar/analysis/linear_system.hpp"
+#include "spinvar/common/contract.hpp"
 
 namespace spinvar {
 namespace {
@@ -183,13 +186,13 @@ void newton(const Model& model, Workspace& ws, std::span<const double> p, double
       const double big = step.head(n).lpNorm<Eigen::Infinity>();
       if (big > opt.max_step) step *= opt.max_step / big;
       Eigen::VectorXd &qt = scratch.qt, &lt = scratch.lt;
-      for (double alpha = 1.0; alpha >= 1.0 / 64.0; alpha *= 0.5) {
+      for (double alpha = 1.0; alpha >= opt.min_step_fraction; alpha *= 0.5) {
         qt = q + alpha * step.head(n);
         lt = lambda + alpha * step.tail(m);
         const double mt = trial(qt, lt);
-        if (mt <= (1.0 - 1e-4 * alpha) * phi) {
+        if (mt <= (1.0 - opt.armijo * alpha) * phi) {
           taken = alpha * step.head(n).lpNorm<Eigen::Infinity>();
-          if (!exact && (alpha < 1.0 || mt > 0.0625 * phi)) exact = true;
+          if (!exact && (alpha < 1.0 || mt > opt.chord_contraction * phi)) exact = true;
           q = qt;
           lambda = lt;
           accepted = at_trial = true;
@@ -207,8 +210,8 @@ void newton(const Model& model, Workspace& ws, std::span<const double> p, double
       Eigen::VectorXd &g = scratch.g, &s = scratch.lm_step, &qt = scratch.qt;
       KtK.noalias() = t.K.transpose() * t.K;
       g.noalias() = t.K.transpose() * t.F;
-      double mu = 1e-6 * (KtK.diagonal().maxCoeff() + 1e-300);
-      for (int k = 0; k < 12 && !accepted; ++k, mu *= 10.0) {
+      double mu = opt.lm_damping * (KtK.diagonal().maxCoeff() + 1e-300);
+      for (int k = 0; k < opt.lm_tries && !accepted; ++k, mu *= opt.lm_growth) {
         H = KtK + mu * Eigen::MatrixXd::Identity(n, n);
         scratch.ldlt.compute(H);
         s = scratch.ldlt.solve(g);
@@ -433,17 +436,33 @@ Eigen::VectorXd start_multipliers(const Model& model, Workspace& ws, std::span<c
 }  // namespace
 
 void EquilibriumOptions::validate() const {
-  if (max_iterations < 1) throw std::invalid_argument("max_iterations must be at least 1");
-  if (!(step_tolerance > 0.0) || !(max_step > 0.0) || !(stability_tolerance >= 0.0) ||
-      !(residual_tolerance > 0.0))
-    throw std::invalid_argument("equilibrium tolerances must be positive");
-  for (double s : branch_steps)
-    if (!(s > 0.0)) throw std::invalid_argument("branch steps must be positive");
+  constexpr std::string_view o = "EquilibriumOptions";
+  detail::check_option(max_iterations >= 1, o, "max_iterations", max_iterations, "must be >= 1");
+  detail::check_option(step_tolerance > 0.0, o, "step_tolerance", step_tolerance, "must be > 0");
+  detail::check_option(residual_tolerance > 0.0, o, "residual_tolerance", residual_tolerance,
+                       "must be > 0");
+  detail::check_option(max_step > 0.0, o, "max_step", max_step, "must be > 0");
+  detail::check_option(stability_tolerance >= 0.0, o, "stability_tolerance", stability_tolerance,
+                       "must be >= 0");
+  for (std::size_t i = 0; i < branch_steps.size(); ++i)
+    detail::check_option(branch_steps[i] > 0.0, o, "branch_steps[" + std::to_string(i) + "]",
+                         branch_steps[i], "must be > 0");
+  detail::check_option(min_step_fraction > 0.0 && min_step_fraction <= 1.0, o, "min_step_fraction",
+                       min_step_fraction, "must be in (0, 1]");
+  detail::check_option(armijo >= 0.0 && armijo < 1.0, o, "armijo", armijo, "must be in [0, 1)");
+  detail::check_option(chord_contraction > 0.0 && chord_contraction < 1.0, o, "chord_contraction",
+                       chord_contraction, "must be in (0, 1)");
+  detail::check_option(lm_damping > 0.0, o, "lm_damping", lm_damping, "must be > 0");
+  detail::check_option(lm_growth > 1.0, o, "lm_growth", lm_growth, "must be > 1");
+  detail::check_option(lm_tries >= 0, o, "lm_tries", lm_tries, "must be >= 0");
 }
 
 void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p, double speed,
                        const Eigen::VectorXd& guess, const EquilibriumOptions& opt,
                        const Tangent* chord, const Eigen::VectorXd* multipliers, Equilibrium& out) {
+  SPINVAR_THROW_UNLESS(p.size() == model.parameters().size(), "one value per model parameter");
+  SPINVAR_THROW_UNLESS(static_cast<std::size_t>(guess.size()) == model.coordinates(),
+                       "a starting guess with one value per coordinate");
   EquilibriumScratch& scratch = ws.equilibrium.get<EquilibriumScratch>();
   if (multipliers && multipliers->size() == model.topology().constraints)
     scratch.lambda = *multipliers;

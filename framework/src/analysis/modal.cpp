@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "kernel/dense_inplace.hpp"
+#include "spinvar/common/contract.hpp"
 
 namespace spinvar {
 namespace {
@@ -108,6 +109,9 @@ void modal_analysis(const Linearisation& lin, ModalDetail detail, StepScratch& s
     r.modes.clear();
     return;
   }
+  SPINVAR_DEMAND(lin.K.rows() == lin.K.cols() && lin.M.rows() == lin.K.rows() &&
+                 lin.M.cols() == lin.K.cols() && lin.C.rows() == lin.K.rows() &&
+                 lin.C.cols() == lin.K.cols());
   ModalScratch& s = scratch.get<ModalScratch>();
   const auto n = lin.K.rows();
   // The stability check's decomposition of these very matrices, where it made one.

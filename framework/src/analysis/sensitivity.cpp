@@ -1,6 +1,9 @@
 #include "spinvar/analysis/sensitivity.hpp"
 
+#include <algorithm>
+
 #include "kernel/dense_inplace.hpp"
+#include "spinvar/common/contract.hpp"
 
 namespace spinvar {
 namespace {
@@ -194,6 +197,10 @@ ReportedDerivative reported_derivatives(const Mode& mode, std::complex<double> d
 void sensitivities(const Model& model, Workspace& ws, std::span<const double> params, double speed,
                    const Equilibrium& eq, const Linearisation& lin, const ModalResult& modal,
                    std::span<const std::size_t> vars, Sensitivity& s) {
+  SPINVAR_THROW_UNLESS(params.size() == model.parameters().size(), "one value per model parameter");
+  SPINVAR_THROW_UNLESS(
+      std::all_of(vars.begin(), vars.end(), [&](std::size_t v) { return v < params.size(); }),
+      "design variables that index the model's parameters");
   SensitivityScratch& w = ws.sensitivity.get<SensitivityScratch>();
   // The roots to differentiate: each mode's eigenvalue, then (after them, in mode order) the
   // faster root of each pair of real roots, whose derivative the reported natural frequency

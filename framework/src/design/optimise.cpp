@@ -19,6 +19,7 @@
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/uncertainty/moments.hpp"
 
@@ -280,17 +281,18 @@ std::vector<std::string> supported_algorithms() {
 }
 
 void OptimiserOptions::validate() const {
-  auto fail = [](const std::string& m) { throw std::invalid_argument(m); };
-  if (!algorithm_info(algorithm)) fail("algorithm = '" + algorithm + "' is not supported");
-  if (starts < 1) fail("starts = " + std::to_string(starts) + "; violated starts >= 1");
-  if (max_evaluations < 1)
-    fail("max_evaluations = " + std::to_string(max_evaluations) +
-         "; violated max_evaluations >= 1");
-  if (!(xtol_rel >= 0)) fail("xtol_rel must be >= 0");
-  if (!(ftol_rel >= 0)) fail("ftol_rel must be >= 0");
-  if (!(max_seconds >= 0)) fail("max_seconds must be >= 0");
-  if (!(constraint_tolerance > 0)) fail("constraint_tolerance must be > 0");
-  if (!(difference_step > 0 && difference_step < 0.1)) fail("difference_step must be in (0, 0.1)");
+  constexpr std::string_view o = "OptimiserOptions";
+  detail::check_option(algorithm_info(algorithm).has_value(), o, "algorithm", "'" + algorithm + "'",
+                       "must be an NLopt algorithm spinvar supports");
+  detail::check_option(starts >= 1, o, "starts", starts, "must be >= 1");
+  detail::check_option(max_evaluations >= 1, o, "max_evaluations", max_evaluations, "must be >= 1");
+  detail::check_option(xtol_rel >= 0, o, "xtol_rel", xtol_rel, "must be >= 0");
+  detail::check_option(ftol_rel >= 0, o, "ftol_rel", ftol_rel, "must be >= 0");
+  detail::check_option(max_seconds >= 0, o, "max_seconds", max_seconds, "must be >= 0");
+  detail::check_option(constraint_tolerance > 0, o, "constraint_tolerance", constraint_tolerance,
+                       "must be > 0");
+  detail::check_option(difference_step > 0 && difference_step < 0.1, o, "difference_step",
+                       difference_step, "must be in (0, 0.1)");
 }
 
 bool has_gradients(const DesignProblem& pr) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "kernel/tangent.hxx"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/kernel/dynamics.hpp"
 
 namespace spinvar {
@@ -17,6 +18,8 @@ void evaluate_residual(const Model& model, Workspace& ws, std::span<const double
                        double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                        Eigen::VectorXd& F) {
   const std::size_t n = model.coordinates();
+  SPINVAR_DEMAND(static_cast<std::size_t>(q.size()) == n);
+  SPINVAR_DEMAND(params.size() == model.parameters().size());
   auto& w = ws.d;
   prepare(w, n, static_cast<std::size_t>(lambda.size()));
   build_at(model, w, params);
@@ -181,6 +184,8 @@ void evaluate_tangent(const Model& model, Workspace& ws, std::span<const double>
                       double speed, const Eigen::VectorXd& q, const Eigen::VectorXd& lambda,
                       bool full, Tangent& out) {
   const std::size_t n = model.coordinates();
+  SPINVAR_DEMAND(static_cast<std::size_t>(q.size()) == n);
+  SPINVAR_DEMAND(params.size() == model.parameters().size());
   // Without `full`, C and M are left as they were.
   Eigen::MatrixXd none_c, none_m;
   tangent_passes(model, ws, params, speed, q, lambda, full ? n : 0, nullptr, true, out,

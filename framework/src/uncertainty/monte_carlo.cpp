@@ -17,6 +17,7 @@
 #include "common/splitmix.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 
 namespace spinvar {
@@ -37,7 +38,8 @@ struct SampleScratch {
 }  // namespace
 
 void MonteCarloOptions::validate() const {
-  if (samples < 2) throw std::invalid_argument("Monte Carlo needs at least 2 samples");
+  detail::check_option(samples >= 2, "MonteCarloOptions", "samples", static_cast<double>(samples),
+                       "must be >= 2 (a standard deviation needs two samples)");
 }
 
 void apply_marginals(std::span<const double> nominal, const ToleranceCase& c,

@@ -1,11 +1,13 @@
 #pragma once
 // The one header a model plugin includes: the plugin interface (ModelPlugin, ModelBuilder,
-// Value, the mechanism's parts, ParameterValues, the closed-form reference types) and the macro
+// Value, the mechanism's parts and the helpers of parts.hpp, ParameterValues, the closed-form
+// reference types) and the macro
 // that exports a plugin class. See plugins/README.md for a plugin written from scratch.
 #include <boost/dll/alias.hpp>
 #include <memory>
 
 #include "spinvar/model/model.hpp"
+#include "spinvar/model/parts.hpp"
 
 // Exports a plugin class (default-constructible, derived from spinvar::ModelPlugin) from a
 // shared library: its factory and the plugin API version it was built against, which the

@@ -1,0 +1,164 @@
+// spinvar modal: the JSON and text output against the independent closed form, bad input, and
+// what each status allows.
+#include "support/cli.hpp"
+
+// ---------------------------------------------------------------------------------------------
+// modal
+
+TEST_CASE("cli: modal --json agrees with the closed form", "[cli_modal]") {
+  SECTION("deflected branch at 5 rad/s") {
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--json"});
+    REQUIRE(r.status == 0);
+    check_modal_json(r.out, dp::Params{}, 5.0);
+  }
+  SECTION("vertical pose below the critical speed") {
+    REQUIRE(dp::critical_speed(dp::Params{}) > 2.0);
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "2", "--json"});
+    REQUIRE(r.status == 0);
+    check_modal_json(r.out, dp::Params{}, 2.0);
+  }
+  SECTION("--set L1=1.2") {
+    const Run r =
+        run_spinvar({"modal", "double_pendulum", "--speed", "5", "--set", "L1=1.2", "--json"});
+    REQUIRE(r.status == 0);
+    dp::Params p;
+    p.L1 = 1.2;
+    check_modal_json(r.out, p, 5.0);
+    // And it is a different answer from the nominal one.
+    const dp::Point nominal = dp::solve(dp::Params{}, 5.0);
+    CHECK(std::abs(json::parse(r.out).at("equilibrium").at("theta1").to_number<double>() -
+                   nominal.theta1) > 1e-3);
+  }
+  SECTION("several --set, g included (not a design variable)") {
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--set", "m2=2", "--set",
+                               "L2=0.7", "--set", "g=9.5", "--json"});
+    REQUIRE(r.status == 0);
+    dp::Params p;
+    p.m2 = 2.0;
+    p.L2 = 0.7;
+    p.g = 9.5;
+    check_modal_json(r.out, p, 5.0);
+  }
+  SECTION("--model FILE, and --set on top of it") {
+    const Scratch s;
+    const fs::path model = s.write("design.json",
+                                   R"({"plugin": "double_pendulum", "description": "test design",
+            "parameters": {"m1": 2.0, "m2": 4.0, "L1": 0.8, "L2": 1.3, "g": 9.81}})");
+    const dp::Params p{2.0, 4.0, 0.8, 1.3, 9.81};
+    const Run r = run_spinvar(
+        {"modal", "double_pendulum", "--speed", "5", "--model", model.string(), "--json"});
+    REQUIRE(r.status == 0);
+    check_modal_json(r.out, p, 5.0);
+
+    const Run r2 = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model",
+                                model.string(), "--set", "L1=1.1", "--json"});
+    REQUIRE(r2.status == 0);
+    dp::Params p2 = p;
+    p2.L1 = 1.1;
+    check_modal_json(r2.out, p2, 5.0);
+
+    // The repository's model file is the nominal design.
+    const Run r3 = run_spinvar(
+        {"modal", "double_pendulum", "--speed", "5", "--model", kModelFile.string(), "--json"});
+    REQUIRE(r3.status == 0);
+    check_modal_json(r3.out, dp::Params{}, 5.0);
+  }
+}
+
+TEST_CASE("cli: modal text output", "[cli_modal]") {
+  const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5"});
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.out, Catch::Contains("theta1 ="));
+  CHECK_THAT(r.out, Catch::Contains("theta2 ="));
+  CHECK_THAT(r.out, Catch::Contains("mode 1"));
+  CHECK_THAT(r.out, Catch::Contains("mode 2"));
+  CHECK_THAT(r.out, Catch::Contains("L1 ="));
+}
+
+TEST_CASE("cli: modal rejects bad parameters and speeds", "[cli_modal]") {
+  struct Bad {
+    std::vector<std::string> extra;
+    std::vector<std::string> mentions;
+  };
+  const std::vector<Bad> cases = {
+      {{"--set", "L1=-1"}, {"L1", "-1"}},   {{"--set", "L1=0"}, {"L1"}},
+      {{"--set", "m1=0"}, {"m1"}},          {{"--set", "nope=1"}, {"nope"}},
+      {{"--set", "L1=abc"}, {"L1", "abc"}}, {{"--set", "L1=1.2x"}, {"L1", "1.2x"}},
+      {{"--set", "L1="}, {"L1"}},           {{"--set", "L1"}, {"L1", "NAME=VALUE"}},
+      {{"--set", "=1"}, {"NAME=VALUE"}},    {{"--set", "L1=nan"}, {"L1"}},
+      {{"--set", "L1=1e400"}, {"L1"}},
+  };
+  for (const Bad& b : cases) {
+    std::vector<std::string> args = {"modal", "double_pendulum", "--speed", "5", "--json"};
+    args.insert(args.end(), b.extra.begin(), b.extra.end());
+    INFO(b.extra.back());
+    const Run r = run_spinvar(args);
+    CHECK(r.status != 0);
+    CHECK(r.out.empty());
+    for (const auto& m : b.mentions) CHECK_THAT(r.err, Catch::Contains(m));
+  }
+  for (const std::string speed : {"-1", "nan", "inf", "-0.5"}) {
+    INFO("--speed " << speed);
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", speed, "--json"});
+    CHECK(r.status != 0);
+    CHECK(r.out.empty());
+    CHECK_THAT(r.err, Catch::Contains("--speed"));
+  }
+  {
+    const Run r = run_spinvar({"modal", "no_such_plugin", "--speed", "5"});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains("no_such_plugin"));
+  }
+  {
+    const Scratch s;
+    const fs::path bad =
+        s.write("bad.json", R"({"plugin": "double_pendulum", "parameters": {"m1": 0}})");
+    const Run r =
+        run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model", bad.string()});
+    CHECK(r.status != 0);
+    CHECK_THAT(r.err, Catch::Contains(bad.string()));
+    CHECK_THAT(r.err, Catch::Contains("parameters.m1"));
+
+    const fs::path other = s.write("other.json", R"({"plugin": "elsewhere", "parameters": {}})");
+    const Run r2 =
+        run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model", other.string()});
+    CHECK(r2.status != 0);
+    CHECK_THAT(r2.err, Catch::Contains(other.string()));
+    CHECK_THAT(r2.err, Catch::Contains("plugin"));
+
+    const Run r3 = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--model",
+                                (s.dir() / "missing.json").string()});
+    CHECK(r3.status != 0);
+    CHECK_THAT(r3.err, Catch::Contains("missing.json"));
+  }
+}
+
+namespace spinvar::test {
+namespace {
+
+TEST_CASE("cli: modal prints only what each status allows", "[cli_modal]") {
+  // Overdamped: real roots, no damped frequency, no frequency sensitivities.
+  const Run od = run_spinvar({"modal", "governor", "--speed", "12", "--set", "c=5000"});
+  REQUIRE(od.status == 0);
+  CHECK_THAT(od.out, Catch::Contains("[overdamped]: real roots"));
+  CHECK_THAT(od.out, !Catch::Contains("d frequency / d"));
+  const Run odj = run_spinvar({"modal", "governor", "--speed", "12", "--set", "c=5000", "--json"});
+  const json::object o = json::parse(odj.out).as_object();
+  const json::object& m = o.at("modes").as_array()[0].as_object();
+  CHECK(m.at("frequency").is_null());
+  CHECK(m.at("sensitivity").is_null());
+  CHECK(m.at("eigenvalues").as_array().size() == 2);
+  // No equilibrium (links too short to reach the collar): no equilibrium values, no modes.
+  const Run ne = run_spinvar({"modal", "governor", "--speed", "5", "--set", "link_length=0.01"});
+  CHECK(ne.status == 3);
+  CHECK_THAT(ne.out, Catch::Contains("no equilibrium found: no modes"));
+  CHECK_THAT(ne.out, !Catch::Contains("phi1 ="));
+  const Run nej =
+      run_spinvar({"modal", "governor", "--speed", "5", "--set", "link_length=0.01", "--json"});
+  const json::object n = json::parse(nej.out).as_object();
+  CHECK(n.at("equilibrium").is_null());
+  CHECK(n.at("modes").as_array().empty());
+}
+
+}  // namespace
+}  // namespace spinvar::test

@@ -76,6 +76,7 @@ if(SPINVAR_TSAN)
   set_tests_properties(parallel PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=;${SPINVAR_TSAN_OPTIONS}")
   # A deliberate race between two bodies must still be reported under those suppressions.
   add_executable(spinvar_tsan_canary support/tsan_canary.cpp)
+  target_include_directories(spinvar_tsan_canary PRIVATE ${CMAKE_SOURCE_DIR}/framework/src)
   target_link_libraries(spinvar_tsan_canary PRIVATE TBB::tbb)
   add_dependencies(spinvar_tests spinvar_tsan_canary)
   add_test(NAME tsan_canary COMMAND spinvar_tsan_canary)

@@ -117,8 +117,11 @@ endif()
 
 if(SPINVAR_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)
-  if(benchmark_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/bench.cpp)
-    add_executable(spinvar_bench benchmarks/bench.cpp)
+  if(benchmark_FOUND)
+    # One source per subject (bench_<subject>.cpp), the shared setup in bench.hpp, the summary
+    # against the targets and main() in bench_main.cpp.
+    file(GLOB SPINVAR_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/bench_*.cpp)
+    add_executable(spinvar_bench ${SPINVAR_BENCH_SOURCES})
     target_link_libraries(spinvar_bench PRIVATE spinvar_core spinvar_reference_kernel benchmark::benchmark)
     target_include_directories(spinvar_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                ${CMAKE_SOURCE_DIR}/framework/src)

@@ -1,7 +1,7 @@
 #pragma once
 // Framework-internal: the multibody kernel's definition (dynamics.hpp declares it), so that
-// dynamics.cpp instantiates it for the engine's scalars and the benchmark for others (Ceres'
-// Jet) without adding them to the library.
+// dynamics*.cpp instantiate it for the engine's scalars, and the tests' reference kernel and the
+// benchmark for others (Eigen's AutoDiffScalar, Ceres' Jet) without adding them to the library.
 #include <cmath>
 
 #include "spinvar/kernel/dynamics.hpp"
@@ -9,9 +9,9 @@
 // Every call inside a kernel inlined, Eigen's functors and expression constructors too: GCC left
 // the hyper-dual products and sums, and lean vectors' constructions, out of line, each a call
 // with its operands copied. Inlining moves no rounding (no fast-math, no FMA contraction).
-// Optimised builds without sanitizers only: under ASan or TSan (at -O1) one flattened
-// dynamics.cpp took over 18 minutes to compile.
-// SPINVAR_NO_FLATTEN: a source whose speed does not matter (the tests' reference engine).
+// Optimised builds without sanitizers only: under ASan or TSan (at -O1) the flattened kernel
+// took over 18 minutes to compile. SPINVAR_NO_FLATTEN turns it off for a source whose speed
+// does not matter (the tests' reference kernel).
 #if defined(__GNUC__) && defined(__OPTIMIZE__) && !defined(__SANITIZE_ADDRESS__) && \
     !defined(__SANITIZE_THREAD__) && !defined(SPINVAR_NO_FLATTEN)
 #define SPINVAR_FLATTEN __attribute__((flatten))

@@ -46,10 +46,10 @@ void spring_lengths(const Mechanism<double>& m, const Topology& t, std::span<con
 // declarations here and the instantiations. Each group is instantiated in a source of its own,
 // so that a parallel build compiles them side by side: dynamics.cpp (double; AD3, internal to
 // the library, in dynamics_second_order.cpp), tests/support/reference_kernel.cpp (Eigen's
-// AutoDiffScalar, outside the library: the
-// tests' reference engine), dynamics_forward.cpp (first derivatives at constant parameters, with
-// the motion passes below), dynamics_parameters.cpp (along parameters) and dynamics_hyper.cpp
-// (contracted second derivatives).
+// AutoDiffScalar: the tests' reference engine, outside the library), dynamics_forward.cpp
+// (first derivatives at constant parameters, with the motion passes below),
+// dynamics_parameters.cpp (along parameters) and dynamics_hyper.cpp (contracted second
+// derivatives).
 #define SPINVAR_KERNEL_SCALARS_DOUBLE(X) X(double, double)
 #define SPINVAR_KERNEL_SCALARS_AUTODIFF(X) X(AD1, AD1) X(AD2, AD2) X(AD1X, AD1X) X(AD2X, AD2X)
 #define SPINVAR_KERNEL_SCALARS_FORWARD(X) \

@@ -1,8 +1,8 @@
 #pragma once
 // The one header a model plugin includes: the plugin interface (ModelPlugin, ModelBuilder,
 // Value, the mechanism's parts and the helpers of parts.hpp, ParameterValues, the closed-form
-// reference types) and the macro
-// that exports a plugin class. See plugins/README.md for a plugin written from scratch.
+// reference types) and the macro that exports a plugin class. See plugins/README.md for a
+// plugin written from scratch.
 #include <boost/dll/alias.hpp>
 #include <memory>
 

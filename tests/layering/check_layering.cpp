@@ -85,7 +85,7 @@ struct Checker {
       }
       if (rank.at(to_stage) > rank.at(stage))
         errors.push_back(site + ": " + stage + " includes " + to_stage + " (\"" + target.string() +
-                         "\"), a stage above it in layers.txt");
+                         "\"), a stage above it (listed after it in layers.txt)");
       if (is_public && !target_public)
         errors.push_back(site + ": the public header includes the internal header \"" +
                          target.string() + "\", which is not installed");

@@ -9,6 +9,8 @@
 
 namespace spinvar::cli {
 
+namespace {
+
 po::variables_map parse(const std::vector<std::string>& args, const po::options_description& opts,
                         const po::positional_options_description& pos) {
   po::variables_map vm;
@@ -22,11 +24,13 @@ po::variables_map parse(const std::vector<std::string>& args, const po::options_
   return vm;
 }
 
+}  // namespace
+
 std::optional<po::variables_map> parse_command(const std::vector<std::string>& args,
                                                const po::options_description& opts,
                                                const char* positional) {
   po::positional_options_description pos;
-  pos.add(positional, 1);
+  if (positional) pos.add(positional, 1);
   po::variables_map vm = parse(args, opts, pos);
   if (vm.count("help")) {
     std::cout << opts;

@@ -28,11 +28,8 @@ struct Usage : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-po::variables_map parse(const std::vector<std::string>& args, const po::options_description& opts,
-                        const po::positional_options_description& pos);
-
-// A command's arguments, with one positional argument named `positional`; with --help, the
-// options printed and nothing returned (the command then exits 0).
+// A command's arguments, with one positional argument named `positional` (none if null); with
+// --help, the options printed and nothing returned (the command then exits 0).
 std::optional<po::variables_map> parse_command(const std::vector<std::string>& args,
                                                const po::options_description& opts,
                                                const char* positional);

@@ -9,11 +9,7 @@ namespace spinvar::cli {
 int plugins(const std::vector<std::string>& args) {
   po::options_description opts("spinvar plugins: list the model plugins on the plugin path");
   opts.add_options()("help,h", "show this help");
-  const auto vm = parse(args, opts, {});
-  if (vm.count("help")) {
-    std::cout << opts;
-    return 0;
-  }
+  if (!parse_command(args, opts, nullptr)) return 0;  // --help
   const PluginRegistry reg;
   const auto entries = reg.list();
   if (entries.empty()) std::cout << "no plugins found (searched the plugin path)\n";

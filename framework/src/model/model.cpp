@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include "model/instantiate.hpp"

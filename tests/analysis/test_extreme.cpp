@@ -80,7 +80,8 @@ void check_sound(const StudyResult& r) {
 }
 
 Study make_study(const Model& model, std::string plugin, std::vector<double> speeds,
-                 std::vector<ToleranceCase> cases, std::size_t samples, std::vector<int> modes) {
+                 std::vector<ToleranceCase> cases, std::size_t samples,
+                 std::vector<int> modes /* 0-based */) {
   Study s;
   s.file = "inline.json";
   s.name = "extreme";
@@ -461,7 +462,7 @@ TEST_CASE(
   std::vector<ToleranceCase> cases;
   for (double t : {1e-4, 0.03, 0.3})
     cases.push_back(tolerance_case("T" + std::to_string(t), {2, 3}, t, nominal));
-  Study s = make_study(model, "double_pendulum", speeds, cases, 300, {1, 2});
+  Study s = make_study(model, "double_pendulum", speeds, cases, 300, {0, 1});
   SECTION("the paper's masses") {
     const StudyResult r = run_study(model, s);
     check_sound(r);
@@ -522,7 +523,7 @@ TEST_CASE(
     for (double t : {1e-4, 0.12, 0.3})
       cases.push_back(tolerance_case("T" + std::to_string(t), {gv::kK, gv::kArmLength1}, t, p));
     if (c > 0) cases.push_back(tolerance_case("c", {gv::kC}, 0.3, p));
-    Study s = make_study(model, "governor", speeds, cases, 200, {1});
+    Study s = make_study(model, "governor", speeds, cases, 200, {0});
     s.parameters = p;
     const StudyResult r = run_study(model, s);
     INFO("c = " << c);
@@ -549,7 +550,7 @@ TEST_CASE(
     p[gv::kK] = k;
     Study s =
         make_study(model, "governor", speeds,
-                   {tolerance_case("T", {gv::kK, gv::kC, gv::kCollarMass}, 0.05, p)}, 200, {1});
+                   {tolerance_case("T", {gv::kK, gv::kC, gv::kCollarMass}, 0.05, p)}, 200, {0});
     s.parameters = p;
     INFO("k = " << k);
     const StudyResult r = run_study(model, s);
@@ -584,7 +585,7 @@ TEST_CASE(
     Study s = make_study(
         model, "governor", speeds,
         {tolerance_case("T", {gv::kBallMass1, gv::kBallMass2, gv::kCollarMass}, 0.05, p)}, 200,
-        {1});
+        {0});
     s.parameters = p;
     INFO("ball / collar mass = " << ratio);
     check_sound(run_study(model, s));
@@ -624,7 +625,7 @@ TEST_CASE("governor with heavy balls: the dead centre at rest is a singular conf
     CHECK(rel_err(mr.modes[0].frequency, gv::solve(cp, 10.0).frequency) <= 1e-8);
     Study s =
         make_study(model, "governor", {0.0, 5.0, 10.0},
-                   {tolerance_case("T", {gv::kBallMass1, gv::kBallMass2}, 0.03, p)}, 100, {1});
+                   {tolerance_case("T", {gv::kBallMass1, gv::kBallMass2}, 0.03, p)}, 100, {0});
     s.parameters = p;
     const StudyResult r = run_study(model, s);
     check_sound(r);
@@ -648,7 +649,7 @@ TEST_CASE(
     for (double t : {1e-4, 0.01, 0.3})
       cases.push_back(tolerance_case("T" + std::to_string(t), {0, 1}, t, p));
     if (c > 0) cases.push_back(tolerance_case("c", {2}, 0.3, p));
-    Study s = make_study(model, "slider", speeds, cases, 400, {1});
+    Study s = make_study(model, "slider", speeds, cases, 400, {0});
     s.parameters = p;
     INFO("c / cc = " << c / cc);
     const StudyResult r = run_study(model, s);

@@ -7,8 +7,8 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/moments.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
-#include "spinvar/uncertainty/moments.hpp"
 #include "spinvar/uncertainty/monte_carlo.hpp"
 #include "support/support.hpp"
 

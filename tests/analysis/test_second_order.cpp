@@ -372,7 +372,7 @@ TEST_CASE(
   s.plugin = "double_pendulum";
   s.parameters = model.parameters().nominal();
   s.speeds = {0.0, 0.85 * wc, 0.9 * wc};
-  s.modes = {1, 2};
+  s.modes = {0, 1};
   ToleranceCase c;
   c.name = "T12";
   c.tolerances = {{2, 0.12, Distribution::normal}, {3, 0.12, Distribution::normal}};
@@ -389,9 +389,9 @@ TEST_CASE(
   int shifted = 0;
   for (const double w : s.speeds)
     for (const int mode : s.modes) {
-      INFO("speed " << w << " mode " << mode);
-      const MomentRow fo = row("first_order", w, mode), so = row("second_order", w, mode),
-                      mc = row("monte_carlo", w, mode);
+      INFO("speed " << w << " mode " << mode + 1);
+      const MomentRow fo = row("first_order", w, mode + 1), so = row("second_order", w, mode + 1),
+                      mc = row("monte_carlo", w, mode + 1);
       REQUIRE(so.status == Status::ok);
       REQUIRE(mc.status == Status::ok);
       CHECK(std::abs(so.mean - mc.mean) < 4.0 * mc.mean_se);
@@ -414,7 +414,7 @@ TEST_CASE("second order in a study: the same numbers on one thread and on severa
   s.plugin = "governor";
   s.parameters = model.parameters().nominal();
   s.speeds = {2.0, 6.0, 10.0, 16.0, 22.0};
-  s.modes = {1};
+  s.modes = {0};
   ToleranceCase c;
   c.name = "k";
   c.tolerances = {{model.parameters().index("k"), 60.0, Distribution::normal},
@@ -485,7 +485,7 @@ TEST_CASE("second order on the governor with every variable toleranced: against 
   s.plugin = "governor";
   s.parameters = model.parameters().nominal();
   s.speeds = {0.0, 5.0};
-  s.modes = {1};
+  s.modes = {0};
   ToleranceCase c;
   c.name = "all3";
   for (const std::size_t v : model.parameters().design_variables())

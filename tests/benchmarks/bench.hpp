@@ -31,6 +31,7 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/moments.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
 #include "spinvar/design/optimise.hpp"
 #include "spinvar/kernel/dynamics.hpp"
@@ -43,7 +44,6 @@
 #include "spinvar/run/sweep.hpp"
 #include "spinvar/study/design_study.hpp"
 #include "spinvar/study/study.hpp"
-#include "spinvar/uncertainty/moments.hpp"
 #include "spinvar/uncertainty/monte_carlo.hpp"
 #include "support/allocation_count.hpp"  // allocations per Monte Carlo point
 

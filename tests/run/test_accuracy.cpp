@@ -76,7 +76,7 @@ TEST_CASE("accuracy reference on the slider equals the closed form's moments", "
   const std::vector<double> p = model.parameters().nominal();  // m 2, k 800, c 10, r0 0.3
   const double speed = 5.0;
   const ToleranceCase c = one_normal(1, 240.0);  // k, sigma 80 N/m
-  const std::vector<int> modes = {1};
+  const std::vector<int> modes = {0};
   const auto refs = accuracy_reference(model, p, c, speed, modes, ReferenceOptions{});
   REQUIRE(refs.size() == 1);
   const auto [mean, std] = normal_moments(
@@ -100,7 +100,7 @@ TEST_CASE("accuracy reference across the double pendulum's bifurcation (a square
   // moves by about 2 % per sigma, so the bifurcation lies inside the distribution.
   const double speed = 2.65, sigma = 0.02;
   const ToleranceCase c = one_normal(2, 3 * sigma);
-  const std::vector<int> modes = {1, 2};
+  const std::vector<int> modes = {0, 1};
   const auto refs = accuracy_reference(model, p, c, speed, modes, ReferenceOptions{1e-8});
   REQUIRE(refs.size() == 2);
   for (int m = 0; m < 2; ++m) {

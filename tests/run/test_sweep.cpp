@@ -18,7 +18,7 @@ Study small_study(std::vector<MethodSpec> methods) {
   s.plugin = "double_pendulum";
   s.parameters = model.parameters().nominal();
   for (int i = 0; i <= 30; ++i) s.speeds.push_back(0.2 * i);
-  s.modes = {1, 2};
+  s.modes = {0, 1};
   ToleranceCase c;
   c.name = "T6";
   c.tolerances = {{2, 0.06, Distribution::normal}, {3, 0.06, Distribution::normal}};
@@ -74,7 +74,7 @@ TEST_CASE("a study gives the same rows on 1 and 2 threads", "[sweep][parallel]")
 
 TEST_CASE("a mode beyond the model's degrees of freedom is an input error", "[sweep]") {
   Study s = small_study({method_spec("first_order")});
-  s.modes = {1, 3};
+  s.modes = {0, 2};
   CHECK_THROWS_AS(run_study(pendulum_model(), s), InputError);
 }
 
@@ -119,7 +119,7 @@ MethodOutput run_nominal(const MethodContext& x, const ToleranceCase& c, const s
   for (std::size_t i = 0; i < x.speeds.size(); ++i)
     for (int mode : x.modes) {
       const auto mi = static_cast<std::size_t>(mode);
-      const Status st = nominal_mode_status(x.nominal, i, mi);
+      const Status st = mode_status(x.nominal, i, mi);
       const double f = st == Status::ok ? x.nominal.modal[i].modes[mi].frequency : 0.0;
       out.rows.push_back(
           {c.name, x.speeds[i], mode + 1, "nominal", f, 0.0, 0.0, 0.0, 0.0, 1, 0.0, st});

@@ -134,7 +134,7 @@ TEST_CASE("a valid study reads back with every field expanded", "[study]") {
   CHECK(st.speeds.front() == 0.0);
   CHECK(st.speeds.back() == 10.0);
 
-  CHECK(st.modes == std::vector<int>{1, 2});
+  CHECK(st.modes == std::vector<int>{0, 1});
 
   REQUIRE(st.cases.size() == 2);
   const ToleranceCase& all = st.cases[0];
@@ -189,7 +189,7 @@ TEST_CASE("speed values, method defaults and a study without a model", "[study]"
   CHECK(st.description.empty());
   CHECK(st.parameters == pendulum_parameters().nominal());
   CHECK(st.speeds == std::vector<double>{0, 0.5, 100});
-  CHECK(st.modes == std::vector<int>{3, 1});
+  CHECK(st.modes == std::vector<int>{2, 0});
   CHECK(st.cases[0].tolerances[0].half_width == Approx(0.03 * 3.0));
   REQUIRE(st.methods.size() == 3);
   CHECK(st.methods[0].name() == "monte_carlo");

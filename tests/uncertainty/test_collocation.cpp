@@ -52,7 +52,7 @@ Study slider_study(std::vector<MethodSpec> methods, bool two_variables) {
   s.plugin = "slider";
   s.parameters = model.parameters().nominal();
   s.speeds = {kSpeed};
-  s.modes = {1};
+  s.modes = {0};
   ToleranceCase c;
   c.name = "k";
   c.tolerances = {{1, 240.0, Distribution::normal}};  // sigma_k = 80 N/m, 10 %

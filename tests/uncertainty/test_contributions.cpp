@@ -34,7 +34,7 @@ TEST_CASE("a sweep's first-order rows carry contributions that rebuild the std",
   s.plugin = "double_pendulum";
   s.parameters = pendulum_model().parameters().nominal();
   s.speeds = {1.0, 4.0, 6.0};
-  s.modes = {1, 2};
+  s.modes = {0, 1};
   ToleranceCase tc;
   tc.name = "a";
   for (std::size_t i : {std::size_t{2}, std::size_t{3}}) {

@@ -1,8 +1,8 @@
 // Tolerances, covariances, first-order propagation.
 #include <catch2/catch.hpp>
 
+#include "spinvar/analysis/moments.hpp"
 #include "spinvar/model/uncertainty.hpp"
-#include "spinvar/uncertainty/moments.hpp"
 
 using namespace spinvar;
 

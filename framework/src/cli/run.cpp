@@ -42,9 +42,9 @@ int run(const std::vector<std::string>& args) {
     return model->parameters();
   };
   const std::string file = vm["study"].as<std::string>();
-  const std::string kind = study_kind(file);
-  if (kind == "accuracy") {
-    const AccuracyStudy study = load_accuracy_study(file, parameters_of);
+  const StudyDocument document = read_study_document(file);  // parsed once, for every kind
+  if (document.kind == "accuracy") {
+    const AccuracyStudy study = load_accuracy_study(document, parameters_of);
     AccuracyRunOptions ao;
     ao.threads = threads;
     ao.progress = progress_lines(vm);
@@ -56,8 +56,8 @@ int run(const std::vector<std::string>& args) {
         },
         [&] { print_accuracy_summary(result, std::cout); });
   }
-  if (kind != "sweep") {
-    const DesignStudy study = load_design_study(file, parameters_of);
+  if (document.kind != "sweep") {
+    const DesignStudy study = load_design_study(document, parameters_of);
     DesignRunOptions ro;
     ro.threads = threads;
     ro.progress = progress_lines(vm);
@@ -81,7 +81,7 @@ int run(const std::vector<std::string>& args) {
         },
         [&] { print_design_summary(result, std::cout); });
   }
-  const Study study = load_study(file, parameters_of);
+  const Study study = load_study(document, parameters_of);
   RunOptions ro;
   ro.threads = threads;
   ro.progress = progress_lines(vm);

@@ -4,8 +4,8 @@
 #include <limits>
 #include <string_view>
 
+#include "spinvar/analysis/moments.hpp"
 #include "spinvar/methods/method_context.hpp"
-#include "spinvar/uncertainty/moments.hpp"
 
 namespace spinvar::detail {
 

@@ -153,7 +153,7 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
       const Sensitivity& sens = path.sensitivities[i];
       Eigen::VectorXd g = Eigen::VectorXd::Zero(nt), gz = Eigen::VectorXd::Zero(nt);
       double nominal = detail::kNaN, zeta = detail::kNaN;
-      Status st = nominal_mode_status(path, i, mi);
+      Status st = mode_status(path, i, mi);
       const bool overdamped = st == Status::overdamped;
       if ((st == Status::ok || overdamped) &&
           sens.dfrequency.rows() > static_cast<Eigen::Index>(mi)) {

@@ -7,8 +7,8 @@
 
 #include "common/parallel.hpp"
 #include "methods/method_detail.hpp"
+#include "spinvar/analysis/moments.hpp"
 #include "spinvar/analysis/second_order.hpp"
-#include "spinvar/uncertainty/moments.hpp"
 
 namespace spinvar {
 namespace {
@@ -43,7 +43,7 @@ MethodOutput run_second_order(const MethodContext& x, const ToleranceCase& c, co
     out.evaluations += sens[i].evaluations;
     for (const int mode : x.modes) {
       const auto mi = static_cast<std::size_t>(mode);
-      Status st = nominal_mode_status(path, i, mi);
+      Status st = mode_status(path, i, mi);
       Eigen::VectorXd g = Eigen::VectorXd::Zero(nt);
       Eigen::MatrixXd H = Eigen::MatrixXd::Zero(nt, nt);
       double nominal = detail::kNaN, zeta = detail::kNaN;

@@ -1,7 +1,7 @@
 #include "spinvar/report/report_contributions.hpp"
 
+#include <algorithm>
 #include <cmath>
-#include <map>
 
 #include "spinvar/io/csv.hpp"
 #include "spinvar/io/gnuplot.hpp"
@@ -26,23 +26,32 @@ std::string shares_script(const std::vector<ContributionRow>& rows,
        std::to_string(cases.size()) + ",1\n";
   std::size_t block = 0;
   for (const std::string& name : cases) {
-    // Parameters in the order they first appear, speeds ascending.
+    // Parameters in the order they first appear, speeds ascending (a row per speed, grouped by
+    // sorting, not by a map keyed on the speed).
     std::vector<std::string> params;
-    std::map<double, std::map<std::string, double>> by_speed;
+    std::vector<const ContributionRow*> picked;
     for (const ContributionRow& c : rows) {
       if (c.case_name != name || c.mode != mode) continue;
       if (std::find(params.begin(), params.end(), c.parameter) == params.end())
         params.push_back(c.parameter);
-      by_speed[c.speed][c.parameter] = c.share;
+      picked.push_back(&c);
     }
+    std::stable_sort(
+        picked.begin(), picked.end(),
+        [](const ContributionRow* a, const ContributionRow* b) { return a->speed < b->speed; });
     const std::string data = "$s" + std::to_string(block++);
     s += data + " << EOD\n";
-    for (const auto& [w, shares] : by_speed) {
+    for (std::size_t i = 0; i < picked.size();) {
+      const double w = picked[i]->speed;
+      std::vector<double> shares(params.size(), 0.0);
+      for (; i < picked.size() && picked[i]->speed == w; ++i) {
+        const auto at = std::find(params.begin(), params.end(), picked[i]->parameter);
+        shares[static_cast<std::size_t>(at - params.begin())] = picked[i]->share;  // the last wins
+      }
       s += number_text(w);
       double acc = 0.0;
-      for (const auto& p : params) {
-        const auto it = shares.find(p);
-        acc += it == shares.end() ? 0.0 : it->second;
+      for (double share : shares) {
+        acc += share;
         s += " " + number_text(acc);
       }
       s += "\n";

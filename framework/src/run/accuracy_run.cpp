@@ -46,7 +46,7 @@ class Integrand {
   Integrand(const Model& model, std::span<const double> nominal, const LatentSpace& space,
             double speed, std::span<const int> modes, const EquilibriumOptions& eq)
       : model_(model), nominal_(nominal), space_(space), speed_(speed), eq_(eq) {
-    for (int m : modes) modes_.push_back(m - 1);
+    modes_.assign(modes.begin(), modes.end());
   }
   std::size_t components() const { return 3 * modes_.size(); }
   std::span<const int> modes() const { return modes_; }
@@ -171,7 +171,7 @@ std::vector<AccuracyReference> accuracy_reference(
   const std::size_t nm = modes.size(), d = space.dim();
   Integrand f(model, parameters, space, speed, modes, eq);
   std::vector<AccuracyReference> refs(nm);
-  for (std::size_t m = 0; m < nm; ++m) refs[m].speed = speed, refs[m].mode = modes[m];
+  for (std::size_t m = 0; m < nm; ++m) refs[m].speed = speed, refs[m].mode = modes[m] + 1;
   // Scaling from a small Gauss grid: the shift is its mean, the scale its standard deviation.
   std::vector<double> shift(nm, 0.0), scale(nm, 1.0);
   long evaluations = 0;
@@ -260,7 +260,7 @@ AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study
   res.plugin = model.name();
   res.case_name = study.tolerances.name;
   res.points = study.points;
-  res.modes = study.modes;
+  for (int m : study.modes) res.modes.push_back(m + 1);
   res.variables = study.tolerances.tolerances.size();
   res.latent = LatentSpace(study.tolerances).dim();
   res.threads = threads;
@@ -302,7 +302,7 @@ AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study
         AccuracyRow a;
         a.point = k;
         a.speed = speed;
-        a.mode = study.modes[m];
+        a.mode = study.modes[m] + 1;
         a.method = std::string(s.spec.name());
         a.setting = s.setting;
         a.mean = row.mean;

@@ -80,11 +80,7 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
     r.tolerance_names.push_back(model.parameters()[t.parameter].name);
 
   r.result = optimise_design(model, study.problem, options);
-  r.problem = study.problem;
-  {
-    Workspace ws;
-    resolve_bands(model, ws, r.problem);
-  }
+  r.problem = r.result.problem;  // its bands resolved once, by the optimiser
 
   // Profiles and contributions, before and after.
   r.profile_mode = profile_mode(r.problem);

@@ -1,6 +1,5 @@
 #include "spinvar/run/sweep.hpp"
 
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -38,7 +37,7 @@ struct StepCost {
   double cpu = 0.0;
 };
 
-// What the checks found: the modes as 0-based indices and what the methods need together.
+// What the checks found: the modes and what the methods need together.
 struct Plan {
   std::vector<int> modes;
   MethodNeeds needs;
@@ -53,11 +52,11 @@ Plan check(const Model& model, const Study& study, const RunOptions& opt) {
   const std::size_t dof =
       model.coordinates() - static_cast<std::size_t>(model.topology().constraints);
   for (std::size_t i = 0; i < study.modes.size(); ++i) {
-    if (study.modes[i] < 1 || static_cast<std::size_t>(study.modes[i]) > dof)
+    if (study.modes[i] < 0 || static_cast<std::size_t>(study.modes[i]) >= dof)
       throw InputError(file, "modes[" + std::to_string(i) + "]",
                        "model '" + model.name() + "' has " + std::to_string(dof) +
-                           " modes, got mode " + std::to_string(study.modes[i]));
-    plan.modes.push_back(study.modes[i] - 1);
+                           " modes, got mode " + std::to_string(study.modes[i] + 1));
+    plan.modes.push_back(study.modes[i]);
   }
   for (std::size_t k = 0; k < study.methods.size(); ++k) {
     const Method* m = study.methods[k].method;
@@ -91,28 +90,6 @@ void check_memory(const Model& model, const Study& study, const RunOptions& opt,
                          std::to_string(threads) + " threads)");
 }
 
-// The nominal path: continuation is sequential along the speed.
-NominalPath follow_nominal(const Model& model, const Study& study, const RunOptions& opt) {
-  const std::size_t ns = study.speeds.size();
-  Workspace ws;
-  NominalPath path;
-  path.equilibria = follow_equilibrium(model, ws, study.parameters, study.speeds, opt.equilibrium);
-  path.linearisations.resize(ns);
-  path.modal.resize(ns);
-  // Modes tracked from the last speed with a modal result, across failed points, as in the
-  // samples (evaluate_sample).
-  std::size_t last = ns;
-  Eigen::MatrixXd work;
-  for (std::size_t i = 0; i < ns; ++i) {
-    linearise(path.equilibria[i], path.linearisations[i], work);
-    modal_analysis(path.linearisations[i], ModalDetail::full, ws.modal, path.modal[i]);
-    if (path.modal[i].status != Status::ok) continue;
-    if (last < ns) track_modes(path.modal[last], path.modal[i], ws.modal);
-    last = i;
-  }
-  return path;
-}
-
 // The nominal CSV's rows: equilibrium outputs and each reported mode at each speed.
 std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
                                      const NominalPath& path, const std::vector<int>& modes) {
@@ -131,7 +108,7 @@ std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
     }
     for (int m : modes) {
       const auto mi = static_cast<std::size_t>(m);
-      const Status st = nominal_mode_status(path, i, mi);
+      const Status st = mode_status(path, i, mi);
       const bool has = mi < modal.modes.size();
       row.mode_status.push_back(st);
       row.frequencies.push_back(has ? modal.modes[mi].frequency : kNaN);  // 0 if overdamped
@@ -145,18 +122,16 @@ std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
 StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& path) {
   const Clock::time_point t = Clock::now();
   const double c0 = cpu_now();
+  std::vector<std::size_t> variables;
   for (const auto& c : study.cases)
-    for (const auto& tol : c.tolerances) path.variables.push_back(tol.parameter);
-  std::sort(path.variables.begin(), path.variables.end());
-  path.variables.erase(std::unique(path.variables.begin(), path.variables.end()),
-                       path.variables.end());
+    for (const auto& tol : c.tolerances) variables.push_back(tol.parameter);
+  std::sort(variables.begin(), variables.end());
+  variables.erase(std::unique(variables.begin(), variables.end()), variables.end());
   const std::size_t ns = study.speeds.size();
-  path.sensitivities.resize(ns);
-  tbb::enumerable_thread_specific<Workspace> tls;
-  detail::parallel_for(std::size_t{0}, ns, [&](std::size_t i) {
-    sensitivities(model, tls.local(), study.parameters, study.speeds[i], path.equilibria[i],
-                  path.linearisations[i], path.modal[i], path.variables, path.sensitivities[i]);
-  });
+  std::vector<std::size_t> at(ns);
+  for (std::size_t i = 0; i < ns; ++i) at[i] = i;
+  Workspace ws;
+  spinvar::add_sensitivities(model, ws, study.parameters, path, std::move(variables), at, true);
   return {since(t), static_cast<long>(ns), cpu_now() - c0};
 }
 
@@ -190,7 +165,7 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
   r.study = study.name;
   r.plugin = model.name();
   r.output_names = model.output_names();
-  r.modes = study.modes;
+  for (int m : study.modes) r.modes.push_back(m + 1);
   for (const auto& c : study.cases) r.cases.push_back(c.name);
   for (const auto& m : study.methods) r.methods.emplace_back(m.name());
   r.threads = threads;
@@ -313,7 +288,8 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   // only when a method needs them.
   const Clock::time_point t = Clock::now();
   const double c0 = cpu_now();
-  NominalPath path = follow_nominal(model, study, opt);
+  Workspace ws;
+  NominalPath path = follow_path(model, ws, study.parameters, study.speeds, opt.equilibrium);
   const StepCost nominal_cost{since(t), 0, cpu_now() - c0};
   r.nominal = nominal_rows(model, study, path, plan.modes);
   StepCost sens_cost, refs_cost;

@@ -173,10 +173,16 @@ MethodSpec method_spec_from_json(std::string_view name, const json::object& opti
 
 AccuracyStudy load_accuracy_study(const std::filesystem::path& file,
                                   const ParametersOf& parameters_of) {
-  const Reader r(file.string());
+  // The kind is the caller's choice here: the reader checks it.
+  return load_accuracy_study(StudyDocument{file, parse_object_file(file), {}}, parameters_of);
+}
+
+AccuracyStudy load_accuracy_study(const StudyDocument& document,
+                                  const ParametersOf& parameters_of) {
+  const Reader r(document.file.string());
   AccuracyStudy s;
-  s.file = file;
-  s.source = parse_object_file(file);
+  s.file = document.file;
+  s.source = document.source;
   const json::object& doc = s.source;
   r.check_keys(doc, "",
                {"study", "description", "kind", "plugin", "model", "set", "case", "points", "modes",
@@ -185,16 +191,10 @@ AccuracyStudy load_accuracy_study(const std::filesystem::path& file,
     r.required(doc, "", key);
   const std::string kind = r.string(doc.at("kind"), "kind");
   if (kind != "accuracy") r.fail("kind", "expected 'accuracy', got " + in_quotes(kind));
-  StudyHeader h = read_header(r, doc, file, parameters_of);
-  s.name = std::move(h.name);
-  s.description = std::move(h.description);
-  s.plugin = std::move(h.plugin);
-  s.model = std::move(h.model);
-  s.options = std::move(h.options);
-  s.parameters = std::move(h.values);
-  s.tolerances = read_case(r, doc.at("case"), "case", h.params, s.parameters, {});
+  const ParameterSet params = read_header(r, s, parameters_of);
+  s.tolerances = read_case(r, doc.at("case"), "case", params, s.parameters, {});
   s.points = read_points(r, doc.at("points"));
-  s.modes = doc.contains("modes") ? read_modes(r, doc.at("modes")) : std::vector<int>{1};
+  s.modes = doc.contains("modes") ? read_modes(r, doc.at("modes")) : std::vector<int>{0};
   if (const json::value* m = doc.if_contains("methods")) {
     const json::array& a = r.nonempty_array(*m, "methods");
     for (std::size_t i = 0; i < a.size(); ++i)
@@ -214,9 +214,9 @@ void check_accuracy_study(const AccuracyStudy& study, const Model& model) {
   const std::size_t dof =
       model.coordinates() - static_cast<std::size_t>(model.topology().constraints);
   for (std::size_t i = 0; i < study.modes.size(); ++i)
-    if (static_cast<std::size_t>(study.modes[i]) > dof)
+    if (static_cast<std::size_t>(study.modes[i]) >= dof)
       throw InputError(file, "modes[" + std::to_string(i) + "]",
-                       "mode " + std::to_string(study.modes[i]) + " does not exist: " +
+                       "mode " + std::to_string(study.modes[i] + 1) + " does not exist: " +
                            model.name() + " has " + std::to_string(dof) + " degrees of freedom");
   const LatentSpace space(study.tolerances);
   for (const AccuracySetting& s : study.settings) {

@@ -13,8 +13,6 @@ using namespace detail;
 
 namespace {
 
-const std::vector<std::string> kKinds = {"sweep", "optimise", "allocate", "accuracy"};
-
 // "speeds": {...} or "speed": W, exactly one of them (when `required`).
 std::vector<double> read_speed_set(const Reader& r, const json::object& o, const std::string& path,
                                    bool required) {
@@ -198,24 +196,17 @@ std::string unit_of(const Parameter& p) { return p.unit.empty() ? "" : " " + p.u
 
 }  // namespace
 
-std::string study_kind(const std::filesystem::path& file) {
-  const Reader r(file.string());
-  const json::object doc = parse_object_file(file);
-  const json::value* k = doc.if_contains("kind");
-  if (!k) return "sweep";
-  const std::string s = r.string(*k, "kind");
-  if (std::find(kKinds.begin(), kKinds.end(), s) == kKinds.end())
-    r.fail("kind", "expected one of " + join_list(kKinds) + ", got " + in_quotes(s) +
-                       suggestion(s, kKinds));
-  return s;
-}
-
 DesignStudy load_design_study(const std::filesystem::path& file,
                               const ParametersOf& parameters_of) {
-  const Reader r(file.string());
+  // The kind is the caller's choice here: the reader checks it.
+  return load_design_study(StudyDocument{file, parse_object_file(file), {}}, parameters_of);
+}
+
+DesignStudy load_design_study(const StudyDocument& document, const ParametersOf& parameters_of) {
+  const Reader r(document.file.string());
   DesignStudy s;
-  s.file = file;
-  s.source = parse_object_file(file);
+  s.file = document.file;
+  s.source = document.source;
   const json::object& doc = s.source;
   r.check_keys(doc, "",
                {"study", "description", "kind", "plugin", "model", "set", "case", "design",
@@ -239,13 +230,8 @@ DesignStudy load_design_study(const std::filesystem::path& file,
                           "'; this one is '" + kind + "'");
   if (pr.kind == DesignKind::optimise) r.required(doc, "", "objective");
 
-  StudyHeader h = read_header(r, doc, file, parameters_of);
-  s.name = std::move(h.name);
-  s.description = std::move(h.description);
-  s.plugin = std::move(h.plugin);
-  s.model = std::move(h.model);
-  pr.parameters = std::move(h.values);
-  const ParameterSet& params = h.params;
+  const ParameterSet params = read_header(r, s, parameters_of);
+  pr.parameters = s.parameters;
   pr.tolerances = read_case(r, doc.at("case"), "case", params, pr.parameters, {});
 
   const std::vector<std::string> design = names_of(params, true);

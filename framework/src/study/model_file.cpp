@@ -56,10 +56,9 @@ void set_parameter(std::vector<double>& values, const ParameterSet& params, std:
   values[*idx] = value;
 }
 
-std::vector<double> load_model_file(const std::filesystem::path& file, const std::string& plugin,
-                                    const ParameterSet& params) {
+std::vector<double> detail::model_values(const boost::json::object& doc, const fs::path& file,
+                                         const std::string& plugin, const ParameterSet& params) {
   const Reader r(file.string());
-  const json::object doc = parse_object_file(file);
   r.check_keys(doc, "", {"plugin", "description", "options", "parameters"});
   const std::string p = r.nonempty_string(r.required(doc, "", "plugin"), "plugin");
   if (p != plugin)
@@ -76,9 +75,8 @@ std::vector<double> load_model_file(const std::filesystem::path& file, const std
   return values;
 }
 
-OptionValues load_model_options(const std::filesystem::path& file) {
+OptionValues detail::model_options(const boost::json::object& doc, const fs::path& file) {
   const Reader r(file.string());
-  const json::object doc = parse_object_file(file);
   OptionValues out;
   const json::value* o = doc.if_contains("options");
   if (!o) return out;
@@ -91,6 +89,15 @@ OptionValues load_model_options(const std::filesystem::path& file) {
     out[std::string(kv.key())] = static_cast<int>(v.to_number<double>());
   }
   return out;
+}
+
+std::vector<double> load_model_file(const std::filesystem::path& file, const std::string& plugin,
+                                    const ParameterSet& params) {
+  return model_values(parse_object_file(file), file, plugin, params);
+}
+
+OptionValues load_model_options(const std::filesystem::path& file) {
+  return model_options(parse_object_file(file), file);
 }
 
 }  // namespace spinvar

@@ -14,10 +14,12 @@
 #include "spinvar/model/parameters.hpp"
 #include "spinvar/model/uncertainty.hpp"
 #include "spinvar/study/model_file.hpp"
+#include "spinvar/study/study_header.hpp"
 
 namespace spinvar::detail {
 
 std::vector<double> read_speeds(const Reader& r, const json::value& v, const std::string& path);
+// The "modes" array (1-based in the file), as 0-based indices.
 std::vector<int> read_modes(const Reader& r, const json::value& v);
 Tolerance read_tolerance(const Reader& r, const json::value& v, const std::string& path,
                          std::size_t index, const Parameter& param, double value);
@@ -30,15 +32,8 @@ ToleranceCase read_case(const Reader& r, const json::value& v, const std::string
                         const std::vector<ToleranceCase>& earlier);
 bool valid_study_name(const std::string& s);
 
-// The fields every study kind shares: study, description, plugin, model, set.
-struct StudyHeader {
-  std::string name, description, plugin;
-  std::filesystem::path model;
-  OptionValues options;
-  ParameterSet params;
-  std::vector<double> values;
-};
-StudyHeader read_header(const Reader& r, const json::object& doc, const std::filesystem::path& file,
-                        const ParametersOf& parameters_of);
+// Reads the fields every study kind shares (study, description, plugin, model, set) from
+// h.source into h, and returns the plugin's parameters.
+ParameterSet read_header(const Reader& r, StudyHeader& h, const ParametersOf& parameters_of);
 
 }  // namespace spinvar::detail

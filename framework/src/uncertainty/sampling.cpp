@@ -3,6 +3,7 @@
 #include <boost/math/special_functions/erf.hpp>
 #include <boost/random/sobol.hpp>
 #include <cmath>
+#include <iterator>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -81,7 +82,30 @@ std::uint32_t permute(std::uint32_t i, std::uint32_t l, std::uint32_t p) {
   return static_cast<std::uint32_t>((static_cast<std::uint64_t>(i) + p) % l);
 }
 
+double radical_inverse(std::uint64_t i, unsigned base) {
+  double f = 1.0, r = 0.0;
+  while (i > 0) {
+    f /= base;
+    r += f * static_cast<double>(i % base);
+    i /= base;
+  }
+  return r;
+}
+
+constexpr unsigned kPrimes[] = {2,  3,  5,  7,  11, 13, 17, 19, 23, 29, 31, 37, 41,
+                                43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89, 97};
+
 }  // namespace
+
+void halton_point(std::uint64_t i, std::uint64_t seed, std::span<double> u) {
+  detail::SplitMix rotation{seed};
+  for (std::size_t j = 0; j < u.size(); ++j) {
+    const double shift = static_cast<double>(rotation.next() >> 11) * 0x1.0p-53;
+    double v = radical_inverse(i, kPrimes[j % std::size(kPrimes)]) + shift;
+    v -= std::floor(v);
+    u[j] = v;
+  }
+}
 
 double normal_quantile(double u) { return -std::numbers::sqrt2 * boost::math::erfc_inv(2.0 * u); }
 

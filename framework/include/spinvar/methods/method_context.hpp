@@ -1,6 +1,7 @@
 #pragma once
 // What a moment method's run function reads (method.hpp): the model, the study's nominal
-// design, speeds and modes, and the nominal path computed once for all methods and cases.
+// design, speeds and modes, and the nominal path (evaluator.hpp) computed once for all methods
+// and cases.
 #include <atomic>
 #include <functional>
 #include <optional>
@@ -8,33 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "spinvar/analysis/equilibrium.hpp"
-#include "spinvar/analysis/linearisation.hpp"
-#include "spinvar/analysis/modal.hpp"
-#include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/analysis/evaluator.hpp"
 #include "spinvar/methods/method.hpp"
 #include "spinvar/model/model.hpp"
 #include "spinvar/uncertainty/monte_carlo.hpp"
 
 namespace spinvar {
-
-// The nominal design along the study's speeds, shared by every method and every case.
-struct NominalPath {
-  std::vector<Equilibrium> equilibria;        // [speed]
-  std::vector<Linearisation> linearisations;  // [speed]
-  std::vector<ModalResult> modal;             // [speed], modes tracked along the speed
-  // Filled only when a method needs them (MethodNeeds):
-  std::vector<std::size_t> variables;      // sorted parameter indices toleranced in any case
-  std::vector<Sensitivity> sensitivities;  // [speed], one column per entry of `variables`
-  std::vector<ReferencePoint> references;  // [speed], the plugin's closed form
-
-  // Column of parameter `param` in `sensitivities` (param must be one of `variables`).
-  Eigen::Index column(std::size_t param) const;
-};
-
-// Status of mode `mode` (0-based) of the nominal path at speed index `i`: the equilibrium's,
-// then the modal analysis', then the mode's own.
-Status nominal_mode_status(const NominalPath& path, std::size_t i, std::size_t mode);
 
 // How the sweep stops and resumes a sampling method's run (the other methods are quick: they
 // are checkpointed once finished): a stop flag checked before every sample, the state of an
@@ -46,7 +26,8 @@ struct SamplingCheckpoint {
 };
 
 // What a method's run function gets: the model, the study's nominal values, speeds and modes,
-// and the nominal path computed for the needs of the study's methods.
+// and the nominal path computed for the needs of the study's methods (its sensitivities' columns
+// the variables toleranced in any case, sorted; its references the plugin's closed form).
 struct MethodContext {
   const Model& model;
   std::span<const double> parameters;  // the nominal design (model parameter order)

@@ -65,7 +65,7 @@ struct AccuracyRunOptions {
 AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study,
                                   const AccuracyRunOptions& options = {});
 
-// The reference moments of `modes` (1-based) at `speed` over case `c` (what the study's
+// The reference moments of `modes` (0-based) at `speed` over case `c` (what the study's
 // references hold), with `threads` already set by the caller.
 std::vector<AccuracyReference> accuracy_reference(
     const Model& model, std::span<const double> parameters, const ToleranceCase& c, double speed,

@@ -31,18 +31,12 @@ struct ReferenceOptions {
   double max_evaluations = 400'000;  // of a reference point over more than two variables
 };
 
-struct AccuracyStudy {
-  std::filesystem::path file;
-  std::string name, description, plugin;
-  std::filesystem::path model;
-  OptionValues options;
-  std::vector<double> parameters;
+struct AccuracyStudy : StudyHeader {
   ToleranceCase tolerances;           // "case"
-  std::vector<int> modes;             // 1-based
+  std::vector<int> modes;             // 0-based
   std::vector<AccuracyPoint> points;  // in the file's order
   std::vector<AccuracySetting> settings;
   ReferenceOptions reference;
-  boost::json::object source;
 };
 
 // The settings measured when a study gives no "methods": Monte Carlo at 100, 1000, 10000 and
@@ -57,6 +51,7 @@ MethodSpec method_spec_from_json(std::string_view name, const boost::json::objec
 
 // Reads and validates an accuracy study. Throws InputError naming the file, the JSON path, what
 // was expected and what came.
+AccuracyStudy load_accuracy_study(const StudyDocument& document, const ParametersOf& parameters_of);
 AccuracyStudy load_accuracy_study(const std::filesystem::path& file,
                                   const ParametersOf& parameters_of);
 

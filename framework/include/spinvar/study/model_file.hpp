@@ -11,6 +11,10 @@
 #include "spinvar/model/model.hpp"
 #include "spinvar/model/parameters.hpp"
 
+namespace boost::json {
+class object;
+}
+
 namespace spinvar {
 
 // Returns the parameters of a plugin by name, built with the given options (a model file's
@@ -54,6 +58,10 @@ void set_parameter(std::vector<double>& values, const ParameterSet& params, std:
                    double value, const std::string& file, const std::string& json_path);
 
 namespace detail {
+// The two readers above on a model file already parsed (a study reads its model file once).
+OptionValues model_options(const boost::json::object& doc, const std::filesystem::path& file);
+std::vector<double> model_values(const boost::json::object& doc, const std::filesystem::path& file,
+                                 const std::string& plugin, const ParameterSet& params);
 // The names of a parameter set, or of its design variables only, for messages.
 std::vector<std::string> names_of(const ParameterSet& params, bool design_only);
 }  // namespace detail

@@ -41,6 +41,11 @@ std::vector<double> latin_hypercube_points(std::size_t n, std::size_t d, std::ui
 // Point i of that design alone (row i of latin_hypercube_points(n, d, seed)), into u (d values).
 void latin_hypercube_point(std::size_t i, std::size_t n, std::uint64_t seed, std::span<double> u);
 
+// Point i of the Halton sequence in u.size() dimensions (the first 25 primes as bases, cycled),
+// shifted modulo 1 by a seeded rotation per coordinate (Cranley-Patterson): the optimiser's
+// quasi-random starts. Values in [0, 1).
+void halton_point(std::uint64_t i, std::uint64_t seed, std::span<double> u);
+
 // Maps u (one value in (0, 1) per tolerance of c) onto a copy of the nominal parameters:
 // standard normals by normal_quantile, correlated through L (L L^T = correlation(c)), then each
 // variable's marginal as draw_sample does (normal with sigma = T/3, uniform on +-T through the

@@ -1,4 +1,4 @@
-#include "spinvar/uncertainty/moments.hpp"
+#include "spinvar/analysis/moments.hpp"
 
 #include <cmath>
 #include <limits>

@@ -229,3 +229,42 @@ TEST_CASE("sampling: replicated summary takes its errors from the replicates", "
   CHECK(q.status == Status::partial);
   CHECK(std::isnan(q.mean_se));
 }
+
+TEST_CASE("sampling: Halton points are the radical inverses rotated by a seeded shift",
+          "[sampling]") {
+  // Point 0 is the shift alone (the radical inverse of 0 is 0): point i less point 0, modulo 1,
+  // is the radical inverse of i, written out here digit by digit.
+  auto radical_inverse = [](unsigned i, unsigned base) {
+    double r = 0.0, scale = 1.0 / base;
+    for (; i > 0; i /= base, scale /= base) r += (i % base) * scale;
+    return r;
+  };
+  const unsigned primes[] = {2,  3,  5,  7,  11, 13, 17, 19, 23, 29, 31, 37, 41,
+                             43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89, 97};
+  const std::size_t d = 27;  // past the 25 bases: they cycle
+  for (std::uint64_t seed : {1ull, 7ull, 123456789ull}) {
+    std::vector<double> u0(d), u(d);
+    halton_point(0, seed, u0);
+    for (double x : u0) CHECK((x >= 0.0 && x < 1.0));
+    for (unsigned i : {1u, 2u, 5u, 12u, 1000u}) {
+      halton_point(i, seed, u);
+      for (std::size_t j = 0; j < d; ++j) {
+        INFO("seed " << seed << " point " << i << " coordinate " << j);
+        CHECK((u[j] >= 0.0 && u[j] < 1.0));
+        double diff = u[j] - u0[j];
+        diff -= std::floor(diff);
+        const double expect = radical_inverse(i, primes[j % 25]);
+        CHECK(std::min(std::abs(diff - expect), 1.0 - std::abs(diff - expect)) <= 1e-14);
+      }
+    }
+  }
+  // 1, then 1/2 in base 2: 5 = 101 in binary reverses to 0.101 = 0.625; in base 3, 5 = 12
+  // reverses to 0.21 = 7/9.
+  CHECK(radical_inverse(5, 2) == 0.625);
+  CHECK(std::abs(radical_inverse(5, 3) - 7.0 / 9.0) < 1e-15);
+  // Different seeds rotate differently.
+  std::vector<double> a(3), b(3);
+  halton_point(3, 1, a);
+  halton_point(3, 2, b);
+  CHECK(a != b);
+}

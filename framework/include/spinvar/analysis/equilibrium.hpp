@@ -7,6 +7,8 @@
 #include <span>
 #include <vector>
 
+#include "spinvar/analysis/equilibrium_options.hpp"
+#include "spinvar/analysis/linear_system.hpp"
 #include "spinvar/common/status.hpp"
 #include "spinvar/kernel/bordered_system.hpp"
 #include "spinvar/kernel/reduction.hpp"
@@ -15,45 +17,6 @@
 #include "spinvar/model/model.hpp"
 
 namespace spinvar {
-
-struct EquilibriumOptions {
-  int max_iterations = 60;
-  double step_tolerance = 1e-12;  // converged when |dq| <= tol (1 + |q|), infinity norms,
-  // and the residual is small on its own scale (scaled_residual <= residual_tolerance): the
-  // step alone can be small where the Jacobian is large or the line search stalls.
-  double residual_tolerance = 1e-9;
-  double max_step = 0.5;  // largest Newton step per iteration, in coordinate units
-  // Trial distances along an unstable mode when stepping off a lost equilibrium.
-  std::vector<double> branch_steps{0.05, 0.15, 0.4, 1.0};
-  double stability_tolerance = 1e-10;  // relative; marginal (zero) eigenvalues count as stable
-  // The line search along Newton's step: alpha = 1, 1/2, 1/4, ... down to min_step_fraction,
-  // a trial accepted on sufficient decrease of the merit, m(alpha) <= (1 - armijo alpha) m(0).
-  double min_step_fraction = 1.0 / 64.0;
-  double armijo = 1e-4;
-  // A chord iteration (the tangent of a nearby point, one residual an iteration) goes on while a
-  // full step cuts the merit below chord_contraction of its value; then exact Newton.
-  double chord_contraction = 0.0625;
-  // Where Newton is singular or does not descend (open trees): Levenberg-Marquardt with damping
-  // lm_damping max(diag K^T K), times lm_growth after each of at most lm_tries refused steps.
-  double lm_damping = 1e-6;
-  double lm_growth = 10.0;
-  int lm_tries = 12;
-  // Keep of a closed loop's C and M only C R and M R (evaluate_reduced_tangent): what the
-  // stability check and the modes need, not the sensitivities (which then evaluate the full
-  // tangent themselves). Monte Carlo samples set it.
-  bool reduced_tangent = false;
-  void validate() const;  // throws std::invalid_argument naming the field and its rule
-};
-
-// The eigen-decomposition the stability check made of the linearised motion, kept so that the
-// modal analysis of the very same matrices (compared entry by entry) need not repeat it.
-struct Spectrum {
-  Eigen::MatrixXd K, C, M;  // the reduced matrices it was computed from (linearise's)
-  bool symmetric = false;   // (K, M) symmetric-definite: values and vectors below
-  Eigen::VectorXd values;   // ascending, with M-normalised vectors
-  Eigen::MatrixXd vectors;
-  Eigen::VectorXcd first_order;  // otherwise: the eigenvalues of x' = A x, x = (v, vd)
-};
 
 struct Equilibrium {
   Status status = Status::no_equilibrium;  // ok (stable), unstable, no_equilibrium

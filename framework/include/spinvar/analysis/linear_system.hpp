@@ -10,7 +10,15 @@
 
 namespace spinvar {
 
-struct Spectrum;  // equilibrium.hpp: the stability check's eigen decomposition
+// The eigen-decomposition the stability check made of the linearised motion, kept so that the
+// modal analysis of the very same matrices (compared entry by entry) need not repeat it.
+struct Spectrum {
+  Eigen::MatrixXd K, C, M;  // the reduced matrices it was computed from (linearise's)
+  bool symmetric = false;   // (K, M) symmetric-definite: values and vectors below
+  Eigen::VectorXd values;   // ascending, with M-normalised vectors
+  Eigen::MatrixXd vectors;
+  Eigen::VectorXcd first_order;  // otherwise: the eigenvalues of x' = A x, x = (v, vd)
+};
 
 struct Linearisation {
   Status status = Status::ok;

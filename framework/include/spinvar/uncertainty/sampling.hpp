@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "spinvar/model/uncertainty.hpp"
-#include "spinvar/uncertainty/monte_carlo.hpp"
+#include "spinvar/uncertainty/sampling_pipeline.hpp"
 
 namespace spinvar {
 

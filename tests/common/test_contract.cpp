@@ -13,6 +13,14 @@
 #include "spinvar/analysis/modal.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
 #include "spinvar/common/contract.hpp"
+#include "spinvar/design/optimise.hpp"
+#include "spinvar/methods/method.hpp"
+#include "spinvar/report/report.hpp"
+#include "spinvar/run/accuracy_run.hpp"
+#include "spinvar/run/sweep.hpp"
+#include "spinvar/study/accuracy_study.hpp"
+#include "spinvar/uncertainty/collocation.hpp"
+#include "spinvar/uncertainty/monte_carlo.hpp"
 #include "support/support.hpp"
 
 using namespace spinvar;
@@ -91,4 +99,48 @@ TEST_CASE("contract: the analysis stages refuse inputs of the wrong size", "[con
   // In range, the same call gives every column.
   const std::vector<std::size_t> good{0, p.size() - 1};
   CHECK(sensitivities(model, ws, p, 1.0, eq, lin, modal, good).dlambda.cols() == 2);
+}
+
+TEST_CASE("contract: every options struct names the field and the rule it breaks", "[contract]") {
+  // Each default is valid; one field broken at a time is reported by name with its rule.
+  CHECK_NOTHROW(RunOptions{}.validate());
+  CHECK_NOTHROW(AccuracyRunOptions{}.validate());
+  CHECK_NOTHROW(DesignRunOptions{}.validate());
+  CHECK_NOTHROW(ReportOptions{}.validate());
+  CHECK_NOTHROW(SamplingOptions{}.validate());
+  CHECK_NOTHROW(CollocationOptions{}.validate());
+  CHECK_NOTHROW(ReferenceOptions{}.validate());
+  CHECK_NOTHROW(MonteCarloOptions{}.validate());
+
+  RunOptions run;
+  run.threads = -1;
+  CHECK_THROWS_WITH(run.validate(), Contains("RunOptions.threads = -1: must be >= 0"));
+  run.threads = 0;
+  run.equilibrium.armijo = 1.5;
+  CHECK_THROWS_WITH(run.validate(), Contains("EquilibriumOptions.armijo = 1.5: must be in [0, 1)"));
+  AccuracyRunOptions acc;
+  acc.threads = -2;
+  CHECK_THROWS_WITH(acc.validate(), Contains("AccuracyRunOptions.threads = -2"));
+  DesignRunOptions design;
+  design.threads = -3;
+  CHECK_THROWS_WITH(design.validate(), Contains("DesignRunOptions.threads = -3"));
+  ReportOptions report;
+  report.gnuplot.clear();
+  CHECK_THROWS_WITH(report.validate(), Contains("ReportOptions.gnuplot"));
+  report.plots = false;  // no plots: no program needed
+  CHECK_NOTHROW(report.validate());
+  SamplingOptions sampling;
+  sampling.samples = 1;
+  CHECK_THROWS_WITH(sampling.validate(), Contains("SamplingOptions.samples = 1: must be from 2"));
+  CollocationOptions collocation;
+  collocation.level = 0;
+  CHECK_THROWS_WITH(collocation.validate(),
+                    Contains("CollocationOptions.level = 0: must be from 1"));
+  ReferenceOptions reference;
+  reference.tolerance = 0.0;
+  CHECK_THROWS_WITH(reference.validate(),
+                    Contains("ReferenceOptions.tolerance = 0: must be in (0, 1)"));
+  reference.tolerance = 1e-7;
+  reference.max_intervals = 0;
+  CHECK_THROWS_WITH(reference.validate(), Contains("ReferenceOptions.max_intervals = 0"));
 }

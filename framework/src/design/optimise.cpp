@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "common/parallel.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/uncertainty/sampling.hpp"
 
@@ -120,9 +121,15 @@ void constraints_cb(unsigned m, double* result, unsigned n, const double* u, dou
 
 }  // namespace
 
+void DesignRunOptions::validate() const {
+  detail::check_option(threads >= 0, "DesignRunOptions", "threads", threads,
+                       "must be >= 0 (0: all cores)");
+}
+
 DesignResult optimise_design(const Model& model, DesignProblem pr,
                              const DesignRunOptions& options) {
   const Clock::time_point t0 = Clock::now();
+  options.validate();
   pr.optimiser.validate();
   pr.equilibrium.validate();
   const AlgorithmInfo alg = *algorithm_info(pr.optimiser.algorithm);

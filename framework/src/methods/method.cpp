@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "io/json_reader.hpp"
+#include "spinvar/common/contract.hpp"
 
 namespace spinvar {
 
@@ -15,6 +16,12 @@ extern const Method quasi_monte_carlo_method;
 extern const Method latin_hypercube_method;
 extern const Method collocation_method;
 extern const Method second_order_method;
+
+void SamplingOptions::validate() const {
+  detail::check_option(samples >= 2 && samples <= static_cast<std::size_t>(max_samples),
+                       "SamplingOptions", "samples", static_cast<double>(samples),
+                       "must be from 2 to " + std::to_string(max_samples));
+}
 
 const std::vector<const Method*>& methods() {
   static const std::vector<const Method*> table = {

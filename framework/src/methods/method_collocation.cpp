@@ -34,6 +34,7 @@ std::any read_collocation(const detail::Reader& r, const boost::json::object& o,
 MethodOutput run_collocation(const MethodContext& x, const ToleranceCase& c,
                              const std::any& options) {
   const auto& o = std::any_cast<const CollocationOptions&>(options);
+  o.validate();
   const LatentSpace space(c);
   Grid grid;
   try {

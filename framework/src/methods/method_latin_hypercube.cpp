@@ -11,6 +11,7 @@ namespace {
 MethodOutput run_latin_hypercube(const MethodContext& x, const ToleranceCase& c,
                                  const std::any& options) {
   const auto& s = std::any_cast<const SamplingOptions&>(options);
+  s.validate();
   SampleLayout layout;
   layout.segments = {s.samples};
   return detail::run_design(x, c, "latin_hypercube", "latin hypercube", layout, false,

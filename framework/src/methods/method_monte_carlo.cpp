@@ -9,6 +9,7 @@ namespace {
 MethodOutput run_monte_carlo(const MethodContext& x, const ToleranceCase& c,
                              const std::any& options) {
   const auto& s = std::any_cast<const SamplingOptions&>(options);
+  s.validate();
   SampleLayout layout;
   layout.segments = {s.samples};
   return detail::run_design(x, c, "monte_carlo", "monte carlo", layout, false,

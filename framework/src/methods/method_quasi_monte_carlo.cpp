@@ -2,6 +2,7 @@
 // spread gives the standard errors (sampling.hpp).
 #include "io/json_reader.hpp"
 #include "methods/method_sampling.hpp"
+#include "spinvar/common/contract.hpp"
 
 namespace spinvar {
 namespace {
@@ -10,6 +11,14 @@ struct QuasiMonteCarloOptions {
   std::size_t samples = 4096;  // in all, over the scramblings
   std::uint64_t seed = 1;
   std::size_t scramblings = 8;
+  void validate() const {
+    constexpr std::string_view o = "QuasiMonteCarloOptions";
+    detail::check_option(scramblings >= 2 && scramblings <= 1'000'000, o, "scramblings",
+                         static_cast<double>(scramblings), "must be from 2 to 1000000");
+    detail::check_option(samples >= 2 * scramblings && samples <= max_samples, o, "samples",
+                         static_cast<double>(samples),
+                         "must be from 2 scramblings to " + std::to_string(max_samples));
+  }
 };
 
 std::any read_quasi_monte_carlo(const detail::Reader& r, const boost::json::object& o,
@@ -32,6 +41,7 @@ std::any read_quasi_monte_carlo(const detail::Reader& r, const boost::json::obje
 MethodOutput run_quasi_monte_carlo(const MethodContext& x, const ToleranceCase& c,
                                    const std::any& options) {
   const auto& q = std::any_cast<const QuasiMonteCarloOptions&>(options);
+  q.validate();
   // Scrambling k holds samples / scramblings points (the first ones one more for a remainder),
   // each the start of the same Sobol sequence under its own scramble.
   const std::size_t base = q.samples / q.scramblings, rem = q.samples % q.scramblings;

@@ -176,6 +176,7 @@ json::object accuracy_summary_json(const AccuracyResult& r) {
 
 std::vector<fs::path> write_accuracy_report(const AccuracyResult& r, const fs::path& dir,
                                             const ReportOptions& options) {
+  options.validate();
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());

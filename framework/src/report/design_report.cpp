@@ -342,6 +342,7 @@ gnuplot::Plot history_plot(const DesignStudyResult& r, const std::filesystem::pa
 std::vector<std::filesystem::path> write_design_report(const DesignStudyResult& r,
                                                        const std::filesystem::path& dir,
                                                        const ReportOptions& options) {
+  options.validate();
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());

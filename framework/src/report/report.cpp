@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "report/report_detail.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/io/gnuplot.hpp"
 #include "spinvar/io/staging.hpp"
 #include "spinvar/report/report_contributions.hpp"
@@ -22,6 +23,11 @@ void check_study_name(const std::string& name) {
 }
 
 }  // namespace
+
+void ReportOptions::validate() const {
+  detail::check_option(!plots || !gnuplot.empty(), "ReportOptions", "gnuplot", "''",
+                       "must name a program when plots are drawn");
+}
 
 void commit_plots(const std::function<void(Staging&)>& stage, const std::vector<fs::path>& finals,
                   const ReportOptions& options, std::vector<fs::path>& written) {
@@ -40,6 +46,7 @@ void commit_plots(const std::function<void(Staging&)>& stage, const std::vector<
 
 std::vector<fs::path> write_report(const StudyResult& r, const fs::path& dir,
                                    const ReportOptions& options) {
+  options.validate();
   check_study_name(r.study);
   std::error_code ec;
   fs::create_directories(dir, ec);

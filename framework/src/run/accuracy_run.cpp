@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "common/parallel.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/kernel/workspace.hpp"
 #include "spinvar/run/sweep.hpp"
@@ -248,8 +249,16 @@ std::vector<AccuracyReference> accuracy_reference(
   return refs;
 }
 
+void AccuracyRunOptions::validate() const {
+  detail::check_option(threads >= 0, "AccuracyRunOptions", "threads", threads,
+                       "must be >= 0 (0: all cores)");
+  equilibrium.validate();
+}
+
 AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study,
                                   const AccuracyRunOptions& opt) {
+  opt.validate();
+  study.reference.validate();
   check_accuracy_study(study, model);
   model.check_parameters(study.parameters);
   const Clock::time_point start = Clock::now();

@@ -62,6 +62,7 @@ void add_contributions(DesignStudyResult& r, const std::string& design,
 DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
                                    const DesignRunOptions& options) {
   const Clock::time_point t0 = Clock::now();
+  options.validate();
   check_design_study(study, model);
   // The Monte Carlo check as well as the starts keep to the thread count asked for.
   const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();

@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "common/parallel.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/methods/method_context.hpp"
 
@@ -45,7 +46,7 @@ struct Plan {
 
 // Everything the study asks that the model cannot give is an input error, before any work.
 Plan check(const Model& model, const Study& study, const RunOptions& opt) {
-  opt.equilibrium.validate();
+  opt.validate();
   const std::string file = study.file.string();
   model.check_parameters(study.parameters);
   Plan plan;
@@ -270,6 +271,12 @@ void run_methods(const Study& study, const MethodContext& context,
 }
 
 }  // namespace
+
+void RunOptions::validate() const {
+  detail::check_option(threads >= 0, "RunOptions", "threads", threads,
+                       "must be >= 0 (0: all cores)");
+  equilibrium.validate();
+}
 
 StudyResult run_study(const Model& model, const Study& study, const RunOptions& opt) {
   const Clock::time_point start = Clock::now();

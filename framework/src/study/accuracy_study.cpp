@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/io/number_text.hpp"
 #include "spinvar/uncertainty/collocation.hpp"
@@ -169,6 +170,15 @@ MethodSpec method_spec_from_json(std::string_view name, const json::object& opti
   const Reader r(file);
   const std::string p = path.empty() ? std::string(name) : path;
   return spec_of(r, method_named(r, std::string(name), p), options, p);
+}
+
+void ReferenceOptions::validate() const {
+  constexpr std::string_view o = "ReferenceOptions";
+  detail::check_option(tolerance > 0 && tolerance < 1, o, "tolerance", tolerance,
+                       "must be in (0, 1)");
+  detail::check_option(max_intervals >= 1, o, "max_intervals", static_cast<double>(max_intervals),
+                       "must be >= 1");
+  detail::check_option(max_evaluations >= 1, o, "max_evaluations", max_evaluations, "must be >= 1");
 }
 
 AccuracyStudy load_accuracy_study(const std::filesystem::path& file,

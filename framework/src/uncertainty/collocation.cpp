@@ -6,11 +6,23 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "common/parallel.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/kernel/workspace.hpp"
+#include "spinvar/uncertainty/quadrature.hpp"
 
 namespace spinvar {
+
+void CollocationOptions::validate() const {
+  constexpr std::string_view o = "CollocationOptions";
+  detail::check_option(level >= 1 && level <= max_rule_points, o, "level", level,
+                       "must be from 1 to " + std::to_string(max_rule_points));
+  detail::check_option(grid == CollocationGrid::tensor || grid == CollocationGrid::smolyak, o,
+                       "grid", static_cast<double>(static_cast<int>(grid)),
+                       "must be tensor or smolyak");
+}
 
 Grid collocation_grid(const LatentSpace& space, const CollocationOptions& o) {
   const std::size_t d = space.dim();

@@ -55,6 +55,7 @@ struct DesignRunOptions {
   std::function<void(const std::string&)> progress;
   // Checked before every analysis: once set, the run throws Interrupted (within one analysis).
   const std::atomic<bool>* stop = nullptr;
+  void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 
 // Multi-start optimisation, the starts in parallel (each with its own workspace and NLopt

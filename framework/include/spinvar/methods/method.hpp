@@ -51,6 +51,7 @@ struct MethodOutput {
 struct SamplingOptions {
   std::size_t samples = 3000;  // 2 to max_samples
   std::uint64_t seed = 1;
+  void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 
 // The most samples a study may ask of a sampling method (memory does not grow with it; time does).

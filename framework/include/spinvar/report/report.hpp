@@ -21,6 +21,7 @@ struct ReportOptions {
   // when the plots then fail, their older files are removed (they belong to another run) and
   // the reason is appended here, or thrown when this is null.
   std::vector<std::string>* plot_warnings = nullptr;
+  void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 
 // Commits the staged plots of a report whose results are already written: on failure removes the

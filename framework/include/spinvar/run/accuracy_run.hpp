@@ -59,6 +59,7 @@ struct AccuracyRunOptions {
   int threads = 0;  // 0: all cores
   EquilibriumOptions equilibrium;
   std::function<void(const std::string&)> progress;
+  void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 
 // Throws InputError (check_accuracy_study) before any work.

@@ -27,6 +27,7 @@ struct RunOptions {
   Checkpoint* checkpoint = nullptr;
   // Bytes the run may hold (estimate_memory); 0: default_memory_limit().
   std::size_t memory_limit = 0;
+  void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 
 // What a run of `study` on `threads` threads holds at most, in bytes, from the sizes alone:

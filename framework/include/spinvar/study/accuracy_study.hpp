@@ -29,6 +29,7 @@ struct ReferenceOptions {
   double tolerance = 1e-7;           // relative tolerance of the adaptive quadrature's moments
   std::size_t max_intervals = 400;   // per adaptive Gauss-Kronrod integral
   double max_evaluations = 400'000;  // of a reference point over more than two variables
+  void validate() const;             // throws std::invalid_argument naming the field and its rule
 };
 
 struct AccuracyStudy : StudyHeader {

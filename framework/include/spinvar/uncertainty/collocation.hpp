@@ -21,6 +21,7 @@ enum class CollocationGrid { tensor, smolyak };
 struct CollocationOptions {
   int level = 3;  // points per variable of the tensor rule; the Smolyak level
   CollocationGrid grid = CollocationGrid::tensor;
+  void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 
 inline constexpr int max_collocation_level = 20;

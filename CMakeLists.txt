@@ -52,12 +52,18 @@ target_link_libraries(spinvar_core PUBLIC Eigen3::Eigen Boost::json Boost::files
                       TBB::tbb NLopt::nlopt ${CMAKE_DL_LIBS})
 # Single-threaded kernels: no threaded BLAS or OpenMP inside TBB tasks.
 target_compile_definitions(spinvar_core PUBLIC EIGEN_DONT_PARALLELIZE BOOST_DLL_USE_STD_FS)
+# The third-party headers most sources include, parsed once per build (docs/performance.md).
+target_precompile_headers(spinvar_core PRIVATE <Eigen/Dense> <boost/json.hpp> <algorithm> <cmath>
+                          <functional> <memory> <span> <string> <vector>)
 
 file(GLOB SPINVAR_CLI_SOURCES CONFIGURE_DEPENDS framework/src/cli/*.cpp)
 add_executable(spinvar ${SPINVAR_CLI_SOURCES})
 target_link_libraries(spinvar PRIVATE spinvar_core Boost::program_options)
 target_include_directories(spinvar PRIVATE ${CMAKE_SOURCE_DIR}/framework/src)
 set_target_properties(spinvar PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
+# The command with every shipped plugin; a run that needs one plugin builds spinvar and it alone
+# (scripts/paper.sh).
+add_custom_target(spinvar_plugins ALL DEPENDS spinvar)
 
 # A model plugin: a MODULE library in the build's plugins/ folder, loaded at run time.
 include(cmake/SpinvarPlugin.cmake)

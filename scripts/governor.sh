@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 # Only what the run needs: the library, the command and the shipped plugins.
-cmake --build build -j"$(nproc)" --target spinvar
+cmake --build build -j"$(nproc)" --target spinvar spinvar_plugin_governor
 for s in spring damping mass length asymmetric; do
   ./build/spinvar run "studies/governor_$s.json" --out out "$@"
 done

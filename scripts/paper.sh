@@ -4,6 +4,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
-# Only what the run needs: the library, the command and the shipped plugins.
-cmake --build build -j"$(nproc)" --target spinvar
+# Only what the run needs: the library, the command and its plugin.
+cmake --build build -j"$(nproc)" --target spinvar spinvar_plugin_double_pendulum
 ./build/spinvar run studies/double_pendulum_paper.json --out out "$@"

@@ -55,7 +55,7 @@ target_compile_definitions(spinvar_tests PRIVATE
   SPINVAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   SPINVAR_BINARY_DIR="${CMAKE_BINARY_DIR}"
   SPINVAR_TEST_PLUGIN_DIR="${SPINVAR_TEST_PLUGIN_DIR}")
-add_dependencies(spinvar_tests spinvar)
+add_dependencies(spinvar_tests spinvar spinvar_plugins)
 # A shared library without the plugin factory, for the loader's error path.
 add_library(spinvar_test_nofactory MODULE plugins/nofactory.cpp)
 add_dependencies(spinvar_tests spinvar_test_nofactory)
@@ -131,6 +131,6 @@ if(SPINVAR_BUILD_BENCHMARKS)
       target_include_directories(spinvar_bench SYSTEM PRIVATE ${SPINVAR_CERES_JET_INCLUDE})
       target_compile_definitions(spinvar_bench PRIVATE SPINVAR_HAVE_CERES_JET)
     endif()
-    add_dependencies(spinvar_bench spinvar)  # the plugins it loads
+    add_dependencies(spinvar_bench spinvar_plugins)  # the plugins it loads
   endif()
 endif()

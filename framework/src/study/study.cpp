@@ -1,20 +1,9 @@
 #include "spinvar/study/study.hpp"
 
-#include <Eigen/Dense>
-#include <algorithm>
-#include <boost/json/basic_parser_impl.hpp>
-#include <cctype>
-#include <cerrno>
-#include <charconv>
 #include <cmath>
-#include <cstring>
-#include <fstream>
-#include <initializer_list>
-#include <limits>
-#include <set>
-#include <sstream>
-#include <system_error>
-#include <utility>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "spinvar/common/errors.hpp"
 #include "study/study_detail.hpp"

@@ -107,3 +107,29 @@ TEST_CASE("the evaluator's path is the asked speeds without a continuation step"
   CHECK(mode_status(ev.path, 0, 2) == Status::failed);
   CHECK(mode_value(ev.path, 0, 2, nullptr).status == Status::failed);
 }
+
+TEST_CASE("the evaluator takes a speed asked twice once, and refuses a negative one",
+          "[evaluator]") {
+  const Model& model = pendulum_model();
+  const std::vector<double> p = model.parameters().nominal();
+  const double wc = double_pendulum::critical_speed(dp_params(p));
+  EvaluationRequest rq;
+  rq.speeds = {0.5 * wc, 1.5 * wc, 1.5 * wc};
+  rq.modes = {0};
+  rq.variables = {2, 3};
+  rq.covariance = Eigen::Matrix2d::Identity() * 1e-6;
+  rq.continuation_step = 0.2 * wc;
+  rq.parallel = true;
+  Workspace ws;
+  const Evaluation ev = evaluate(model, ws, p, rq);
+  REQUIRE(ev.at[1] == ev.at[2]);
+  const auto cf = double_pendulum::solve(dp_params(p), 1.5 * wc);
+  const double g2 = cf.domega(0, 2), g3 = cf.domega(0, 3);
+  const double expect = std::sqrt(1e-6 * (g2 * g2 + g3 * g3));
+  for (std::size_t k : {1u, 2u}) {
+    REQUIRE(ev.values[k][0].status == Status::ok);
+    CHECK(std::abs(ev.values[k][0].std - expect) <= 1e-8 * expect);
+  }
+  rq.speeds = {-1.0, 1.0};
+  CHECK_THROWS_AS(evaluate(model, ws, p, rq), std::invalid_argument);
+}

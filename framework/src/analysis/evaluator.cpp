@@ -106,6 +106,7 @@ ModeValue mode_value(const NominalPath& path, std::size_t i, std::size_t mode,
 Evaluation evaluate(const Model& model, Workspace& ws, std::span<const double> p,
                     const EvaluationRequest& rq) {
   SPINVAR_THROW_UNLESS(std::is_sorted(rq.speeds.begin(), rq.speeds.end()), "increasing speeds");
+  SPINVAR_THROW_UNLESS(rq.speeds.empty() || rq.speeds.front() >= 0, "non-negative speeds");
   SPINVAR_THROW_UNLESS(rq.sensitivities.empty() || rq.sensitivities.size() == rq.speeds.size(),
                        "one sensitivity flag per asked speed");
   const auto nv = static_cast<Eigen::Index>(rq.variables.size());
@@ -135,6 +136,7 @@ Evaluation evaluate(const Model& model, Workspace& ws, std::span<const double> p
   for (std::size_t k = 0; k < ev.at.size(); ++k)
     if (wanted(k) && !without_equilibrium(ev.path.equilibria[ev.at[k]].status))
       at.push_back(ev.at[k]);
+  at.erase(std::unique(at.begin(), at.end()), at.end());  // a speed asked twice: one point
   if (!rq.variables.empty())
     add_sensitivities(model, ws, p, ev.path, rq.variables, at, rq.parallel);
 

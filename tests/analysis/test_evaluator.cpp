@@ -109,7 +109,7 @@ TEST_CASE("the evaluator's path is the asked speeds without a continuation step"
 }
 
 TEST_CASE("the evaluator takes a speed asked twice once, and refuses a negative one",
-          "[evaluator]") {
+          "[evaluator][parallel]") {
   const Model& model = pendulum_model();
   const std::vector<double> p = model.parameters().nominal();
   const double wc = double_pendulum::critical_speed(dp_params(p));

@@ -22,6 +22,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -48,9 +49,6 @@
 #include "support/allocation_count.hpp"  // allocations per Monte Carlo point
 
 namespace spinvar::bench {
-
-namespace fs = std::filesystem;
-using namespace spinvar;
 
 namespace fs = std::filesystem;
 using namespace spinvar;
@@ -100,6 +98,15 @@ inline fs::path source_dir() {
   return binary_dir() / "..";
 }
 
+// The nominal equilibrium at `speed`, reached by continuation along `grid` from rest.
+inline Equilibrium continued_to(const Model& model, Workspace& ws, std::span<const double> p,
+                                std::span<const double> grid, double speed) {
+  std::vector<double> path;
+  for (double s : grid)
+    if (s <= speed + 1e-12) path.push_back(s);
+  return follow_equilibrium(model, ws, p, path).back();
+}
+
 // Everything the benchmarks share, built once: the plugin, the model, its nominal parameters
 // and the paper's tolerance cases (L1 and L2, normal, T = 3 sigma).
 struct Env {
@@ -132,10 +139,7 @@ struct Env {
 
   // The nominal equilibrium at `speed` reached by continuation along the paper's grid.
   Equilibrium equilibrium_at(Workspace& ws, double speed) const {
-    std::vector<double> path;
-    for (double s : speeds)
-      if (s <= speed + 1e-12) path.push_back(s);
-    return follow_equilibrium(*model, ws, nominal, path).back();
+    return continued_to(*model, ws, nominal, speeds, speed);
   }
 };
 
@@ -188,10 +192,7 @@ struct GovernorEnv {
   }
 
   Equilibrium equilibrium_at(Workspace& ws, double speed) const {
-    std::vector<double> path;
-    for (double s : speeds)
-      if (s <= speed + 1e-12) path.push_back(s);
-    return follow_equilibrium(*model, ws, nominal, path).back();
+    return continued_to(*model, ws, nominal, speeds, speed);
   }
 };
 

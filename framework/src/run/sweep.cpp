@@ -38,18 +38,13 @@ struct StepCost {
   double cpu = 0.0;
 };
 
-// What the checks found: the modes and what the methods need together.
-struct Plan {
-  std::vector<int> modes;
-  MethodNeeds needs;
-};
-
 // Everything the study asks that the model cannot give is an input error, before any work.
-Plan check(const Model& model, const Study& study, const RunOptions& opt) {
+// Returns what the methods need together.
+MethodNeeds check(const Model& model, const Study& study, const RunOptions& opt) {
   opt.validate();
   const std::string file = study.file.string();
   model.check_parameters(study.parameters);
-  Plan plan;
+  MethodNeeds needs;
   const std::size_t dof =
       model.coordinates() - static_cast<std::size_t>(model.topology().constraints);
   for (std::size_t i = 0; i < study.modes.size(); ++i) {
@@ -57,7 +52,6 @@ Plan check(const Model& model, const Study& study, const RunOptions& opt) {
       throw InputError(file, "modes[" + std::to_string(i) + "]",
                        "model '" + model.name() + "' has " + std::to_string(dof) +
                            " modes, got mode " + std::to_string(study.modes[i] + 1));
-    plan.modes.push_back(study.modes[i]);
   }
   for (std::size_t k = 0; k < study.methods.size(); ++k) {
     const Method* m = study.methods[k].method;
@@ -66,11 +60,11 @@ Plan check(const Model& model, const Study& study, const RunOptions& opt) {
     if (m->needs.closed_form && !model.plugin().has_reference())
       throw InputError(file, "methods[" + std::to_string(k) + "]",
                        "plugin '" + model.name() + "' has no closed-form reference");
-    plan.needs.nominal_path |= m->needs.nominal_path || m->needs.sensitivities;
-    plan.needs.sensitivities |= m->needs.sensitivities;
-    plan.needs.closed_form |= m->needs.closed_form;
+    needs.nominal_path |= m->needs.nominal_path || m->needs.sensitivities;
+    needs.sensitivities |= m->needs.sensitivities;
+    needs.closed_form |= m->needs.closed_form;
   }
-  return plan;
+  return needs;
 }
 
 // A run that would not fit is refused before any work, with the estimate.
@@ -93,7 +87,7 @@ void check_memory(const Model& model, const Study& study, const RunOptions& opt,
 
 // The nominal CSV's rows: equilibrium outputs and each reported mode at each speed.
 std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
-                                     const NominalPath& path, const std::vector<int>& modes) {
+                                     const NominalPath& path) {
   std::vector<NominalRow> rows(study.speeds.size());
   std::vector<double> out(model.output_names().size());
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -107,7 +101,7 @@ std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
       model.outputs(study.parameters, std::span<const double>(e.q.data(), e.q.size()), out);
       row.outputs = out;
     }
-    for (int m : modes) {
+    for (int m : study.modes) {
       const auto mi = static_cast<std::size_t>(m);
       const Status st = mode_status(path, i, mi);
       const bool has = mi < modal.modes.size();
@@ -280,7 +274,7 @@ void RunOptions::validate() const {
 
 StudyResult run_study(const Model& model, const Study& study, const RunOptions& opt) {
   const Clock::time_point start = Clock::now();
-  const Plan plan = check(model, study, opt);
+  const MethodNeeds needs = check(model, study, opt);
   const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
   check_memory(model, study, opt, threads);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
@@ -298,13 +292,13 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   Workspace ws;
   NominalPath path = follow_path(model, ws, study.parameters, study.speeds, opt.equilibrium);
   const StepCost nominal_cost{since(t), 0, cpu_now() - c0};
-  r.nominal = nominal_rows(model, study, path, plan.modes);
+  r.nominal = nominal_rows(model, study, path);
   StepCost sens_cost, refs_cost;
-  if (plan.needs.sensitivities) {
+  if (needs.sensitivities) {
     say("first order: sensitivities at " + std::to_string(ns) + " speeds");
     sens_cost = add_sensitivities(model, study, path);
   }
-  if (plan.needs.closed_form) {
+  if (needs.closed_form) {
     say("analytic: closed form at " + std::to_string(ns) + " speeds");
     refs_cost = add_references(model, study, path);
   }
@@ -312,7 +306,7 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   std::vector<StepCost> shared;
   for (const MethodSpec& spec : study.methods)
     shared.push_back(shared_cost(spec.method->needs, nominal_cost, sens_cost, refs_cost));
-  const MethodContext context{model, study.parameters, study.speeds, plan.modes,
+  const MethodContext context{model, study.parameters, study.speeds, study.modes,
                               path,  opt.equilibrium,  opt.progress};
   run_methods(study, context, shared, opt, r);
   r.seconds = since(start);

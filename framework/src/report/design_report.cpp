@@ -30,7 +30,7 @@ std::string text(double x, int digits = 6) {
 json::object design_json(const DesignStudyResult& r, const DesignEvaluation& e) {
   json::object o;
   json::object design, tolerances, half_widths;
-  const DesignProblem& pr = r.problem;
+  const DesignProblem& pr = r.result.problem;
   for (const DesignVariable& v : pr.variables) {
     const std::string& name = r.parameter_names[v.parameter];
     design[name] = num(e.parameters[v.parameter]);
@@ -74,7 +74,7 @@ boost::json::object design_summary_json(const DesignStudyResult& r) {
   o["plugin"] = r.plugin;
   o["kind"] = std::string(to_string(r.kind));
   o["algorithm"] = r.algorithm;
-  o["objective_kind"] = std::string(to_string(r.problem.objective.kind));
+  o["objective_kind"] = std::string(to_string(r.result.problem.objective.kind));
   json::array vars;
   for (const auto& v : r.variable_names) vars.push_back(json::value(v));
   o["variables"] = vars;
@@ -145,7 +145,7 @@ void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
      << r.result.analyses << " analyses) in " << text(r.result.seconds, 3) << " s on "
      << r.result.threads << " threads\n\n";
   std::vector<std::vector<std::string>> rows{{"", "start", "optimum"}};
-  const DesignProblem& pr = r.problem;
+  const DesignProblem& pr = r.result.problem;
   for (const DesignVariable& v : pr.variables) {
     const std::string& name = r.parameter_names[v.parameter];
     if (r.kind == DesignKind::optimise) {
@@ -302,11 +302,11 @@ std::string std_script(const DesignStudyResult& r, const std::filesystem::path& 
   s += "set xlabel 'speed (rad/s)'\nset ylabel 'std (rad/s)'\nset grid\nset key top left\n"
        "set yrange [0:*]\n";
   int obj = 1;
-  for (const auto& [a, b] : bands(r.problem))
+  for (const auto& [a, b] : bands(r.result.problem))
     s += "set object " + std::to_string(obj++) + " rect from " + number_text(a) + ", graph 0 to " +
          number_text(b) + ", graph 1 behind fc rgb '#dde8f5' fs solid 1.0 noborder\n";
   std::string extra;
-  for (const ConstraintSpec& c : r.problem.constraints)
+  for (const ConstraintSpec& c : r.result.problem.constraints)
     if (c.quantity == QuantityKind::std && c.max)
       extra += ", " + number_text(*c.max) + " with lines dt 2 lc rgb '#aa0000' title " +
                gnuplot::quote_text("std bound " + number_text(*c.max));
@@ -318,7 +318,7 @@ std::string std_script(const DesignStudyResult& r, const std::filesystem::path& 
 
 gnuplot::Plot history_plot(const DesignStudyResult& r, const std::filesystem::path& file) {
   gnuplot::Plot p(file, r.study + ": objective per evaluation (" + r.algorithm + ")",
-                  std::string(to_string(r.problem.objective.kind)));
+                  std::string(to_string(r.result.problem.objective.kind)));
   p.xlabel = "evaluation";
   std::map<int, std::vector<std::pair<double, double>>> best, seen;
   for (const HistoryRow& h : r.result.history) {
@@ -332,7 +332,7 @@ gnuplot::Plot history_plot(const DesignStudyResult& r, const std::filesystem::pa
         {"start " + std::to_string(k + 1) + ", best feasible", "with lines lw 2", c, pts});
     p.series.push_back({"", "with points pt 7 ps 0.4", c, seen[k]});
   }
-  p.log_y = r.problem.objective.kind == ObjectiveKind::change;
+  p.log_y = r.result.problem.objective.kind == ObjectiveKind::change;
   p.note = "points: feasible evaluations";
   return p;
 }

@@ -81,19 +81,18 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
     r.tolerance_names.push_back(model.parameters()[t.parameter].name);
 
   r.result = optimise_design(model, study.problem, options);
-  r.problem = r.result.problem;  // its bands resolved once, by the optimiser
+  const DesignProblem& pr = r.result.problem;  // its bands resolved once, by the optimiser
 
   // Profiles and contributions, before and after.
-  r.profile_mode = profile_mode(r.problem);
-  const std::vector<double> speeds = profile_speeds(r.problem);
+  r.profile_mode = profile_mode(pr);
+  const std::vector<double> speeds = profile_speeds(pr);
   Workspace ws;
   const DesignEvaluation& s = r.result.start;
   const DesignEvaluation& o = r.result.optimum;
   r.profile_start = first_order_profile(model, ws, s.parameters, s.tolerances, r.profile_mode,
-                                        speeds, r.problem.equilibrium, r.problem.continuation_step);
-  r.profile_optimum =
-      first_order_profile(model, ws, o.parameters, o.tolerances, r.profile_mode, speeds,
-                          r.problem.equilibrium, r.problem.continuation_step);
+                                        speeds, pr.equilibrium, pr.continuation_step);
+  r.profile_optimum = first_order_profile(model, ws, o.parameters, o.tolerances, r.profile_mode,
+                                          speeds, pr.equilibrium, pr.continuation_step);
   add_contributions(r, "start", r.profile_start, s.tolerances, speeds);
   add_contributions(r, "optimum", r.profile_optimum, o.tolerances, speeds);
 
@@ -104,13 +103,13 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
     mc.run = true;
     mc.samples = study.check.samples;
     mc.seed = study.check.seed;
-    std::vector<double> at = named_speeds(r.problem, false);
+    std::vector<double> at = named_speeds(pr, false);
     for (const ConstraintValue& cv : o.constraints)
       if (cv.quantity == QuantityKind::peak_std_speed && std::isfinite(cv.speed))
         at.push_back(cv.speed);
     std::sort(at.begin(), at.end());
     at.erase(std::unique(at.begin(), at.end()), at.end());
-    const std::vector<double> path = continuation_path(at, r.problem.continuation_step);
+    const std::vector<double> path = continuation_path(at, pr.continuation_step);
     const std::vector<int> modes{r.profile_mode};
     MonteCarloOptions mo;
     mo.samples = mc.samples;
@@ -123,10 +122,10 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
                            std::to_string(total) + " samples");
       };
     const MonteCarloResult res =
-        monte_carlo(model, o.parameters, path, modes, o.tolerances, mo, r.problem.equilibrium);
+        monte_carlo(model, o.parameters, path, modes, o.tolerances, mo, pr.equilibrium);
     const std::vector<ProfilePoint> fo =
         first_order_profile(model, ws, o.parameters, o.tolerances, r.profile_mode, at,
-                            r.problem.equilibrium, r.problem.continuation_step);
+                            pr.equilibrium, pr.continuation_step);
     mc.agrees = !at.empty();
     for (std::size_t i = 0; i < at.size(); ++i) {
       const auto j =

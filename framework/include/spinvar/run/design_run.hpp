@@ -39,9 +39,8 @@ struct DesignStudyResult {
   std::vector<std::string> variable_names;   // one per design variable
   std::vector<std::string> parameter_names;  // the model's
   std::vector<std::string> tolerance_names;  // the case's toleranced parameters
-  DesignProblem problem;                     // as run, bands resolved
-  DesignResult result;
-  int profile_mode = 0;  // 0-based
+  DesignResult result;                       // its problem as run, bands resolved
+  int profile_mode = 0;                      // 0-based
   std::vector<ProfilePoint> profile_start, profile_optimum;
   std::vector<ContributionRow> contributions;  // case "start" or "optimum"
   MonteCarloCheckResult check;

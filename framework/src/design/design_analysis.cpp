@@ -4,7 +4,6 @@
 #include <boost/math/tools/minima.hpp>
 #include <cmath>
 
-#include "spinvar/analysis/moments.hpp"
 
 namespace spinvar {
 namespace {

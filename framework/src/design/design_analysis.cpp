@@ -4,7 +4,6 @@
 #include <boost/math/tools/minima.hpp>
 #include <cmath>
 
-
 namespace spinvar {
 namespace {
 

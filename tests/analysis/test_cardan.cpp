@@ -10,6 +10,7 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
 #include "support/cardan.hpp"
 

@@ -16,6 +16,7 @@
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/run/sweep.hpp"
 #include "spinvar/uncertainty/monte_carlo.hpp"
 #include "support/support.hpp"
@@ -55,11 +56,12 @@ void check_sound(const StudyResult& r) {
     } else {
       CHECK((row.status == Status::no_equilibrium || row.status == Status::failed ||
              row.status == Status::unstable || row.status == Status::not_converged ||
-             row.status == Status::singular_configuration));
+             row.status == Status::singular_configuration ||
+             row.status == Status::tracking_failed));
     }
-    for (double x :
-         {row.overdamped_fraction, row.failed_fraction, row.nonlinearity, row.bifurcation_margin,
-          row.damping_margin, row.residual, row.stiffness_condition})
+    for (double x : {row.overdamped_fraction, row.failed_fraction, row.tracking_failed_fraction,
+                     row.nonlinearity, row.bifurcation_margin, row.damping_margin, row.residual,
+                     row.stiffness_condition})
       CHECK(!std::isinf(x));
     if (row.method == "first_order" && valued(row.status)) {
       CHECK(std::isfinite(row.nonlinearity));
@@ -73,6 +75,8 @@ void check_sound(const StudyResult& r) {
       CHECK(row.overdamped_fraction >= 0.0);
       CHECK(row.failed_fraction >= 0.0);
       CHECK(row.overdamped_fraction + row.failed_fraction <= 1.0);
+      CHECK(row.tracking_failed_fraction >= 0.0);
+      CHECK(row.tracking_failed_fraction <= row.failed_fraction);
       if (row.status == Status::ok) CHECK(row.failed_fraction == 0.0);
       if (row.status == Status::partial) CHECK(row.failed_fraction > 0.0);
     }

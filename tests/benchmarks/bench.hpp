@@ -32,6 +32,7 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/analysis/moments.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
 #include "spinvar/design/optimise.hpp"

@@ -118,6 +118,20 @@ TEST_CASE("contract: every options struct names the field and the rule it breaks
   run.threads = 0;
   run.equilibrium.armijo = 1.5;
   CHECK_THROWS_WITH(run.validate(), Contains("EquilibriumOptions.armijo = 1.5: must be in [0, 1)"));
+  // The path's step control.
+  EquilibriumOptions path;
+  path.min_speed_step = 0.0;
+  CHECK_THROWS_WITH(path.validate(),
+                    Contains("EquilibriumOptions.min_speed_step = 0: must be > 0"));
+  path.min_speed_step = 0.01;
+  path.mac_margin = 1.0;
+  CHECK_THROWS_WITH(path.validate(),
+                    Contains("EquilibriumOptions.mac_margin = 1: must be in [0, 1)"));
+  path.mac_margin = 0.2;
+  path.max_coordinate_move = -0.1;
+  CHECK_THROWS_WITH(path.validate(), Contains("EquilibriumOptions.max_coordinate_move"));
+  path.max_coordinate_move = 0.1;
+  CHECK_NOTHROW(path.validate());
   AccuracyRunOptions acc;
   acc.threads = -2;
   CHECK_THROWS_WITH(acc.validate(), Contains("AccuracyRunOptions.threads = -2"));

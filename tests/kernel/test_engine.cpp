@@ -18,6 +18,7 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
 #include "spinvar/kernel/lean.hpp"
 #include "spinvar/kernel/tangent.hpp"

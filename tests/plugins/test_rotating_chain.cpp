@@ -12,6 +12,7 @@
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/model/plugin.hpp"
 
 using namespace spinvar;

@@ -193,6 +193,7 @@ StudyResult synthetic(std::vector<std::string> methods = {"first_order", "analyt
             if (i == 37) row.status = Status::partial;
             row.overdamped_fraction = i == 40 ? 0.25 : 0.0;
             row.failed_fraction = i == 37 ? 0.01 : 0.0;
+            row.tracking_failed_fraction = i == 37 ? 0.004 : 0.0;
           }
           row.damping_ratio = mode == 2 ? 0.01 : 0.0;
           row.seconds = 1e-4 * static_cast<double>(row.evaluations) + 0.1;
@@ -256,14 +257,14 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
   const std::string text = slurp(dir.path / "dp_test.csv");
   CHECK(text.substr(0, text.find('\n')) ==
         "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
-        "overdamped_fraction,failed_fraction,nonlinearity,bifurcation_margin,damping_margin,"
-        "residual,stiffness_condition");
+        "overdamped_fraction,failed_fraction,tracking_failed_fraction,nonlinearity,"
+        "bifurcation_margin,damping_margin,residual,stiffness_condition");
   auto rows = parse_csv(text);
   REQUIRE(rows.size() == r.rows.size() + 1);
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const auto& f = rows[i + 1];
     const MomentRow& m = r.rows[i];
-    REQUIRE(f.size() == 19);
+    REQUIRE(f.size() == 20);
     CHECK(f[0] == m.case_name);
     CHECK(same(to_double(f[1]), m.speed));
     CHECK(std::stoi(f[2]) == m.mode);
@@ -277,10 +278,15 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
     CHECK(same(to_double(f[10]), m.seconds));
     CHECK(f[11] == to_string(m.status));
     // Not applicable (NaN): an empty field; otherwise the number.
-    const double optional[] = {m.overdamped_fraction, m.failed_fraction, m.nonlinearity,
-                               m.bifurcation_margin,  m.damping_margin,  m.residual,
+    const double optional[] = {m.overdamped_fraction,
+                               m.failed_fraction,
+                               m.tracking_failed_fraction,
+                               m.nonlinearity,
+                               m.bifurcation_margin,
+                               m.damping_margin,
+                               m.residual,
                                m.stiffness_condition};
-    for (std::size_t k = 0; k < 7; ++k) {
+    for (std::size_t k = 0; k < 8; ++k) {
       if (std::isnan(optional[k]))
         CHECK(f[12 + k].empty());
       else

@@ -37,6 +37,12 @@ struct BranchScratch {
   Newton first, nw;
   Eigen::VectorXd lambda0, base, base_lambda, start;
   Directions directions;
+  // The first unstable equilibrium the search reached that is not its base, and its unstable
+  // directions: where two modes lose stability together, one step off reaches a partly bent
+  // equilibrium, and a second step off it the stable one.
+  bool have_second = false;
+  Eigen::VectorXd second, second_lambda;
+  Directions second_directions;
   Tangent t;
   Reduction red;
   std::shared_ptr<const Spectrum> spectrum;
@@ -138,6 +144,53 @@ Eigen::VectorXd start_multipliers(const Model& model, Workspace& ws, std::span<c
   return lambda;
 }
 
+// Steps off b.base along each of b.directions by each of opt.branch_steps, both ways, and moves
+// the first stable equilibrium found into `out`: of those found from +-step along a direction,
+// the one on the positive side of the direction, whichever side Newton started from. Keeps the
+// first unstable one that is not the base (when none was kept yet) for a second search.
+// `skip_base`: an equilibrium Newton lands back on at the base does not count.
+bool branch_search(const Model& model, Workspace& ws, std::span<const double> p, double speed,
+                   const EquilibriumOptions& opt, bool skip_base, EquilibriumScratch& scratch,
+                   Equilibrium& out) {
+  BranchScratch& b = scratch.branch;
+  for (std::size_t i = 0; i < b.directions.count; ++i) {
+    const Eigen::VectorXd& dir = b.directions.v[i];
+    for (double step : opt.branch_steps) {
+      bool have = false;
+      for (double sign : {1.0, -1.0}) {
+        b.start = b.base + sign * step * dir;
+        detail::newton(model, ws, scratch.newton, p, speed, b.start, b.base_lambda, opt, nullptr,
+                       b.nw);
+        if (!b.nw.converged) continue;
+        if (skip_base && (b.nw.q - b.base).lpNorm<Eigen::Infinity>() <= 1e-8) continue;
+        StabilityCheck sc2;
+        finish(model, ws, p, speed, b.nw, opt, sc2, b.e);
+        if (!b.e.stable) {
+          if (!b.have_second && b.e.status == Status::unstable) {
+            b.have_second = true;
+            b.second = b.e.q;
+            b.second_lambda = b.e.multipliers;
+            b.second_directions.assign(scratch.stability.directions);
+          }
+          continue;
+        }
+        const bool positive = (b.e.q - b.base).dot(dir) > 0.0;
+        if (!have || positive) {
+          std::swap(b.found, b.e);
+          have = true;
+        }
+        if (positive) break;
+      }
+      if (have) {
+        b.found.switched_branch = true;
+        std::swap(out, b.found);
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double> p, double speed,
@@ -164,6 +217,7 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
   const Newton& first = b.first;
   b.first = scratch.first;
   b.lambda0 = scratch.lambda;
+  b.have_second = false;
   if (first.converged) {
     std::swap(b.best, out);  // the unstable equilibrium, returned if no stable one is found
     b.base = b.best.q;
@@ -180,34 +234,17 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
       b.directions.assign(scratch.stability.directions);
     }
   }
-  // Of the stable equilibria found from +-step along a direction, the one on the positive side
-  // of the direction wins, whichever side Newton started from.
-  for (std::size_t i = 0; i < b.directions.count; ++i) {
-    const Eigen::VectorXd& dir = b.directions.v[i];
-    for (double step : opt.branch_steps) {
-      bool have = false;
-      for (double sign : {1.0, -1.0}) {
-        b.start = b.base + sign * step * dir;
-        detail::newton(model, ws, scratch.newton, p, speed, b.start, b.base_lambda, opt, nullptr,
-                       b.nw);
-        if (!b.nw.converged) continue;
-        if (first.converged && (b.nw.q - b.base).lpNorm<Eigen::Infinity>() <= 1e-8) continue;
-        StabilityCheck sc2;
-        finish(model, ws, p, speed, b.nw, opt, sc2, b.e);
-        if (!b.e.stable) continue;
-        const bool positive = (b.e.q - b.base).dot(dir) > 0.0;
-        if (!have || positive) {
-          std::swap(b.found, b.e);
-          have = true;
-        }
-        if (positive) break;
-      }
-      if (have) {
-        b.found.switched_branch = true;
-        b.found.iterations += first.iterations;
-        std::swap(out, b.found);
-        return;
-      }
+  if (branch_search(model, ws, p, speed, opt, first.converged, scratch, out)) {
+    out.iterations += first.iterations;
+    return;
+  }
+  if (b.have_second) {
+    b.base = b.second;
+    b.base_lambda = b.second_lambda;
+    b.directions.assign(b.second_directions);
+    if (branch_search(model, ws, p, speed, opt, true, scratch, out)) {
+      out.iterations += first.iterations;
+      return;
     }
   }
   if (first.converged) {
@@ -240,7 +277,8 @@ Continuation::Continuation(const Model& model, Workspace& ws, std::span<const do
   model.initial_coordinates(params, std::span<double>(s_.start.data(), s_.start.size()));
 }
 
-const Equilibrium& Continuation::next(double speed) {
+const Equilibrium& Continuation::trial(double speed, const EquilibriumOptions* options) {
+  const EquilibriumOptions& opt = options ? *options : opt_;
   Eigen::VectorXd& guess = s_.guess;
   guess = s_.start;
   const Equilibrium* prev = count_ >= 1 && s_.last.status == Status::ok ? &s_.last : nullptr;
@@ -254,18 +292,29 @@ const Equilibrium& Continuation::next(double speed) {
   }
   const Tangent* chord = prev ? &prev->tangent : nullptr;
   const Eigen::VectorXd* lambda = prev ? &prev->multipliers : nullptr;
-  // Into the equilibrium two speeds back, no longer needed: its buffers are reused.
-  Equilibrium& e = s_.before;
-  solve_equilibrium(model_, ws_, params_, speed, guess, opt_, chord, lambda, e);
+  Equilibrium& e = s_.trial;
+  solve_equilibrium(model_, ws_, params_, speed, guess, opt, chord, lambda, e);
   if (e.status != Status::ok && prev && guess != prev->q) {
-    Equilibrium again =
-        solve_equilibrium(model_, ws_, params_, speed, prev->q, opt_, chord, lambda);
-    if (again.status == Status::ok || e.status == Status::no_equilibrium) e = std::move(again);
+    Equilibrium& again = s_.retry;
+    solve_equilibrium(model_, ws_, params_, speed, prev->q, opt, chord, lambda, again);
+    if (again.status == Status::ok || e.status == Status::no_equilibrium) std::swap(e, again);
   }
-  std::swap(s_.last, s_.before);
+  trial_speed_ = speed;
+  return e;
+}
+
+void Continuation::accept() {
+  // The equilibrium two steps back is no longer needed: its buffers serve the next trial.
+  std::swap(s_.before, s_.last);
+  std::swap(s_.last, s_.trial);
   before_speed_ = last_speed_;
-  last_speed_ = speed;
+  last_speed_ = trial_speed_;
   ++count_;
+}
+
+const Equilibrium& Continuation::next(double speed) {
+  trial(speed);
+  accept();
   return s_.last;
 }
 
@@ -278,16 +327,6 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
   Continuation c(model, ws, p, opt);
   for (double s : speeds) path.push_back(c.next(s));
   return path;
-}
-
-Equilibrium equilibrium_at(const Model& model, Workspace& ws, std::span<const double> p,
-                           double speed, const EquilibriumOptions& opt, double step) {
-  const auto steps = static_cast<int>(std::clamp(std::ceil(speed / step) + 1.0, 2.0, 2001.0));
-  std::vector<double> speeds(static_cast<std::size_t>(steps));
-  for (int i = 0; i < steps; ++i) speeds[static_cast<std::size_t>(i)] = speed * i / (steps - 1);
-  Continuation c(model, ws, p, opt);
-  for (std::size_t i = 0; i + 1 < speeds.size(); ++i) c.next(speeds[i]);
-  return c.next(speeds.back());
 }
 
 double find_critical_speed(const Model& model, Workspace& ws, std::span<const double> p, double lo,

@@ -27,6 +27,11 @@ void EquilibriumOptions::validate() const {
   detail::check_option(lm_damping > 0.0, o, "lm_damping", lm_damping, "must be > 0");
   detail::check_option(lm_growth > 1.0, o, "lm_growth", lm_growth, "must be > 1");
   detail::check_option(lm_tries >= 0, o, "lm_tries", lm_tries, "must be >= 0");
+  detail::check_option(max_coordinate_move > 0.0, o, "max_coordinate_move", max_coordinate_move,
+                       "must be > 0");
+  detail::check_option(mac_margin >= 0.0 && mac_margin < 1.0, o, "mac_margin", mac_margin,
+                       "must be in [0, 1)");
+  detail::check_option(min_speed_step > 0.0, o, "min_speed_step", min_speed_step, "must be > 0");
 }
 
 }  // namespace spinvar

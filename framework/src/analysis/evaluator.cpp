@@ -7,6 +7,7 @@
 
 #include "common/parallel.hpp"
 #include "spinvar/analysis/moments.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/common/contract.hpp"
 
 namespace spinvar {
@@ -31,20 +32,22 @@ Eigen::Index NominalPath::column(std::size_t param) const {
 
 NominalPath follow_path(const Model& model, Workspace& ws, std::span<const double> p,
                         std::span<const double> speeds, const EquilibriumOptions& options) {
+  SPINVAR_THROW_UNLESS(std::is_sorted(speeds.begin(), speeds.end()), "increasing speeds");
   const std::size_t n = speeds.size();
   NominalPath path;
   path.speeds.assign(speeds.begin(), speeds.end());
-  path.equilibria = follow_equilibrium(model, ws, p, speeds, options);
+  path.equilibria.resize(n);
   path.linearisations.resize(n);
   path.modal.resize(n);
-  std::size_t last = n;
-  Eigen::MatrixXd work;
+  TrackedPath walk(model, ws, p, options, ModalDetail::full);
   for (std::size_t i = 0; i < n; ++i) {
-    linearise(path.equilibria[i], path.linearisations[i], work);
-    modal_analysis(path.linearisations[i], ModalDetail::full, ws.modal, path.modal[i]);
-    if (path.modal[i].status != Status::ok) continue;
-    if (last < n) track_modes(path.modal[last], path.modal[i], ws.modal);
-    last = i;
+    walk.advance(speeds[i]);
+    path.equilibria[i] = walk.equilibrium();
+    path.linearisations[i] = walk.linearisation();
+    path.modal[i] = walk.modal();
+    if (walk.tracking_lost())
+      for (Mode& m : path.modal[i].modes)
+        if (m.status != Status::unstable) m.status = Status::tracking_failed;
   }
   return path;
 }

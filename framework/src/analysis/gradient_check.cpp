@@ -5,6 +5,7 @@
 
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
 
 namespace spinvar {

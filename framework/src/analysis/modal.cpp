@@ -23,7 +23,7 @@ struct ModalScratch {
   Eigen::PartialPivLU<Eigen::MatrixXd> lu;
   Eigen::VectorXcd ev;
   std::vector<cd> complex_roots, real_roots;
-  Eigen::MatrixXd mac;
+  Eigen::MatrixXd mac, kept;
   std::vector<int> assign, perm;
   std::vector<Mode> ordered;
   Eigen::RowVectorXcd row;
@@ -232,9 +232,9 @@ ModalResult modal_analysis(const Linearisation& lin, ModalDetail detail) {
   return r;
 }
 
-void track_modes(const ModalResult& previous, ModalResult& current, StepScratch& scratch) {
+double track_modes(const ModalResult& previous, ModalResult& current, StepScratch& scratch) {
   const std::size_t n = current.modes.size();
-  if (n < 2 || previous.modes.size() != n) return;
+  if (n < 2 || previous.modes.size() != n) return 1.0;
   ModalScratch& s = scratch.get<ModalScratch>();
   Eigen::MatrixXd& m = s.mac;
   m.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
@@ -246,6 +246,7 @@ void track_modes(const ModalResult& previous, ModalResult& current, StepScratch&
       m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
           shapes ? mac(a.shape, b.shape) : mac(a.right, b.right);
     }
+  s.kept = m;  // the greedy assignment below overwrites m
   std::vector<int>& assign = s.assign;
   assign.resize(n);
   std::iota(assign.begin(), assign.end(), 0);
@@ -272,17 +273,45 @@ void track_modes(const ModalResult& previous, ModalResult& current, StepScratch&
       m.col(j).setConstant(-1.0);
     }
   }
+  // The margin of pair (r, c): by how much its MAC beats the best rival of either mode, over
+  // what it would be for a step of zero speed, where the current modes are the previous ones and
+  // a rival's MAC is that between two previous modes (shapes need not be orthogonal). Modes with
+  // the same eigenvalue have no order to keep, so they are not each other's rivals.
+  auto shape = [](const Mode& x) -> const Eigen::VectorXcd& {
+    return x.shape.size() > 0 ? x.shape : x.right;
+  };
+  auto degenerate = [&](Eigen::Index a, Eigen::Index b) {
+    const std::complex<double> la = previous.modes[static_cast<std::size_t>(a)].eigenvalue;
+    const std::complex<double> lb = previous.modes[static_cast<std::size_t>(b)].eigenvalue;
+    return std::abs(la - lb) <= 1e-8 * std::max(std::abs(la), std::abs(lb));
+  };
+  double margin = 1.0;
+  const Eigen::MatrixXd& k = s.kept;
+  const auto nn = static_cast<Eigen::Index>(n);
+  for (Eigen::Index r = 0; r < nn; ++r) {
+    const Eigen::Index c = assign[static_cast<std::size_t>(r)];
+    double other = 0.0, self = 0.0;
+    for (Eigen::Index j = 0; j < nn; ++j) {
+      if (j == r || degenerate(r, j)) continue;
+      other = std::max(other, k(r, assign[static_cast<std::size_t>(j)]));
+      other = std::max(other, k(j, c));
+      self = std::max(self, mac(shape(previous.modes[static_cast<std::size_t>(r)]),
+                                shape(previous.modes[static_cast<std::size_t>(j)])));
+    }
+    margin = std::min(margin, (k(r, c) - other) / std::max(1e-12, 1.0 - self));
+  }
   // Moved, not copied (a Mode's move swaps its vectors' buffers), through the scratch's modes.
   std::vector<Mode>& ordered = s.ordered;
   ordered.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     ordered[i] = std::move(current.modes[static_cast<std::size_t>(assign[i])]);
   current.modes.swap(ordered);
+  return margin;
 }
 
-void track_modes(const ModalResult& previous, ModalResult& current) {
+double track_modes(const ModalResult& previous, ModalResult& current) {
   StepScratch scratch;
-  track_modes(previous, current, scratch);
+  return track_modes(previous, current, scratch);
 }
 
 }  // namespace spinvar

@@ -5,6 +5,7 @@
 
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/gradient_check.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/kernel/assembly.hpp"
 #include "spinvar/kernel/reduction.hpp"
 #include "spinvar/kernel/tangent.hpp"

@@ -1,5 +1,6 @@
 // spinvar modal: the equilibrium, eigenvalues, frequencies and sensitivities at one speed.
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
 
 #include <cmath>
 #include <iomanip>

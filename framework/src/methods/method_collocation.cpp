@@ -56,8 +56,12 @@ MethodOutput run_collocation(const MethodContext& x, const ToleranceCase& c,
   for (std::size_t i = 0; i < x.speeds.size(); ++i)
     for (std::size_t m = 0; m < x.modes.size(); ++m) {
       const MonteCarloPoint& pt = (*points)[i * x.modes.size() + m];
-      out.rows.push_back({c.name, x.speeds[i], x.modes[m] + 1, "collocation", pt.mean, pt.std,
-                          pt.mean_se, pt.std_se, pt.damping_ratio, pt.evaluations, 0.0, pt.status});
+      MomentRow row{c.name,     x.speeds[i], x.modes[m] + 1,   "collocation",  pt.mean, pt.std,
+                    pt.mean_se, pt.std_se,   pt.damping_ratio, pt.evaluations, 0.0,     pt.status};
+      // The nodes without a value (weighted nodes, so a share of nodes, not of probability).
+      row.failed_fraction = pt.failed_fraction();
+      row.tracking_failed_fraction = pt.tracking_failed_fraction();
+      out.rows.push_back(std::move(row));
     }
   return out;
 }

@@ -60,6 +60,7 @@ inline MethodOutput run_design(const MethodContext& x, const ToleranceCase& c,
                     0.0,    pt.status};
       row.overdamped_fraction = pt.overdamped_fraction();
       row.failed_fraction = pt.failed_fraction();
+      row.tracking_failed_fraction = pt.tracking_failed_fraction();
       out.rows.push_back(std::move(row));
     }
   return out;

@@ -10,7 +10,8 @@ namespace spinvar::detail {
 std::string moments_csv(const StudyResult& r) {
   std::string out =
       "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
-      "overdamped_fraction,failed_fraction,nonlinearity,bifurcation_margin,damping_margin,"
+      "overdamped_fraction,failed_fraction,tracking_failed_fraction,nonlinearity,bifurcation_"
+      "margin,damping_margin,"
       "residual,stiffness_condition\n";
   // NaN in the columns after status: not applicable to the row's method, an empty field.
   auto optional = [](double x) { return std::isnan(x) ? std::string() : number_text(x); };
@@ -21,9 +22,10 @@ std::string moments_csv(const StudyResult& r) {
            number_text(row.std_se) + ',' + number_text(row.damping_ratio) + ',' +
            std::to_string(row.evaluations) + ',' + number_text(row.seconds) + ',' +
            std::string(to_string(row.status)) + ',' + optional(row.overdamped_fraction) + ',' +
-           optional(row.failed_fraction) + ',' + optional(row.nonlinearity) + ',' +
-           optional(row.bifurcation_margin) + ',' + optional(row.damping_margin) + ',' +
-           optional(row.residual) + ',' + optional(row.stiffness_condition) + '\n';
+           optional(row.failed_fraction) + ',' + optional(row.tracking_failed_fraction) + ',' +
+           optional(row.nonlinearity) + ',' + optional(row.bifurcation_margin) + ',' +
+           optional(row.damping_margin) + ',' + optional(row.residual) + ',' +
+           optional(row.stiffness_condition) + '\n';
   }
   return out;
 }

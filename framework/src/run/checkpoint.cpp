@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace json = boost::json;
 
-constexpr std::string_view kFormat = "spinvar checkpoint 2";
+constexpr std::string_view kFormat = "spinvar checkpoint 3";
 
 // FNV-1a, 64 bits.
 struct Hash {
@@ -115,14 +115,15 @@ class Reader {
 };
 
 json::array moments_json(const std::vector<Moments>& v) {
-  // One string per entry: n, failures, mean, m2, m3, m4, zeta, overdamped.
+  // One string per entry: n, failures, mean, m2, m3, m4, zeta, overdamped, untracked.
   json::array a;
   a.reserve(v.size());
   for (const Moments& m : v)
     a.emplace_back(to_hex(static_cast<std::uint64_t>(m.n)) +
                    to_hex(static_cast<std::uint64_t>(m.failures)) + to_hex(m.mean) + to_hex(m.m2) +
                    to_hex(m.m3) + to_hex(m.m4) + to_hex(m.zeta) +
-                   to_hex(static_cast<std::uint64_t>(m.overdamped)));
+                   to_hex(static_cast<std::uint64_t>(m.overdamped)) +
+                   to_hex(static_cast<std::uint64_t>(m.untracked)));
   return a;
 }
 
@@ -132,7 +133,7 @@ std::vector<Moments> moments_from(const Reader& r, const json::value& v, const s
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string p = path + "[" + std::to_string(i) + "]";
     const std::string s = r.string(a[i], p);
-    if (s.size() != 8 * 16) r.fail(p, "expected 128 hex digits");
+    if (s.size() != 9 * 16) r.fail(p, "expected 144 hex digits");
     auto field = [&](int k) { return r.bits(json::value(s.substr(16 * k, 16)), p); };
     Moments m;
     m.n = static_cast<std::int64_t>(field(0));
@@ -143,6 +144,7 @@ std::vector<Moments> moments_from(const Reader& r, const json::value& v, const s
     m.m4 = std::bit_cast<double>(field(5));
     m.zeta = std::bit_cast<double>(field(6));
     m.overdamped = static_cast<std::int64_t>(field(7));
+    m.untracked = static_cast<std::int64_t>(field(8));
     out.push_back(m);
   }
   return out;
@@ -151,12 +153,26 @@ std::vector<Moments> moments_from(const Reader& r, const json::value& v, const s
 json::object output_json(const MethodOutput& out) {
   json::array rows, contributions;
   for (const MomentRow& m : out.rows)
-    rows.push_back(
-        json::array{m.case_name, to_hex(m.speed), m.mode, m.method, to_hex(m.mean), to_hex(m.std),
-                    to_hex(m.mean_se), to_hex(m.std_se), to_hex(m.damping_ratio), m.evaluations,
-                    to_hex(m.seconds), to_string(m.status), to_hex(m.overdamped_fraction),
-                    to_hex(m.failed_fraction), to_hex(m.nonlinearity), to_hex(m.bifurcation_margin),
-                    to_hex(m.damping_margin), to_hex(m.residual), to_hex(m.stiffness_condition)});
+    rows.push_back(json::array{m.case_name,
+                               to_hex(m.speed),
+                               m.mode,
+                               m.method,
+                               to_hex(m.mean),
+                               to_hex(m.std),
+                               to_hex(m.mean_se),
+                               to_hex(m.std_se),
+                               to_hex(m.damping_ratio),
+                               m.evaluations,
+                               to_hex(m.seconds),
+                               to_string(m.status),
+                               to_hex(m.overdamped_fraction),
+                               to_hex(m.failed_fraction),
+                               to_hex(m.tracking_failed_fraction),
+                               to_hex(m.nonlinearity),
+                               to_hex(m.bifurcation_margin),
+                               to_hex(m.damping_margin),
+                               to_hex(m.residual),
+                               to_hex(m.stiffness_condition)});
   for (const ContributionRow& c : out.contributions)
     contributions.push_back(json::array{c.case_name, to_hex(c.speed), c.mode, c.parameter,
                                         to_hex(c.sensitivity), to_hex(c.std_part),
@@ -171,15 +187,28 @@ MethodOutput output_from(const Reader& r, const json::object& o, const std::stri
   const json::array& rows = r.array(r.at(o, "rows", path), path + ".rows");
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::string p = path + ".rows[" + std::to_string(i) + "]";
-    const json::array& a = r.array(rows[i], p, 19);
+    const json::array& a = r.array(rows[i], p, 20);
     auto q = [&](std::size_t k) { return p + "[" + std::to_string(k) + "]"; };
-    out.rows.push_back(
-        {r.string(a[0], q(0)), r.number(a[1], q(1)), static_cast<int>(r.integer(a[2], q(2))),
-         r.string(a[3], q(3)), r.number(a[4], q(4)), r.number(a[5], q(5)), r.number(a[6], q(6)),
-         r.number(a[7], q(7)), r.number(a[8], q(8)), static_cast<long>(r.integer(a[9], q(9))),
-         r.number(a[10], q(10)), r.status(a[11], q(11)), r.number(a[12], q(12)),
-         r.number(a[13], q(13)), r.number(a[14], q(14)), r.number(a[15], q(15)),
-         r.number(a[16], q(16)), r.number(a[17], q(17)), r.number(a[18], q(18))});
+    out.rows.push_back({r.string(a[0], q(0)),
+                        r.number(a[1], q(1)),
+                        static_cast<int>(r.integer(a[2], q(2))),
+                        r.string(a[3], q(3)),
+                        r.number(a[4], q(4)),
+                        r.number(a[5], q(5)),
+                        r.number(a[6], q(6)),
+                        r.number(a[7], q(7)),
+                        r.number(a[8], q(8)),
+                        static_cast<long>(r.integer(a[9], q(9))),
+                        r.number(a[10], q(10)),
+                        r.status(a[11], q(11)),
+                        r.number(a[12], q(12)),
+                        r.number(a[13], q(13)),
+                        r.number(a[14], q(14)),
+                        r.number(a[15], q(15)),
+                        r.number(a[16], q(16)),
+                        r.number(a[17], q(17)),
+                        r.number(a[18], q(18)),
+                        r.number(a[19], q(19))});
   }
   const json::array& cs = r.array(r.at(o, "contributions", path), path + ".contributions");
   for (std::size_t i = 0; i < cs.size(); ++i) {

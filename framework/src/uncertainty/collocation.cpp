@@ -59,16 +59,18 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
   struct Sums {
     bool shifted = false;
     double shift = 0.0, w = 0.0, s1 = 0.0, s2 = 0.0, zeta = 0.0;
-    long valid = 0, failed = 0;
+    long valid = 0, failed = 0, untracked = 0;
   };
   std::vector<Sums> sums(points);
   std::vector<double> f(collocation_chunk * points), z(collocation_chunk * points);
+  std::vector<unsigned char> lost(collocation_chunk * points);
   tbb::enumerable_thread_specific<Workspace> workspaces;
   for (std::size_t first = 0; first < nodes; first += collocation_chunk) {
     if (stop && stop->load()) return std::nullopt;
     const std::size_t count = std::min(collocation_chunk, nodes - first);
     std::fill(f.begin(), f.end(), kNaN);
     std::fill(z.begin(), z.end(), kNaN);
+    std::fill(lost.begin(), lost.end(), 0);
     detail::parallel_for(std::size_t{0}, count, [&](std::size_t begin, std::size_t end) {
       Workspace& ws = workspaces.local();
       std::vector<double> p;
@@ -76,7 +78,8 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
         space.map(nominal, grid.node(first + i), p);
         evaluate_sample(model, ws, p, speeds, modes, eq,
                         std::span<double>(f.data() + i * points, points),
-                        std::span<double>(z.data() + i * points, points));
+                        std::span<double>(z.data() + i * points, points),
+                        std::span<unsigned char>(lost.data() + i * points, points));
       }
     });
     for (std::size_t i = 0; i < count; ++i) {
@@ -86,6 +89,7 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
         Sums& s = sums[j];
         if (!std::isfinite(x)) {
           ++s.failed;
+          if (lost[i * points + j]) ++s.untracked;
           continue;
         }
         if (!s.shifted) s.shifted = true, s.shift = x;
@@ -105,6 +109,7 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
     MonteCarloPoint& p = out[j];
     p.evaluations = s.valid;
     p.failures = s.failed;
+    p.untracked = s.untracked;
     if (s.valid == 0 || !(s.w > 0)) {
       p.status = Status::failed;
       p.mean = p.std = p.mean_se = p.std_se = p.damping_ratio = kNaN;

@@ -16,6 +16,7 @@
 #include "common/parallel.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 
@@ -28,10 +29,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // evaluates a sample without allocating.
 struct SampleScratch {
   EquilibriumOptions options;
-  ContinuationState path;
-  Linearisation lin;
-  Eigen::MatrixXd work;
-  ModalResult previous, current;
+  TrackedPathState path;
 };
 
 }  // namespace
@@ -53,9 +51,10 @@ void apply_marginals(std::span<const double> nominal, const ToleranceCase& c,
   }
 }
 
-void Moments::add(double x, double damping) {
+void Moments::add(double x, double damping, bool lost) {
   if (std::isnan(x)) {
     ++failures;
+    if (lost) ++untracked;
     return;
   }
   // Welford's update with the third and fourth central sums (Pebay 2008, eqs. 2.1-2.3).
@@ -76,11 +75,13 @@ void Moments::add(double x, double damping) {
 
 void Moments::merge(const Moments& b) {
   failures += b.failures;
+  untracked += b.untracked;
   if (b.n == 0) return;
   if (n == 0) {
-    const std::int64_t f = failures;
+    const std::int64_t f = failures, u = untracked;
     *this = b;
     failures = f;
+    untracked = u;
     return;
   }
   overdamped += b.overdamped;
@@ -108,6 +109,7 @@ MonteCarloPoint summarise(const Moments& m) {
   p.evaluations = static_cast<long>(m.n);
   p.failures = static_cast<long>(m.failures);
   p.overdamped = static_cast<long>(m.overdamped);
+  p.untracked = static_cast<long>(m.untracked);
   if (m.n < 2) {
     p.status = Status::failed;
     p.mean = p.std = p.mean_se = p.std_se = p.damping_ratio = kNaN;
@@ -135,6 +137,11 @@ double MonteCarloPoint::overdamped_fraction() const {
 double MonteCarloPoint::failed_fraction() const {
   const long all = evaluations + failures;
   return all > 0 ? static_cast<double>(failures) / static_cast<double>(all) : 0.0;
+}
+
+double MonteCarloPoint::tracking_failed_fraction() const {
+  const long all = evaluations + failures;
+  return all > 0 ? static_cast<double>(untracked) / static_cast<double>(all) : 0.0;
 }
 
 MonteCarloPoint summarise(std::span<const double> x, std::span<const double> zeta) {
@@ -252,30 +259,31 @@ bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDe
                                        detail::happens_before(b);
                                        return b;
                                      }) &
-      tbb::make_filter<Block*, Block*>(tbb::filter_mode::parallel,
-                                       [&](Block* b) {
-                                         const detail::InsideFork inside;
-                                         detail::happens_after(b);
-                                         Workspace& ws = workspaces.local();
-                                         std::vector<double> p, f(points), z(points);
-                                         b->moments.assign(points, Moments{});
-                                         for (std::size_t s = b->first; s != b->first + b->size;
-                                              ++s) {
-                                           if (stopped()) {  // incomplete: abandoned
-                                             detail::happens_before(b);
-                                             return b;
-                                           }
-                                           draw(s, p);
-                                           std::fill(f.begin(), f.end(), kNaN);
-                                           std::fill(z.begin(), z.end(), kNaN);
-                                           evaluate_sample(model, ws, p, speeds, modes, eq, f, z);
-                                           for (std::size_t j = 0; j < points; ++j)
-                                             b->moments[j].add(f[j], z[j]);
-                                         }
-                                         b->complete = true;
-                                         detail::happens_before(b);
-                                         return b;
-                                       }) &
+      tbb::make_filter<Block*, Block*>(
+          tbb::filter_mode::parallel,
+          [&](Block* b) {
+            const detail::InsideFork inside;
+            detail::happens_after(b);
+            Workspace& ws = workspaces.local();
+            std::vector<double> p, f(points), z(points);
+            std::vector<unsigned char> lost(points);
+            b->moments.assign(points, Moments{});
+            for (std::size_t s = b->first; s != b->first + b->size; ++s) {
+              if (stopped()) {  // incomplete: abandoned
+                detail::happens_before(b);
+                return b;
+              }
+              draw(s, p);
+              std::fill(f.begin(), f.end(), kNaN);
+              std::fill(z.begin(), z.end(), kNaN);
+              std::fill(lost.begin(), lost.end(), 0);
+              evaluate_sample(model, ws, p, speeds, modes, eq, f, z, lost);
+              for (std::size_t j = 0; j < points; ++j) b->moments[j].add(f[j], z[j], lost[j] != 0);
+            }
+            b->complete = true;
+            detail::happens_before(b);
+            return b;
+          }) &
       tbb::make_filter<Block*, void>(tbb::filter_mode::serial_in_order, [&](Block* token) {
         const detail::InsideFork inside;
         const detail::InTurn turn(&output_turn);
@@ -311,7 +319,7 @@ bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDe
 bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
                      std::span<const double> speeds, std::span<const int> modes,
                      const EquilibriumOptions& eq, std::span<double> frequency,
-                     std::span<double> damping) {
+                     std::span<double> damping, std::span<unsigned char> untracked) {
   try {
     model.check_parameters(p);
   } catch (const std::invalid_argument&) {
@@ -322,27 +330,26 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
   SampleScratch& s = ws.sample.get<SampleScratch>();
   s.options = eq;
   s.options.reduced_tangent = true;
-  // One speed at a time: no tangents of the other speeds are kept.
-  Continuation path(model, ws, p, s.options, &s.path);
-  bool have_previous = false;
+  // The sample's own path from rest: no tangents of the other speeds are kept.
+  TrackedPath path(model, ws, p, s.options, ModalDetail::frequencies, &s.path);
   for (std::size_t i = 0; i < speeds.size(); ++i) {
-    const Equilibrium& eq = path.next(speeds[i]);
-    linearise(eq, s.lin, s.work);
-    ModalResult& mr = s.current;
-    modal_analysis(s.lin, ModalDetail::frequencies, ws.modal, mr);
-    if (mr.status != Status::ok) continue;
-    if (have_previous && !s.previous.modes.empty()) track_modes(s.previous, mr, ws.modal);
-    for (std::size_t m = 0; m < nm && eq.status == Status::ok; ++m) {
+    path.advance(speeds[i]);
+    const Equilibrium& e = path.equilibrium();
+    const ModalResult& mr = path.modal();
+    if (mr.status != Status::ok || e.status != Status::ok) continue;
+    for (std::size_t m = 0; m < nm; ++m) {
       const auto mi = static_cast<std::size_t>(modes[m]);
       if (mi >= mr.modes.size()) continue;
+      if (path.tracking_lost()) {  // which mode is which is not known: no value
+        if (!untracked.empty()) untracked[i * nm + m] = 1;
+        continue;
+      }
       // An overdamped mode has damped frequency 0; a mode at the bifurcation its small one.
       const Status st = mr.modes[mi].status;
       if (st != Status::ok && st != Status::overdamped && st != Status::near_bifurcation) continue;
       frequency[i * nm + m] = mr.modes[mi].frequency;
       damping[i * nm + m] = mr.modes[mi].damping_ratio;
     }
-    std::swap(s.previous, s.current);
-    have_previous = true;
   }
   return true;
 }

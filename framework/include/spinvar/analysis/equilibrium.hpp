@@ -55,7 +55,7 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
 // Given to one Continuation after another (one sample after the next), its buffers are reused.
 struct ContinuationState {
   Eigen::VectorXd start, guess;
-  Equilibrium last, before;
+  Equilibrium last, before, trial, retry;
 };
 
 // Continuation one speed at a time from the plugin's initial coordinates, with a secant
@@ -70,6 +70,15 @@ class Continuation {
                const EquilibriumOptions& opt, ContinuationState* state = nullptr);
   // The equilibrium at the next speed of the sequence; valid until the next call.
   const Equilibrium& next(double speed);
+  // The same in two steps, for a caller that may refuse a step and try a shorter one: the
+  // equilibrium at `speed` predicted from the accepted ones (solved with `opt`, if given, instead
+  // of the path's options), and nothing kept until accept().
+  const Equilibrium& trial(double speed, const EquilibriumOptions* opt = nullptr);
+  void accept();
+  // The last accepted equilibrium (none before the first accept) and its speed.
+  const Equilibrium& last() const { return s_.last; }
+  double last_speed() const { return last_speed_; }
+  int accepted() const { return count_; }
 
  private:
   const Model& model_;
@@ -78,7 +87,7 @@ class Continuation {
   const EquilibriumOptions& opt_;
   ContinuationState own_;
   ContinuationState& s_;
-  double last_speed_ = 0.0, before_speed_ = 0.0;
+  double last_speed_ = 0.0, before_speed_ = 0.0, trial_speed_ = 0.0;
   int count_ = 0;
 };
 
@@ -88,11 +97,6 @@ std::vector<Equilibrium> follow_equilibrium(const Model& model, Workspace& ws,
                                             std::span<const double> params,
                                             std::span<const double> speeds,
                                             const EquilibriumOptions& opt = {});
-
-// The stable equilibrium at `speed` as a machine spinning up from rest reaches it: continuation
-// from 0 in steps of at most `step` (and at most 2000 steps).
-Equilibrium equilibrium_at(const Model& model, Workspace& ws, std::span<const double> params,
-                           double speed, const EquilibriumOptions& opt = {}, double step = 0.05);
 
 // The speed in [lo, hi] where the smallest stiffness eigenvalue of the equilibrium reached
 // from `guess` crosses zero (bisection along the branch from lo). Returns a negative value if

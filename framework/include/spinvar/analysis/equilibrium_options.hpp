@@ -1,6 +1,6 @@
 #pragma once
-// How the equilibrium is solved: Newton's, the line search's and the branch search's
-// constants, with their defaults in one place.
+// How the equilibrium is solved and followed: Newton's, the line search's, the branch search's
+// and the continuation's constants, with their defaults in one place.
 #include <vector>
 
 namespace spinvar {
@@ -31,6 +31,14 @@ struct EquilibriumOptions {
   // stability check and the modes need, not the sensitivities (which then evaluate the full
   // tangent themselves). Monte Carlo samples set it.
   bool reduced_tangent = false;
+  // Continuation along the speed (TrackedPath, tracking.hpp): a step is halved, down to
+  // min_speed_step (rad/s), while in it a coordinate moves by more than max_coordinate_move
+  // (rad or m), the equilibrium changes branch or status, or the modes' match is ambiguous (the
+  // MAC margin, track_modes, below mac_margin). What a speed reports then does not depend on the
+  // other speeds asked.
+  double max_coordinate_move = 0.1;
+  double mac_margin = 0.2;
+  double min_speed_step = 1e-2;
   void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 

@@ -67,9 +67,14 @@ bool root_is_real(std::complex<double> lambda, double scale);
 // shapes in all coordinates): the assignment maximising the total MAC, exact for up to 6 modes
 // (all 720 permutations), greedy beyond; so that mode numbers follow the curves through crossings
 // and veerings. Every caller tracks from the last point that had a modal result (a failed point
-// in between is skipped, on the nominal path and in the samples alike).
-void track_modes(const ModalResult& previous, ModalResult& current);
+// in between is skipped, on the nominal path and in the samples alike). Returns the match's
+// margin: over the matched pairs, the least by which a pair's MAC beats the best rival MAC of
+// either of its modes, relative to that for a step of zero length (1 - the largest MAC between
+// two previous modes), so 1 for an exact match whether or not the shapes are orthogonal, and
+// near 0 or below when the match is ambiguous; 1 with fewer than two modes. Previous modes with
+// the same eigenvalue are not each other's rivals.
+double track_modes(const ModalResult& previous, ModalResult& current);
 // The same with its buffers in `scratch` (modal_analysis's).
-void track_modes(const ModalResult& previous, ModalResult& current, StepScratch& scratch);
+double track_modes(const ModalResult& previous, ModalResult& current, StepScratch& scratch);
 
 }  // namespace spinvar

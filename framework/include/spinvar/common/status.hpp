@@ -15,6 +15,9 @@ enum class Status {
   // Newton closed in on a dead centre (the cut joints' constraints dependent, say two links in
   // line), where the rigid model fixes neither the multipliers nor the linearised stiffness.
   singular_configuration,
+  // Along the path from rest, a step at the smallest speed step could not tell the modes apart
+  // (their shapes alike): from there on which mode is which is not known.
+  tracking_failed,
   failed  // anything else numerical (singular matrix, eigen solver failure)
 };
 
@@ -41,6 +44,8 @@ constexpr std::string_view to_string(Status s) {
       return "partial";
     case Status::singular_configuration:
       return "singular_configuration";
+    case Status::tracking_failed:
+      return "tracking_failed";
     case Status::failed:
       return "failed";
   }

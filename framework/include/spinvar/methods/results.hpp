@@ -31,9 +31,11 @@ struct MomentRow {
   // NaN below means "not applicable to this method" (an empty CSV field).
   // Sampling methods: the shares of the samples whose mode is overdamped (counted, with damped
   // frequency 0) and of those without a value (no stable equilibrium; the status is then
-  // `partial` and the statistics are those of the others).
+  // `partial` and the statistics are those of the others), and of those, the samples without a
+  // value because their modes could not be told apart along their path.
   double overdamped_fraction = std::numeric_limits<double>::quiet_NaN();
   double failed_fraction = std::numeric_limits<double>::quiet_NaN();
+  double tracking_failed_fraction = std::numeric_limits<double>::quiet_NaN();
   // First order's validity (first_order rows, method_first_order.cpp): the second-order term
   // over the first-order one along the first-order direction, and the number of first-order
   // standard deviations to zero frequency (the bifurcation) and to critical damping (negative

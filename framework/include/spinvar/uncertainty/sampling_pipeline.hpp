@@ -29,8 +29,10 @@ struct MonteCarloPoint {
   long evaluations = 0;  // samples that gave a frequency (overdamped ones included)
   long failures = 0;     // samples without a frequency
   long overdamped = 0;   // of the evaluations, those whose mode was overdamped (frequency 0)
-  double overdamped_fraction() const;  // overdamped / (evaluations + failures)
-  double failed_fraction() const;      // failures / (evaluations + failures)
+  long untracked = 0;    // of the failures, those whose modes could not be told apart
+  double overdamped_fraction() const;       // overdamped / (evaluations + failures)
+  double failed_fraction() const;           // failures / (evaluations + failures)
+  double tracking_failed_fraction() const;  // untracked / (evaluations + failures)
 };
 
 // Adds to a copy of the nominal parameters the toleranced variables' deviations for correlated
@@ -40,15 +42,16 @@ void apply_marginals(std::span<const double> nominal, const ToleranceCase& c,
                      const Eigen::VectorXd& z, std::vector<double>& values);
 
 // One sample: checks p against the parameter ranges (false if outside, e.g. a negative length),
-// follows the equilibrium along `speeds`, tracks the modes, and writes the frequency and damping
-// ratio of mode modes[m] at speed i into [i * modes.size() + m]. An overdamped mode gives
-// frequency 0 and its damping ratio (>= 1); entries without a value (no stable equilibrium, a
-// failed modal analysis, an unstable mode) are left as the caller set them. Modes are tracked
-// from the last speed that had a modal result, as on the nominal path.
+// follows its own path from rest through `speeds` (increasing; a TrackedPath, whose steps do not
+// depend on the other speeds asked), and writes the frequency and damping ratio of mode modes[m]
+// at speed i into [i * modes.size() + m]. An overdamped mode gives frequency 0 and its damping
+// ratio (>= 1); entries without a value (no stable equilibrium, a failed modal analysis, an
+// unstable mode, modes no longer told apart) are left as the caller set them, and where the
+// modes could not be told apart `untracked`, if given, is set to 1.
 bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
                      std::span<const double> speeds, std::span<const int> modes,
                      const EquilibriumOptions& eq, std::span<double> frequency,
-                     std::span<double> damping);
+                     std::span<double> damping, std::span<unsigned char> untracked = {});
 
 // Running moments of one frequency over samples: the count, the mean and the sums of the 2nd,
 // 3rd and 4th powers of the deviations from it (Welford's update one value at a time; two sets
@@ -57,10 +60,12 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
 struct Moments {
   std::int64_t n = 0, failures = 0;
   std::int64_t overdamped = 0;  // of the n values, those with a damping ratio >= 1
+  std::int64_t untracked = 0;   // of the failures, those whose modes were not told apart
   double mean = 0.0, m2 = 0.0, m3 = 0.0, m4 = 0.0;
   double zeta = 0.0;  // sum of the damping ratios of the n values
-  // Adds one sample's value x (NaN: a failure) and its damping ratio (>= 1: overdamped).
-  void add(double x, double damping);
+  // Adds one sample's value x (NaN: a failure, `untracked` if its modes were not told apart) and
+  // its damping ratio (>= 1: overdamped).
+  void add(double x, double damping, bool untracked = false);
   // Adds another set of samples; the result depends on the order of the merges, which callers
   // keep fixed (by sample index) so that numbers do not depend on the thread count.
   void merge(const Moments& b);

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs spinvar's build and run dependencies from Debian's packages. Idempotent.
 set -euo pipefail
-pkgs=(cmake g++ make libeigen3-dev libnlopt-cxx-dev libboost1.81-dev libboost-json1.81-dev
+pkgs=(cmake g++ make ninja-build libeigen3-dev libnlopt-cxx-dev libboost1.81-dev libboost-json1.81-dev
       libboost-program-options1.81-dev libboost-filesystem1.81-dev libtbb-dev catch2
       libbenchmark-dev gnuplot-nox libceres-dev)
 missing=()

@@ -56,12 +56,15 @@ target_compile_definitions(spinvar_tests PRIVATE
   SPINVAR_BINARY_DIR="${CMAKE_BINARY_DIR}"
   SPINVAR_TEST_PLUGIN_DIR="${SPINVAR_TEST_PLUGIN_DIR}")
 add_dependencies(spinvar_tests spinvar spinvar_plugins)
-# A correct plugin with a bifurcation in 3-D and a small inertia (tests/plugins/cardan_rod.cpp).
-add_library(test_plugin_cardan_rod MODULE plugins/cardan_rod.cpp)
-target_link_libraries(test_plugin_cardan_rod PRIVATE spinvar_core)
-set_target_properties(test_plugin_cardan_rod PROPERTIES OUTPUT_NAME cardan_rod PREFIX "" SUFFIX ".so"
-  LIBRARY_OUTPUT_DIRECTORY ${SPINVAR_TEST_PLUGIN_DIR})
-add_dependencies(spinvar_tests test_plugin_cardan_rod)
+# A correct plugin with a bifurcation in 3-D and a small inertia, and one whose derivative sits
+# beside a kink (tests/plugins/cardan_rod.cpp, kinked_pendulum.cpp).
+foreach(name IN ITEMS cardan_rod kinked_pendulum)
+  add_library(test_plugin_${name} MODULE plugins/${name}.cpp)
+  target_link_libraries(test_plugin_${name} PRIVATE spinvar_core)
+  set_target_properties(test_plugin_${name} PROPERTIES OUTPUT_NAME ${name} PREFIX "" SUFFIX ".so"
+    LIBRARY_OUTPUT_DIRECTORY ${SPINVAR_TEST_PLUGIN_DIR})
+  add_dependencies(spinvar_tests test_plugin_${name})
+endforeach()
 # A shared library without the plugin factory, for the loader's error path.
 add_library(spinvar_test_nofactory MODULE plugins/nofactory.cpp)
 add_dependencies(spinvar_tests spinvar_test_nofactory)

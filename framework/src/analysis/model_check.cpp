@@ -105,8 +105,12 @@ ModelCheck check_model(const Model& model, std::span<const double> p, double spe
     const GradientCheck g = check_gradients(model, p, speed, tolerance);
     grad.passed = g.ok;
     std::ostringstream d;
-    d << "largest relative error " << g.max_error << (g.worst.empty() ? "" : " (" + g.worst + ")")
-      << ", tolerance " << tolerance;
+    if (g.status != Status::ok)
+      d << "not run: " << to_string(g.status) << (g.worst.empty() ? "" : ", " + g.worst);
+    else
+      d << "largest relative error " << g.max_error << ", tolerance " << tolerance
+        << " beside the differences' estimated error; "
+        << (g.ok ? "furthest from its bound " : "failing ") << g.worst;
     grad.detail = d.str();
   } else {
     grad.detail = "not run: no stable equilibrium";

@@ -72,7 +72,30 @@ TEST_CASE("cli: modal text output", "[cli_modal]") {
   CHECK_THAT(r.out, Catch::Contains("theta2 ="));
   CHECK_THAT(r.out, Catch::Contains("mode 1"));
   CHECK_THAT(r.out, Catch::Contains("mode 2"));
-  CHECK_THAT(r.out, Catch::Contains("L1 ="));
+  // Sensitivities per unit of each variable, said so.
+  CHECK_THAT(r.out, Catch::Contains("d frequency / d variable: m1 "));
+  CHECK_THAT(r.out, Catch::Contains(" rad/s per kg, m2 "));
+  CHECK_THAT(r.out, Catch::Contains(" rad/s per m"));
+  const Run j = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--json"});
+  REQUIRE(j.status == 0);
+  const json::object o = json::parse(j.out).as_object();
+  const json::object& units = o.at("sensitivity_units").as_object();
+  CHECK(units.at("sensitivity").as_string() == "rad/s per unit of the variable");
+  CHECK(units.at("variables").as_object().at("L1").as_string() == "m");
+  CHECK(units.at("variables").as_object().at("m2").as_string() == "kg");
+  // A zero is printed 0: at rest the governor's frequency does not depend on every variable.
+  for (const char* fmt : {"text", "json"}) {
+    INFO(fmt);
+    std::vector<std::string> args{"modal", "governor", "--speed", "0"};
+    if (std::string(fmt) == "json") args.push_back("--json");
+    const Run g = run_spinvar(args);
+    REQUIRE(g.status == 0);
+    CHECK_THAT(g.out, !Catch::Contains(" -0 ") && !Catch::Contains(":-0,") &&
+                          !Catch::Contains(":-0}") && !Catch::Contains(" -0,"));
+  }
+  // The usage line lists every option the command takes.
+  const Run h = run_spinvar({"modal", "--help"});
+  CHECK_THAT(h.out, Catch::Contains("[--option NAME=N]...") && Catch::Contains("--set"));
 }
 
 TEST_CASE("cli: modal rejects bad parameters and speeds", "[cli_modal]") {

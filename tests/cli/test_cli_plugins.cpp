@@ -34,3 +34,14 @@ TEST_CASE("cli: plugins lists the good plugins and names the broken ones", "[cli
   CHECK_THAT(r.out, Catch::Contains("double_pendulum") && Catch::Contains("broken_check"));
   CHECK_THAT(r.err, Catch::Contains("bad_plugin_1.so") && Catch::Contains("bad_plugin_2.so"));
 }
+
+TEST_CASE("cli: plugins names a plugin whose file name and name() differ", "[cli_plugins]") {
+  const Scratch s;
+  fs::copy_file(fs::path(SPINVAR_BINARY_DIR) / "plugins" / "double_pendulum.so",
+                s.dir() / "renamed.so");
+  const Run r = run_spinvar({"plugins"}, "SPINVAR_PLUGIN_PATH=" + quote(s.dir().string()));
+  CHECK(r.status == 1);
+  CHECK_THAT(r.out, Catch::Contains("renamed"));  // listed, and
+  CHECK_THAT(r.err, Catch::Contains("renamed.so") && Catch::Contains("named 'renamed'") &&
+                        Catch::Contains("calls itself 'double_pendulum'"));
+}

@@ -29,6 +29,33 @@ if(NOT EXISTS ${SCRATCH}/build/rotating_chain.so)
   message(FATAL_ERROR "the outside build made no rotating_chain.so")
 endif()
 
+# 2b. The plugin guide's CMakeLists.txt and plugin.cpp, taken from its code blocks as they
+#     stand, built against the installed kit and checked.
+file(READ ${SOURCE_DIR}/plugins/README.md guide)
+function(code_block lang out)
+  string(FIND "${guide}" "```${lang}\n" start)
+  if(start EQUAL -1)
+    message(FATAL_ERROR "plugins/README.md has no ```${lang} block")
+  endif()
+  string(LENGTH "```${lang}\n" skip)
+  math(EXPR start "${start} + ${skip}")
+  string(SUBSTRING "${guide}" ${start} -1 rest)
+  string(FIND "${rest}" "```" end)
+  string(SUBSTRING "${rest}" 0 ${end} block)
+  file(WRITE ${out} "${block}")
+endfunction()
+code_block(cmake ${SCRATCH}/guide/CMakeLists.txt)
+code_block(cpp ${SCRATCH}/guide/plugin.cpp)
+run(${CMAKE_COMMAND} -S ${SCRATCH}/guide -B ${SCRATCH}/guide-build -G ${GENERATOR}
+    -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix})
+run(${CMAKE_COMMAND} --build ${SCRATCH}/guide-build -j2)
+set(ENV{SPINVAR_PLUGIN_PATH} ${SCRATCH}/guide-build)
+run(${prefix}/bin/spinvar check my_pendulum --speed 3)
+string(FIND "${last_output}" "all checks passed" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "'spinvar check my_pendulum' did not pass:\n${last_output}")
+endif()
+
 # 3. The installed spinvar finds its installed plugins by default, and the outside one first
 #    through SPINVAR_PLUGIN_PATH.
 set(ENV{SPINVAR_PLUGIN_PATH} ${SCRATCH}/build)

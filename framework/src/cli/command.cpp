@@ -40,7 +40,8 @@ std::optional<po::variables_map> parse_command(const std::vector<std::string>& a
 }
 
 boost::json::value number(double x) {
-  return std::isfinite(x) ? boost::json::value(x) : boost::json::value(nullptr);
+  // + 0.0: a zero is written 0, not -0.
+  return std::isfinite(x) ? boost::json::value(x + 0.0) : boost::json::value(nullptr);
 }
 
 double read_speed(const po::variables_map& vm) {

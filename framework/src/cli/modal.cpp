@@ -1,6 +1,5 @@
 // spinvar modal: the equilibrium, eigenvalues, frequencies and sensitivities at one speed.
 #include "spinvar/analysis/modal.hpp"
-#include "spinvar/analysis/tracking.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -12,6 +11,7 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/common/errors.hpp"
 
 namespace spinvar::cli {
@@ -20,9 +20,12 @@ namespace json = boost::json;
 
 int modal(const std::vector<std::string>& args) {
   po::options_description opts(
-      "spinvar modal PLUGIN --speed W [--model FILE] [--set NAME=VALUE]... [--json]\n"
+      "spinvar modal PLUGIN --speed W [--model FILE] [--option NAME=N]... [--set NAME=VALUE]...\n"
+      "              [--json]\n"
       "The stable equilibrium at W (followed from rest), its eigenvalues, frequencies, damping\n"
-      "ratios and the frequency sensitivities to every design variable");
+      "ratios and the frequency sensitivities to every design variable (rad/s per unit of the\n"
+      "variable; frequency is the damped natural frequency Im(lambda), natural_frequency "
+      "|lambda|)");
   opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
                                                  "plugin name")(
       "speed", po::value<double>()->required(), "driving speed, rad/s")(
@@ -99,6 +102,7 @@ int modal(const std::vector<std::string>& args) {
         mo["sensitivity"] = s;
         mo["natural_frequency_sensitivity"] = sn;
         mo["damping_ratio_sensitivity"] = sz;
+
       } else {
         mo["sensitivity"] = nullptr;
         mo["natural_frequency_sensitivity"] = nullptr;
@@ -107,6 +111,14 @@ int modal(const std::vector<std::string>& args) {
       ms.push_back(mo);
     }
     o["modes"] = ms;
+    // What the sensitivities are per: a unit of each variable.
+    json::object units, per;
+    for (std::size_t vk : vars) per[model.parameters()[vk].name] = model.parameters()[vk].unit;
+    units["sensitivity"] = "rad/s per unit of the variable";
+    units["natural_frequency_sensitivity"] = "rad/s per unit of the variable";
+    units["damping_ratio_sensitivity"] = "1 per unit of the variable";
+    units["variables"] = per;
+    o["sensitivity_units"] = units;
     std::cout << json::serialize(o) << "\n";
   } else {
     std::cout << std::setprecision(10) << model.name() << " at " << speed
@@ -143,10 +155,14 @@ int modal(const std::vector<std::string>& args) {
         std::cout << "  sensitivities: " << to_string(sens.status) << "\n";
         continue;
       }
-      std::cout << "  d frequency / d:";
-      for (std::size_t k = 0; k < vars.size(); ++k)
-        std::cout << " " << model.parameters()[vars[k]].name << " = "
-                  << sens.dfrequency(row, static_cast<Eigen::Index>(k));
+      // Per unit of each variable; + 0.0 prints a zero as 0, not -0.
+      std::cout << "  d frequency / d variable:";
+      for (std::size_t k = 0; k < vars.size(); ++k) {
+        const Parameter& par = model.parameters()[vars[k]];
+        std::cout << (k ? ", " : " ") << par.name << " "
+                  << sens.dfrequency(row, static_cast<Eigen::Index>(k)) + 0.0 << " rad/s per "
+                  << par.unit;
+      }
       std::cout << "\n";
     }
   }

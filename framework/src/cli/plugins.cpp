@@ -19,6 +19,14 @@ int plugins(const std::vector<std::string>& args) {
       const auto p = reg.load_file(e.file);
       std::cout << std::left << std::setw(20) << e.name << p->description() << "\n"
                 << std::setw(20) << "" << e.file.string() << "\n";
+      // Studies and commands find a plugin by its file name, and then refuse one whose name()
+      // says otherwise: say so here, where the author looks first.
+      if (p->name() != e.name) {
+        std::cerr << "spinvar: error: " << e.file.string() << ": the plugin file is named '"
+                  << e.name << "' but the plugin calls itself '" << p->name()
+                  << "'; rename one of them\n";
+        status = 1;
+      }
     } catch (const std::exception& ex) {
       // One broken file must not hide the others.
       std::cerr << "spinvar: error: " << ex.what() << "\n";

@@ -43,6 +43,15 @@ file(GLOB_RECURSE SPINVAR_CORE_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
 list(FILTER SPINVAR_CORE_SOURCES EXCLUDE REGEX "/framework/src/cli/")
 add_library(spinvar_core SHARED ${SPINVAR_CORE_SOURCES})
 add_library(spinvar::framework ALIAS spinvar_core)
+if(SPINVAR_SANITIZE)
+  # The kernel's autodiff instantiations without UBSan's checks (ASan's stay): the same template
+  # code is checked in its double instantiation (kernel/dynamics.cpp), and UBSan doubled these
+  # sources' compile time, the longest of the sanitizer build (docs/performance.md).
+  set_source_files_properties(
+    framework/src/kernel/dynamics_forward.cpp framework/src/kernel/dynamics_hyper.cpp
+    framework/src/kernel/dynamics_parameters.cpp framework/src/kernel/dynamics_second_order.cpp
+    TARGET_DIRECTORY spinvar_core PROPERTIES COMPILE_OPTIONS -fno-sanitize=undefined)
+endif()
 set_target_properties(spinvar_core PROPERTIES EXPORT_NAME framework)
 target_compile_features(spinvar_core PUBLIC cxx_std_20)
 target_include_directories(spinvar_core PUBLIC

@@ -16,6 +16,12 @@ if(SPINVAR_TSAN)
 endif()
 # The kernel on Eigen's AutoDiffScalar: the reference engine of the tests and the benchmarks.
 add_library(spinvar_reference_kernel STATIC support/reference_kernel.cpp)
+if(SPINVAR_SANITIZE)
+  # The AutoDiffScalar reference engine's instantiation without UBSan, like the library's
+  # autodiff kernels (CMakeLists.txt); the kernel's double instantiation keeps it.
+  set_source_files_properties(support/reference_kernel.cpp PROPERTIES
+    COMPILE_OPTIONS -fno-sanitize=undefined)
+endif()
 target_include_directories(spinvar_reference_kernel PRIVATE ${CMAKE_SOURCE_DIR}/framework/src)
 target_link_libraries(spinvar_reference_kernel PUBLIC spinvar_core)
 add_executable(spinvar_tests support/main.cpp ${SPINVAR_TEST_SOURCES})

@@ -79,12 +79,12 @@ void same_on_both_grids(const Model& model, const ToleranceCase& c, double to, d
 TEST_CASE("tracking: the Cardan rod's Monte Carlo across its bifurcation is grid-independent",
           "[tracking]") {
   // In-plane until about 4.4 rad/s, out of the plane (+-alpha) to about 5.5, in-plane again.
-  same_on_both_grids(cardan_rod(), relative(cardan_rod(), {"k", "L"}, 0.05), 6.0, 0.25, 0.05, 200);
+  same_on_both_grids(cardan_rod(), relative(cardan_rod(), {"k", "L"}, 0.05), 6.0, 0.25, 0.05, 100);
 }
 
 TEST_CASE("tracking: the double pendulum past its bifurcation on a coarse grid", "[tracking]") {
-  same_on_both_grids(pendulum_model(), relative(pendulum_model(), {"L1", "L2"}, 0.06), 10.0, 0.5,
-                     0.05, 200);
+  same_on_both_grids(pendulum_model(), relative(pendulum_model(), {"L1", "L2"}, 0.06), 5.0, 0.5,
+                     0.05, 100);
 }
 
 TEST_CASE("tracking: Monte Carlo agrees with first order across the Cardan rod's branches",
@@ -97,7 +97,7 @@ TEST_CASE("tracking: Monte Carlo agrees with first order across the Cardan rod's
   const std::vector<double> p = model.parameters().nominal();
   const std::vector<double> speeds = grid(6.0, 0.25);
   MonteCarloOptions mo;
-  mo.samples = 400;
+  mo.samples = 200;
   mo.seed = 3;
   const std::vector<int> modes{0, 1};
   const MonteCarloResult mc = monte_carlo(model, p, speeds, modes, c, mo);

@@ -36,7 +36,7 @@ struct EquilibriumOptions {
   // (rad or m), the equilibrium changes branch or status, or the modes' match is ambiguous (the
   // MAC margin, track_modes, below mac_margin). What a speed reports then does not depend on the
   // other speeds asked.
-  double max_coordinate_move = 0.1;
+  double max_coordinate_move = 0.25;
   double mac_margin = 0.2;
   double min_speed_step = 1e-2;
   void validate() const;  // throws std::invalid_argument naming the field and its rule

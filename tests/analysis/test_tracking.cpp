@@ -145,18 +145,24 @@ TEST_CASE("tracking: a single speed lands on the branch a sweep reports", "[trac
   CHECK(std::fabs(path.equilibria[static_cast<std::size_t>(std::lround(5.0 / 0.05))].q(0)) > 0.3);
 }
 
-TEST_CASE("tracking: one speed of a double pendulum with a light arm lands on its stable branch",
-          "[tracking]") {
+TEST_CASE(
+    "tracking: one speed of a double pendulum lands on its stable branch at mass ratios "
+    "1e-6 to 1e6",
+    "[tracking]") {
   // The closed form's bent equilibrium (plugins/double_pendulum/closed_form.hpp), reached by
-  // continuation from rest: with arm 2 a million times lighter, two modes lose stability at the
-  // same speed and stepping off the vertical once reaches only a partly bent equilibrium.
+  // continuation from rest. With one arm a million times lighter than the other two modes lose
+  // stability at the same speed: stepping off the vertical along either reaches only a partly
+  // bent equilibrium, and the search steps off along their sum and difference too.
   const Model& model = pendulum_model();
-  for (const char* light : {"m1", "m2"})
-    for (double w : {5.0, 6.0, 8.0}) {
-      INFO(light << " = 3e-6, speed " << w);
+  for (const auto& [m1, m2] : {std::pair{3.0, 3e-6}, std::pair{3.0, 3e-2}, std::pair{3e-2, 3.0},
+                               std::pair{3e-6, 3.0}, std::pair{1e6, 1.0}, std::pair{1.0, 1e6}})
+    for (double f : {1.01, 1.3, 3.0}) {
       std::vector<double> p = model.parameters().nominal();
-      p[model.parameters().index(light)] = 3e-6;
-      const double_pendulum::Params cp{p[0], p[1], p[2], p[3], p[4]};
+      p[model.parameters().index("m1")] = m1;
+      p[model.parameters().index("m2")] = m2;
+      const double_pendulum::Params cp{m1, m2, p[2], p[3], p[4]};
+      const double w = f * double_pendulum::critical_speed(cp);
+      INFO("m1 " << m1 << ", m2 " << m2 << ", speed " << w);
       const double_pendulum::Point ref = double_pendulum::solve(cp, w);
       REQUIRE(ref.converged);
       REQUIRE(ref.stable);

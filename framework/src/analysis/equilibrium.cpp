@@ -238,6 +238,18 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
     out.iterations += first.iterations;
     return;
   }
+  // Where two modes lost stability together the stable branch may leave along a combination of
+  // them: the sum and the difference of the first two directions.
+  if (b.directions.count >= 2) {
+    const Eigen::VectorXd d0 = b.directions.v[0], d1 = b.directions.v[1];
+    b.directions.count = 0;
+    b.directions.add() = (d0 + d1).normalized();
+    b.directions.add() = (d0 - d1).normalized();
+    if (branch_search(model, ws, p, speed, opt, first.converged, scratch, out)) {
+      out.iterations += first.iterations;
+      return;
+    }
+  }
   if (b.have_second) {
     b.base = b.second;
     b.base_lambda = b.second_lambda;

@@ -234,10 +234,12 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
       b.directions.assign(scratch.stability.directions);
     }
   }
-  if (branch_search(model, ws, p, speed, opt, first.converged, scratch, out)) {
+  auto found = [&](bool skip_base) {
+    if (!branch_search(model, ws, p, speed, opt, skip_base, scratch, out)) return false;
     out.iterations += first.iterations;
-    return;
-  }
+    return true;
+  };
+  if (found(first.converged)) return;
   // Where two modes lost stability together the stable branch may leave along a combination of
   // them: the sum and the difference of the first two directions.
   if (b.directions.count >= 2) {
@@ -245,19 +247,13 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
     b.directions.count = 0;
     b.directions.add() = (d0 + d1).normalized();
     b.directions.add() = (d0 - d1).normalized();
-    if (branch_search(model, ws, p, speed, opt, first.converged, scratch, out)) {
-      out.iterations += first.iterations;
-      return;
-    }
+    if (found(first.converged)) return;
   }
   if (b.have_second) {
     b.base = b.second;
     b.base_lambda = b.second_lambda;
     b.directions.assign(b.second_directions);
-    if (branch_search(model, ws, p, speed, opt, true, scratch, out)) {
-      out.iterations += first.iterations;
-      return;
-    }
+    if (found(true)) return;
   }
   if (first.converged) {
     std::swap(out, b.best);

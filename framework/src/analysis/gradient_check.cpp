@@ -20,6 +20,17 @@ constexpr double kNoiseFloor = 1e-14;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kPrecise = 1e-2;
 
+// Each mode's frequency and damping ratio, in turn: [2 j] and [2 j + 1].
+Eigen::VectorXd values_of(const ModalResult& m) {
+  const auto n = static_cast<Eigen::Index>(m.modes.size());
+  Eigen::VectorXd out(2 * n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    out(2 * j) = m.modes[static_cast<std::size_t>(j)].frequency;
+    out(2 * j + 1) = m.modes[static_cast<std::size_t>(j)].damping_ratio;
+  }
+  return out;
+}
+
 // The frequencies and damping ratios of every mode at `params` (tracked to `base`), from the
 // equilibrium continued from `from`; false if there is none.
 bool values_at(const Model& model, Workspace& ws, const std::vector<double>& params, double speed,
@@ -31,12 +42,7 @@ bool values_at(const Model& model, Workspace& ws, const std::vector<double>& par
   ModalResult m = modal_analysis(linearise(e));
   if (m.status != Status::ok || m.modes.size() != base.modes.size()) return false;
   track_modes(base, m, ws.modal);
-  const auto n = static_cast<Eigen::Index>(m.modes.size());
-  out.resize(2 * n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    out(2 * j) = m.modes[static_cast<std::size_t>(j)].frequency;
-    out(2 * j + 1) = m.modes[static_cast<std::size_t>(j)].damping_ratio;
-  }
+  out = values_of(m);
   return true;
 }
 
@@ -56,11 +62,7 @@ GradientCheck check_gradients(const Model& model, std::span<const double> params
   const std::vector<std::size_t> vars = model.parameters().design_variables();
   const Sensitivity s = sensitivities(model, ws, p, speed, eq, lin, modal, vars);
   const auto nm = static_cast<Eigen::Index>(modal.modes.size());
-  Eigen::VectorXd f0(2 * nm);
-  for (Eigen::Index j = 0; j < nm; ++j) {
-    f0(2 * j) = modal.modes[static_cast<std::size_t>(j)].frequency;
-    f0(2 * j + 1) = modal.modes[static_cast<std::size_t>(j)].damping_ratio;
-  }
+  const Eigen::VectorXd f0 = values_of(modal);
   double top_f = 0.0, top_z = 1.0;
   for (Eigen::Index j = 0; j < nm; ++j) {
     top_f = std::max(top_f, std::abs(f0(2 * j)));
@@ -84,7 +86,9 @@ GradientCheck check_gradients(const Model& model, std::span<const double> params
     // Per entry, of the starting steps 1e-3, 4e-3, 1.6e-2 and 6.4e-2 of the scale, the one whose
     // difference has the smallest estimated error: a parameter that moves the values little
     // (a small inertia) needs a longer step to rise above the pipeline's precision.
-    Eigen::VectorXd fd, error, at;
+    Eigen::VectorXd fd = Eigen::VectorXd::Zero(2 * nm), at = Eigen::VectorXd::Zero(2 * nm);
+    Eigen::VectorXd error = Eigen::VectorXd::Constant(2 * nm, kInfinity);
+    bool differenced = false;
     for (double factor : {1e-3, 4e-3, 1.6e-2, 6.4e-2}) {
       const double h = std::min(factor * scale, room);
       // Central differences at h, h/2, h/4 and two Richardson extrapolations (error O(h^6)).
@@ -101,16 +105,13 @@ GradientCheck check_gradients(const Model& model, std::span<const double> params
         if (ok) d[i] = (b - a) / (2.0 * hi);
       }
       if (!ok) break;  // a longer step would leave the equilibrium's branch too
+      differenced = true;
       const Eigen::VectorXd r1a = (4.0 * d[1] - d[0]) / 3.0, r1b = (4.0 * d[2] - d[1]) / 3.0;
       const Eigen::VectorXd r2 = (16.0 * r1b - r1a) / 15.0;
       const double hmin = h / 4.0;
       for (Eigen::Index j = 0; j < 2 * nm; ++j) {
         const double truncation = std::abs(r2(j) - r1b(j));
         const double rounding = 2.0 * (kNoise * std::abs(f0(j)) + kNoiseFloor) / hmin;
-        if (fd.size() == 0) {
-          fd = r2, error = Eigen::VectorXd::Constant(2 * nm, kInfinity);
-          at = Eigen::VectorXd::Zero(2 * nm);
-        }
         if (truncation + rounding < error(j)) {
           fd(j) = r2(j);
           error(j) = truncation + rounding;
@@ -119,7 +120,7 @@ GradientCheck check_gradients(const Model& model, std::span<const double> params
       }
       if (h == room) break;
     }
-    if (fd.size() == 0) {
+    if (!differenced) {
       out.status = Status::failed;
       out.worst = "d/d" + par.name + ": no equilibrium or modes at a shifted value";
       return out;

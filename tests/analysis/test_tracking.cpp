@@ -152,11 +152,13 @@ TEST_CASE(
   // The closed form's bent equilibrium (plugins/double_pendulum/closed_form.hpp), reached by
   // continuation from rest. With one arm a million times lighter than the other two modes lose
   // stability at the same speed: stepping off the vertical along either reaches only a partly
-  // bent equilibrium, and the search steps off along their sum and difference too.
+  // bent equilibrium, and the search steps off along their sum and difference too. Within 0.1 %
+  // past the critical speed the bent arm is already beyond every step of the search (theta2 0.45
+  // at 1.0003): the continuation looks ahead and walks back.
   const Model& model = pendulum_model();
   for (const auto& [m1, m2] : {std::pair{3.0, 3e-6}, std::pair{3.0, 3e-2}, std::pair{3e-2, 3.0},
                                std::pair{3e-6, 3.0}, std::pair{1e6, 1.0}, std::pair{1.0, 1e6}})
-    for (double f : {1.01, 1.3, 3.0}) {
+    for (double f : {1.0003, 1.001, 1.01, 1.3, 3.0}) {
       std::vector<double> p = model.parameters().nominal();
       p[model.parameters().index("m1")] = m1;
       p[model.parameters().index("m2")] = m2;

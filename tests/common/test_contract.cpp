@@ -131,6 +131,10 @@ TEST_CASE("contract: every options struct names the field and the rule it breaks
   path.max_coordinate_move = -0.1;
   CHECK_THROWS_WITH(path.validate(), Contains("EquilibriumOptions.max_coordinate_move"));
   path.max_coordinate_move = 0.1;
+  path.look_ahead = -0.01;
+  CHECK_THROWS_WITH(path.validate(),
+                    Contains("EquilibriumOptions.look_ahead = -0.01: must be >= 0"));
+  path.look_ahead = 0.0;
   CHECK_NOTHROW(path.validate());
   AccuracyRunOptions acc;
   acc.threads = -2;

@@ -307,8 +307,45 @@ const Equilibrium& Continuation::trial(double speed, const EquilibriumOptions* o
     solve_equilibrium(model_, ws_, params_, speed, prev->q, opt, chord, lambda, again);
     if (again.status == Status::ok || e.status == Status::no_equilibrium) std::swap(e, again);
   }
+  if (e.status == Status::unstable && prev && speed > last_speed_ && opt.look_ahead > 0.0 &&
+      !opt.branch_steps.empty())
+    look_ahead(speed, opt, *prev);
   trial_speed_ = speed;
   return e;
+}
+
+bool Continuation::look_ahead(double speed, const EquilibriumOptions& opt,
+                              const Equilibrium& prev) {
+  Equilibrium& a = s_.ahead;
+  const double far = speed * (1.0 + opt.look_ahead);
+  solve_equilibrium(model_, ws_, params_, far, prev.q, opt, nullptr, &prev.multipliers, a);
+  if (a.status != Status::ok) return false;
+  // Back along that branch without the search (which could leave it), in steps halved where a
+  // coordinate moves too far or the branch is lost: its amplitude grows like the root of the
+  // distance from the bifurcation, steeply near it.
+  EquilibriumOptions& walk = s_.walk_options;
+  walk = opt;
+  walk.branch_steps.clear();
+  double at = far, h = far - speed;
+  const double smallest = 1e-9 * (1.0 + speed);
+  for (int solves = 0; at > speed && solves < 200; ++solves) {
+    const double to = at - h < speed + 0.1 * h ? speed : at - h;
+    solve_equilibrium(model_, ws_, params_, to, a.q, walk, &a.tangent, &a.multipliers, s_.walk);
+    if (s_.walk.status != Status::ok ||
+        (s_.walk.q - a.q).lpNorm<Eigen::Infinity>() > opt.max_coordinate_move) {
+      if (h <= smallest) return false;
+      h *= 0.5;
+      continue;
+    }
+    s_.walk.iterations += a.iterations;
+    std::swap(a, s_.walk);
+    at = to;
+    h *= 2.0;
+  }
+  if (at > speed) return false;
+  a.switched_branch = true;
+  std::swap(s_.trial, a);
+  return true;
 }
 
 void Continuation::accept() {

@@ -32,6 +32,7 @@ void EquilibriumOptions::validate() const {
   detail::check_option(mac_margin >= 0.0 && mac_margin < 1.0, o, "mac_margin", mac_margin,
                        "must be in [0, 1)");
   detail::check_option(min_speed_step > 0.0, o, "min_speed_step", min_speed_step, "must be > 0");
+  detail::check_option(look_ahead >= 0.0, o, "look_ahead", look_ahead, "must be >= 0");
 }
 
 }  // namespace spinvar

@@ -56,6 +56,8 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
 struct ContinuationState {
   Eigen::VectorXd start, guess;
   Equilibrium last, before, trial, retry;
+  Equilibrium ahead, walk;          // the look-ahead's (EquilibriumOptions::look_ahead)
+  EquilibriumOptions walk_options;  // the path's, without the branch search
 };
 
 // Continuation one speed at a time from the plugin's initial coordinates, with a secant
@@ -85,6 +87,9 @@ class Continuation {
   Workspace& ws_;
   std::span<const double> params_;
   const EquilibriumOptions& opt_;
+  // Solves ahead of `speed` and walks back along the stable branch found there; true if it
+  // reached `speed` stable, in s_.trial.
+  bool look_ahead(double speed, const EquilibriumOptions& opt, const Equilibrium& prev);
   ContinuationState own_;
   ContinuationState& s_;
   double last_speed_ = 0.0, before_speed_ = 0.0, trial_speed_ = 0.0;

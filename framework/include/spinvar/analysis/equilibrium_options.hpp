@@ -39,6 +39,11 @@ struct EquilibriumOptions {
   double max_coordinate_move = 0.25;
   double mac_margin = 0.2;
   double min_speed_step = 1e-2;
+  // Just past a bifurcation whose stable branch grows steeply (one arm a million times lighter
+  // than the other) that branch lies beyond every step of the branch search. Where a step from a
+  // stable point ends unstable, the continuation looks look_ahead (relative) further on, where
+  // the branch has moved out to where the search reaches it, and walks back along it. 0: never.
+  double look_ahead = 0.02;
   void validate() const;  // throws std::invalid_argument naming the field and its rule
 };
 

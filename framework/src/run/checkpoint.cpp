@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace json = boost::json;
 
-constexpr std::string_view kFormat = "spinvar checkpoint 3";
+constexpr std::string_view kFormat = "spinvar checkpoint 4";
 
 // FNV-1a, 64 bits.
 struct Hash {
@@ -40,6 +40,15 @@ std::string file_bytes(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// The checksum of a checkpoint's content (the document without its "checksum" field, as
+// serialised): a damaged byte inside a hex number or a name still parses, and must not pass for
+// the run's. FNV-1a changes with any one byte.
+std::string content_hash(const json::object& o) {
+  Hash h;
+  h.add(json::serialize(o));
+  return h.hex();
 }
 
 // The file of the shared object holding `address`, or "" when there is none.
@@ -265,7 +274,8 @@ Checkpoint Checkpoint::open(const fs::path& file, const Study& study, const Mode
   try {
     doc = json::parse(file_bytes(file));
   } catch (const std::exception& e) {
-    r.fail("", std::string("not a checkpoint (") + e.what() + ")");
+    r.fail("", std::string("not a checkpoint, or a damaged one (") + e.what() +
+                   "); run without --resume to start again");
   }
   const json::object& o = r.object(doc, "");
   if (r.string(r.at(o, "format", ""), "format") != kFormat)
@@ -280,6 +290,13 @@ Checkpoint Checkpoint::open(const fs::path& file, const Study& study, const Mode
     r.fail("build", "the checkpoint is from another build of spinvar or of plugin '" +
                         study.plugin + "': expected " + ck.build_ + ", got " + b +
                         "; run without --resume to start again");
+  json::object content;
+  for (const auto& kv : o)
+    if (kv.key() != "checksum") content.emplace(kv.key(), kv.value());
+  if (r.string(r.at(o, "checksum", ""), "checksum") != content_hash(content))
+    r.fail("checksum",
+           "the checkpoint is damaged (its content does not match its checksum); run without "
+           "--resume to start again");
   const json::array& done = r.array(r.at(o, "finished", ""), "finished");
   for (std::size_t i = 0; i < done.size(); ++i) {
     const std::string p = "finished[" + std::to_string(i) + "]";
@@ -381,6 +398,7 @@ void Checkpoint::write() const {
     }
     o["partial"] = std::move(p);
   }
+  o["checksum"] = content_hash(o);
   std::error_code ec;
   if (!file_.parent_path().empty()) fs::create_directories(file_.parent_path(), ec);
   write_file_atomically(file_, json::serialize(o) + "\n");

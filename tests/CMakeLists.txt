@@ -101,6 +101,11 @@ else()
   foreach(src ${SPINVAR_TEST_SOURCES})
     get_filename_component(stem ${src} NAME_WE)
     string(REGEX REPLACE "^test_" "" tag ${stem})
+    if(TEST ${tag})
+      # Two stages' files of one name (uncertainty/ and report/test_contributions.cpp) share
+      # the tag, and one entry runs both.
+      continue()
+    endif()
     add_test(NAME ${tag} COMMAND spinvar_tests "[${tag}]${SPINVAR_TEST_FILTER}")
     set_tests_properties(${tag} PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=")
   endforeach()

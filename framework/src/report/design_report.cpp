@@ -207,9 +207,10 @@ void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
       if (r.check.points.size() > 6 && i != 0 && i + 1 != r.check.points.size() && i != worst &&
           p.agrees)
         continue;
-      os << "  " << std::setw(8) << text(p.speed, 5) << " rad/s: first-order std "
-         << text(p.first_order_std, 5) << ", Monte Carlo " << text(p.std, 5) << " +- "
-         << text(p.std_se, 2) << " (" << text(p.std_z, 2) << " se)"
+      // Right-aligned: the table above leaves the stream left-adjusted.
+      os << "  " << std::right << std::setw(8) << text(p.speed, 5) << std::left
+         << " rad/s: first-order std " << text(p.first_order_std, 5) << ", Monte Carlo "
+         << text(p.std, 5) << " +- " << text(p.std_se, 2) << " (" << text(p.std_z, 2) << " se)"
          << (p.agrees ? "" : "  DISAGREES") << "\n";
     }
     os << "  " << (r.check.agrees ? "agrees" : "does NOT agree") << " within " << kCheckSigmas

@@ -1,0 +1,295 @@
+// The terminal summaries of a design study and of an accuracy study, read back: every number
+// they print equals (to the digits printed) the one in the JSON or CSV written from the same
+// run, and every line a user needs is there (each variable, the objective, each constraint
+// with its bound and verdict, feasibility, the Monte Carlo verdict; each point and mode with
+// its reference and each method's cheapest good-enough setting, recomputed from the CSV).
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "spinvar/report/accuracy_report.hpp"
+#include "spinvar/report/design_report.hpp"
+#include "spinvar/run/accuracy_run.hpp"
+#include "spinvar/run/design_run.hpp"
+#include "spinvar/study/accuracy_study.hpp"
+#include "spinvar/study/design_study.hpp"
+#include "support/cli.hpp"
+#include "support/support.hpp"
+
+namespace {
+
+using spinvar::test::pendulum_model;
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+// A table line's cells: separated by two spaces or more.
+std::vector<std::string> cells(const std::string& line) {
+  std::vector<std::string> out;
+  static const std::regex gap(" {2,}");
+  std::sregex_token_iterator it(line.begin(), line.end(), gap, -1), end;
+  for (; it != end; ++it)
+    if (!it->str().empty()) out.push_back(it->str());
+  return out;
+}
+
+// A number printed with `digits` significant digits against the value it stands for.
+bool printed(const std::string& text, double value, int digits) {
+  if (!std::isfinite(value)) return text == "-";
+  const double x = std::stod(text);
+  return std::abs(x - value) <= 0.51 * std::pow(10.0, 1 - digits) * std::abs(value) + 1e-300;
+}
+bool printed(const std::string& text, const json::value& v, int digits) {
+  return v.is_null() ? text == "-" : printed(text, v.to_number<double>(), digits);
+}
+
+const spinvar::ParametersOf kPendulum = [](const std::string&) {
+  return pendulum_model().parameters();
+};
+
+}  // namespace
+
+TEST_CASE("design summary: every line a user needs, its numbers those of the JSON", "[summaries]") {
+  const Scratch s;
+  const fs::path file = s.write("dsum.json", R"({
+    "study": "dsum", "kind": "optimise", "plugin": "double_pendulum",
+    "model": ")" + kModelFile.string() + R"(",
+    "case": {"name": "T6", "tolerances": {"L1": {"relative": 0.06}, "L2": {"relative": 0.06}}},
+    "design": {"m2": {"min": 0.5, "max": 30}, "L2": {"min": 0.8, "max": 1.2}},
+    "objective": {"minimise": "std", "mode": 1, "speed": 1.5},
+    "constraints": [
+      {"quantity": "natural_frequency", "mode": 1, "speed": 1.5, "within": 0.5},
+      {"quantity": "std", "mode": 2, "speed": 1.5, "max": 1.0},
+      {"quantity": "frequency", "mode": 2, "speeds": {"values": [1.0, 2.0]}, "min": 0.1},
+      {"quantity": "peak_std_speed", "mode": 1, "search": {"from": 0.5, "to": 2.0, "count": 7},
+       "outside": [5, 6], "margin": 0.5}],
+    "optimiser": {"algorithm": "LN_COBYLA", "starts": 2, "seed": 1, "max_evaluations": 40},
+    "check": {"monte_carlo": {"samples": 400, "seed": 1}}})");
+  const spinvar::DesignStudy study = spinvar::load_design_study(file, kPendulum);
+  const spinvar::DesignStudyResult r = spinvar::run_design_study(pendulum_model(), study, {2, {}});
+  spinvar::ReportOptions ro;
+  ro.plots = false;
+  spinvar::write_design_report(r, s.dir() / "out", ro);
+  const json::object j = json::parse(read_file(s.dir() / "out" / "dsum.json")).as_object();
+  std::ostringstream os;
+  spinvar::print_design_summary(r, os);
+  const std::string text = os.str();
+  INFO("summary:\n" << text);
+  const std::vector<std::string> lines = lines_of(text);
+  REQUIRE(lines.size() > 10);
+
+  // The head line: the run's size, as the JSON and the history CSV count it.
+  std::smatch m;
+  REQUIRE(std::regex_match(lines[0], m,
+                           std::regex(R"(dsum \(optimise, double_pendulum\): LN_COBYLA, (\d+) )"
+                                      R"(starts, (\d+) evaluations \((\d+) analyses\) in (\S+) s )"
+                                      R"(on (\d+) threads)")));
+  CHECK(std::stol(m[1]) == j.at("starts").as_int64());
+  CHECK(std::stol(m[2]) == j.at("evaluations").as_int64());
+  CHECK(std::stol(m[3]) == j.at("analyses").as_int64());
+  CHECK(printed(m[4], j.at("optimiser_seconds"), 3));
+  CHECK(std::stol(m[5]) == j.at("threads").as_int64());
+  CHECK(read_csv(s.dir() / "out" / "dsum_history.csv").size() ==
+        1 + static_cast<std::size_t>(j.at("evaluations").as_int64()));
+
+  // The table: header, the two variables, the objective, one row per constraint value, feasible.
+  std::size_t row = 2;
+  REQUIRE(cells(lines[row]) == std::vector<std::string>{"start", "optimum"});
+  const json::object &start = j.at("start").as_object(), &opt = j.at("optimum").as_object();
+  for (const char* name : {"m2", "L2"}) {
+    const auto c = cells(lines[++row]);
+    INFO(lines[row]);
+    REQUIRE(c.size() == 3);
+    CHECK(c[0] == name);
+    CHECK(printed(c[1], start.at("design").at(name), 6));
+    CHECK(printed(c[2], opt.at("design").at(name), 6));
+  }
+  {
+    const auto c = cells(lines[++row]);
+    REQUIRE(c.size() == 3);
+    CHECK(c[0] == "objective: std");
+    CHECK(printed(c[1], start.at("objective"), 6));
+    CHECK(printed(c[2], opt.at("objective"), 6));
+  }
+  const json::array& cons = opt.at("constraints").as_array();
+  const json::array& cons0 = start.at("constraints").as_array();
+  REQUIRE(cons.size() == 5);  // natural frequency, std, frequency at two speeds, peak
+  const std::regex label(
+      R"((\w+) mode (\d+)(?: at (\S+))?(?: in \[(\S+), (\S+)\]| >= (\S+)| <= (\S+)|)"
+      R"( outside \((\S+), (\S+)\)))");
+  for (std::size_t i = 0; i < cons.size(); ++i) {
+    const auto c = cells(lines[++row]);
+    INFO(lines[row]);
+    REQUIRE(c.size() == 3);
+    const json::object& k = cons[i].as_object();
+    REQUIRE(std::regex_match(c[0], m, label));
+    CHECK(m[1] == std::string(k.at("quantity").as_string()));
+    CHECK(std::stol(m[2]) == k.at("mode").as_int64());
+    const bool peak = k.at("quantity").as_string() == "peak_std_speed";
+    CHECK(m[3].matched == !peak);
+    if (!peak) CHECK(printed(m[3], k.at("speed"), 4));
+    if (m[4].matched) CHECK((printed(m[4], k.at("min"), 4) && printed(m[5], k.at("max"), 4)));
+    if (m[6].matched) CHECK((printed(m[6], k.at("min"), 4) && k.at("max").is_null()));
+    if (m[7].matched) CHECK((printed(m[7], k.at("max"), 4) && k.at("min").is_null()));
+    if (m[8].matched)
+      CHECK((peak && printed(m[8], k.at("min"), 4) && printed(m[9], k.at("max"), 4)));
+    for (const auto& [cell, value] : {std::pair{c[1], &cons0[i]}, std::pair{c[2], &cons[i]}}) {
+      const bool violated = cell.size() > 11 && cell.substr(cell.size() - 11) == " (violated)";
+      CHECK(violated == !value->at("satisfied").as_bool());
+      CHECK(printed(violated ? cell.substr(0, cell.size() - 11) : cell, value->at("value"), 6));
+    }
+  }
+  {
+    const auto c = cells(lines[++row]);
+    REQUIRE(c.size() == 3);
+    CHECK(c[0] == "feasible");
+    CHECK((c[1] == "yes") == start.at("feasible").as_bool());
+    CHECK((c[2] == "yes") == opt.at("feasible").as_bool());
+  }
+
+  // The Monte Carlo check: a line per checked speed (at most six here), then the verdicts.
+  const json::object& mc = j.at("monte_carlo_check").as_object();
+  const json::array& pts = mc.at("points").as_array();
+  REQUIRE(pts.size() >= 3);
+  REQUIRE(pts.size() <= 6);
+  while (row < lines.size() && lines[row].rfind("Monte Carlo check at the optimum", 0) != 0) ++row;
+  REQUIRE(row < lines.size());
+  CHECK(lines[row] == "Monte Carlo check at the optimum (" +
+                          std::to_string(mc.at("samples").as_int64()) + " samples, mode 1):");
+  const std::regex point(
+      R"( +(\S+) rad/s: first-order std (\S+), Monte Carlo (\S+) \+- (\S+) \((\S+) se\)( +DISAGREES)?)");
+  for (const json::value& v : pts) {
+    const json::object& p = v.as_object();
+    INFO(lines[row + 1]);
+    REQUIRE(std::regex_match(lines[++row], m, point));
+    CHECK(printed(m[1], p.at("speed"), 5));
+    CHECK(printed(m[2], p.at("first_order_std"), 5));
+    CHECK(printed(m[3], p.at("std"), 5));
+    CHECK(printed(m[4], p.at("std_se"), 2));
+    CHECK(printed(m[5], p.at("std_z"), 2));
+    CHECK(m[6].matched == !p.at("agrees").as_bool());
+  }
+  CHECK(lines[++row] ==
+        std::string("  ") + (mc.at("agrees").as_bool() ? "agrees" : "does NOT agree") +
+            " within 3 standard errors at all " + std::to_string(pts.size()) + " speeds");
+  CHECK(lines.back() == std::string("optimum ") +
+                            (opt.at("feasible").as_bool() ? "feasible" : "NOT feasible") + "; " +
+                            (j.at("confirmed").as_bool() ? "confirmed by Monte Carlo"
+                                                         : "NOT confirmed by Monte Carlo"));
+}
+
+TEST_CASE("accuracy summary: references and cheapest settings, those of the JSON and the CSV",
+          "[summaries]") {
+  const Scratch s;
+  const fs::path file = s.write("asum.json", R"({
+    "study": "asum", "kind": "accuracy", "plugin": "double_pendulum",
+    "model": ")" + kModelFile.string() + R"(",
+    "case": {"name": "T3", "tolerances": {"L1": {"relative": 0.03}, "L2": {"relative": 0.03}}},
+    "points": [1.0, {"speed": 2.6, "label": "near the critical speed"}],
+    "modes": [1, 2],
+    "methods": [{"monte_carlo": {"samples": [100, 400], "seed": 3}},
+                {"collocation": {"level": [1, 2, 3]}}, "first_order"],
+    "reference": {"tolerance": 1e-6}})");
+  const spinvar::AccuracyStudy study = spinvar::load_accuracy_study(file, kPendulum);
+  spinvar::AccuracyRunOptions ao;
+  ao.threads = 2;
+  const spinvar::AccuracyResult r = spinvar::run_accuracy_study(pendulum_model(), study, ao);
+  spinvar::ReportOptions ro;
+  ro.plots = false;
+  spinvar::write_accuracy_report(r, s.dir() / "out", ro);
+  const json::object j = json::parse(read_file(s.dir() / "out" / "asum_accuracy.json")).as_object();
+  const auto csv = read_csv(s.dir() / "out" / "asum_accuracy.csv");
+  REQUIRE(csv.size() > 1);
+  REQUIRE(csv[0][0] == "point");
+  std::ostringstream os;
+  spinvar::print_accuracy_summary(r, os);
+  const std::string text = os.str();
+  INFO("summary:\n" << text);
+  const std::vector<std::string> lines = lines_of(text);
+
+  std::smatch m;
+  REQUIRE(
+      std::regex_match(lines[0], m,
+                       std::regex(R"(asum \(accuracy, double_pendulum, case T3, 2 variables\): )"
+                                  R"((\d+) runs in (\S+) s on (\d+) threads)")));
+  CHECK(std::stoul(m[1]) == csv.size() - 1);
+  CHECK(printed(m[2], j.at("seconds"), 3));
+  CHECK(std::stol(m[3]) == j.at("threads").as_int64());
+
+  const std::regex head(R"(point (\d+), speed (\S+) rad/s(?: \((.*?)\))?, mode (\d+): reference )"
+                        R"(mean (\S+) \+- (\S+), std (\S+) \+- (\S+) rad/s \((\w+), (\d+) )"
+                        R"(evaluations\))");
+  // The method's name padded to 28 columns, then its setting and time.
+  const std::regex choice(R"(    (.{28})(?:none of its settings|(.+), (\S+) s))");
+  std::size_t row = 1;
+  const json::array& points = j.at("points").as_array();
+  REQUIRE(points.size() == 2);
+  int blocks = 0;
+  for (std::size_t k = 0; k < points.size(); ++k)
+    for (const json::value& mv : points[k].at("modes").as_array()) {
+      const json::object& mo = mv.as_object();
+      const json::object& ref = mo.at("reference").as_object();
+      const int mode = static_cast<int>(mo.at("mode").as_int64());
+      REQUIRE(row + 1 < lines.size());
+      CHECK(lines[row++].empty());
+      INFO(lines[row]);
+      REQUIRE(std::regex_match(lines[row++], m, head));
+      CHECK(std::stoul(m[1]) == k + 1);
+      CHECK(printed(m[2], points[k].at("speed"), 6));
+      CHECK(m[3].str() == std::string(points[k].at("label").as_string()));
+      CHECK(std::stoi(m[4]) == mode);
+      CHECK(printed(m[5], ref.at("mean"), 8));
+      CHECK(printed(m[6], ref.at("mean_error_estimate"), 2));
+      CHECK(printed(m[7], ref.at("std"), 6));
+      CHECK(printed(m[8], ref.at("std_error_estimate"), 2));
+      CHECK(m[9] == std::string(ref.at("status").as_string()));
+      CHECK(std::stol(m[10]) == ref.at("evaluations").as_int64());
+      CHECK(lines[row++] == "  cheapest within 1 % of the reference std:");
+
+      // Recomputed from the CSV: per method, in the order of its rows, the quickest setting
+      // whose std error is within 1 % of the reference std.
+      const double good = 0.01 * ref.at("std").to_number<double>();
+      std::vector<std::string> methods;
+      std::map<std::string, const std::vector<std::string>*> best;
+      for (std::size_t i = 1; i < csv.size(); ++i) {
+        const auto& c = csv[i];
+        if (c[0] != std::to_string(k + 1) || c[2] != std::to_string(mode)) continue;
+        if (std::find(methods.begin(), methods.end(), c[3]) == methods.end())
+          methods.push_back(c[3]);
+        if (!(std::stod(c[6]) <= good)) continue;
+        if (!best.count(c[3]) || std::stod(c[7]) < std::stod((*best[c[3]])[7])) best[c[3]] = &c;
+      }
+      REQUIRE(methods.size() == 3);
+      const json::array& cheapest = mo.at("cheapest_within_1_percent").as_array();
+      REQUIRE(cheapest.size() == methods.size());
+      for (std::size_t i = 0; i < methods.size(); ++i) {
+        INFO(methods[i] << ": " << lines[row]);
+        REQUIRE(std::regex_match(lines[row++], m, choice));
+        const json::object& ch = cheapest[i].as_object();
+        const std::string name = m[1].str().substr(0, m[1].str().find_last_not_of(' ') + 1);
+        CHECK(name == std::string(ch.at("method").as_string()));
+        const auto it = best.find(methods[i]);
+        CHECK(m[2].matched == (it != best.end()));
+        CHECK(ch.at("setting").is_null() == (it == best.end()));
+        if (it == best.end() || !m[2].matched) continue;
+        CHECK(m[2] == (*it->second)[4]);
+        CHECK(m[2] == std::string(ch.at("setting").as_string()));
+        CHECK(printed(m[3], std::stod((*it->second)[7]), 3));
+        CHECK(printed(m[3], ch.at("seconds"), 3));
+      }
+      ++blocks;
+    }
+  CHECK(blocks == 4);
+  CHECK(row == lines.size());
+  // Collocation at level 3 is within 1 % at the smooth point: the summary names a setting.
+  CHECK_THAT(text, Catch::Contains("level="));
+}

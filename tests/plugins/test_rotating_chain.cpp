@@ -1,10 +1,13 @@
 // The rotating chain: its closed form checked on its own (against the double pendulum's
 // independently derived closed form for N = 2, and its gradient and Hessian against differences
 // of its potential), then the framework's whole pipeline against it for N = 1, 2, 5, 20, below
-// and above the first critical speed, with and without pin springs.
+// and above the first critical speed, with and without pin springs; and its derivatives with
+// respect to the pin dampers against Richardson-extrapolated differences of the pipeline.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <utility>
 
 #include "plugins/double_pendulum/closed_form.hpp"
 #include "plugins/rotating_chain/closed_form.hpp"
@@ -216,5 +219,104 @@ TEST_CASE("rotating chain: options fix the parameter list and are checked", "[ro
     FAIL("an unknown option was accepted");
   } catch (const std::invalid_argument& e) {
     CHECK_THAT(e.what(), Catch::Contains("segments") && Catch::Contains("links"));
+  }
+}
+
+TEST_CASE("rotating chain: sensitivities to the pin dampers against differences of the pipeline",
+          "[rotating_chain]") {
+  // Three links with a different damper at each pin (damping ratios 0.003 to 0.2), below and
+  // above the first critical speed. The reference is the whole pipeline (equilibrium from rest,
+  // linearisation, modes) at b +- h, b +- h/2 and b +- h/4, h = 4 % of the damper's value,
+  // extrapolated twice (Richardson): its truncation error is about (h / b)^6 relative.
+  const int links = 3;
+  const Model model = chain_model(links, true);
+  std::vector<double> p = uneven(model, links, true);
+  const auto& ps = model.parameters();
+  const double dampers[] = {0.08, 0.12, 0.05};
+  std::vector<std::size_t> vars;
+  rc::Params cp = rc::uniform(static_cast<std::size_t>(links), 0.0, 0.0);
+  for (int i = 1; i <= links; ++i) {
+    const std::string k = std::to_string(i);
+    const auto j = static_cast<std::size_t>(i - 1);
+    vars.push_back(ps.index("pin_damping_" + k));
+    p[vars.back()] = dampers[j];
+    cp.mass[j] = p[ps.index("mass_" + k)];
+    cp.length[j] = p[ps.index("length_" + k)];
+    cp.stiffness[j] = p[ps.index("pin_stiffness_" + k)];
+    cp.damping[j] = dampers[j];
+  }
+  const double wc = rc::critical_speed(cp);
+  struct Values {
+    Eigen::VectorXd frequency, damping_ratio, natural;
+  };
+  auto pipeline = [&](const std::vector<double>& q, double speed) {
+    Workspace ws;
+    const Equilibrium eq = equilibrium_at(model, ws, q, speed, {}, wc / 20);
+    REQUIRE(eq.status == Status::ok);
+    const ModalResult modal = modal_analysis(linearise(eq));
+    REQUIRE(modal.modes.size() == static_cast<std::size_t>(links));
+    Values v{Eigen::VectorXd(links), Eigen::VectorXd(links), Eigen::VectorXd(links)};
+    for (int k = 0; k < links; ++k) {
+      const Mode& m = modal.modes[static_cast<std::size_t>(k)];
+      REQUIRE(m.status == Status::ok);
+      v.frequency(k) = m.frequency;
+      v.damping_ratio(k) = m.damping_ratio;
+      v.natural(k) = m.natural_frequency;
+    }
+    return v;
+  };
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  for (double ratio : {0.3, 0.8, 1.3, 2.0}) {
+    const double speed = ratio * wc;
+    Workspace ws;
+    const Equilibrium eq = equilibrium_at(model, ws, p, speed, {}, wc / 20);
+    REQUIRE(eq.status == Status::ok);
+    const Linearisation lin = linearise(eq);
+    const ModalResult modal = modal_analysis(lin);
+    const Sensitivity s = sensitivities(model, ws, p, speed, eq, lin, modal, vars);
+    REQUIRE(s.status == Status::ok);
+    const Values v0 = pipeline(p, speed);
+    const double top = v0.natural.maxCoeff();  // the eigenvalues' rounding scales with it
+    const rc::Point ref = rc::solve(cp, speed);
+    REQUIRE(ref.stable);
+    for (std::size_t j = 0; j < vars.size(); ++j) {
+      const double b = p[vars[j]], h = 0.04 * b;
+      auto central = [&](double step) {
+        std::vector<double> q = p;
+        q[vars[j]] = b + step;
+        const Values hi = pipeline(q, speed);
+        q[vars[j]] = b - step;
+        const Values lo = pipeline(q, speed);
+        return std::pair<Eigen::VectorXd, Eigen::VectorXd>{
+            (hi.frequency - lo.frequency) / (2 * step),
+            (hi.damping_ratio - lo.damping_ratio) / (2 * step)};
+      };
+      const auto d1 = central(h), d2 = central(h / 2), d4 = central(h / 4);
+      auto richardson = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b2,
+                           const Eigen::VectorXd& b4) -> Eigen::VectorXd {
+        const Eigen::VectorXd r1 = (4 * b2 - a) / 3, r2 = (4 * b4 - b2) / 3;
+        return (16 * r2 - r1) / 15;
+      };
+      const Eigen::VectorXd df = richardson(d1.first, d2.first, d4.first);
+      const Eigen::VectorXd dz = richardson(d1.second, d2.second, d4.second);
+      const auto jj = static_cast<Eigen::Index>(j);
+      for (int k = 0; k < links; ++k) {
+        INFO("speed " << speed << " (" << ratio << " x critical), pin " << j + 1 << ", mode "
+                      << k + 1 << ": d frequency " << s.dfrequency(k, jj) << " vs " << df(k)
+                      << ", d damping ratio " << s.ddamping(k, jj) << " vs " << dz(k));
+        // 1e-6 of the derivative, plus the differences' rounding: the eigenvalues' last digits
+        // (relative to the largest) over the smallest step, a share of the damper's value.
+        const double round_f = 100 * eps * top / (h / 4);
+        const double round_z = round_f / v0.natural(k);
+        // Far from the rounding, so the relative part is what is tested.
+        REQUIRE(round_f <= 1e-3 * std::abs(df(k)));
+        REQUIRE(round_z <= 1e-3 * std::abs(dz(k)));
+        CHECK(std::abs(s.dfrequency(k, jj) - df(k)) <= 1e-6 * std::abs(df(k)) + round_f);
+        CHECK(std::abs(s.ddamping(k, jj) - dz(k)) <= 1e-6 * std::abs(dz(k)) + round_z);
+        // And the closed form's exact frequency derivative.
+        CHECK(std::abs(s.dfrequency(k, jj) - ref.dfrequency.damping(k, jj)) <=
+              1e-7 * std::abs(ref.dfrequency.damping(k, jj)) + 100 * eps * top / b);
+      }
+    }
   }
 }

@@ -165,8 +165,8 @@ TEST_CASE("design summary: every line a user needs, its numbers those of the JSO
   REQUIRE(row < lines.size());
   CHECK(lines[row] == "Monte Carlo check at the optimum (" +
                           std::to_string(mc.at("samples").as_int64()) + " samples, mode 1):");
-  const std::regex point(
-      R"( +(\S+) rad/s: first-order std (\S+), Monte Carlo (\S+) \+- (\S+) \((\S+) se\)( +DISAGREES)?)");
+  const std::regex point(R"( +(\S+) rad/s: first-order std (\S+), Monte Carlo (\S+) \+- (\S+) )"
+                         R"(\((\S+) se\)( +DISAGREES)?)");
   for (const json::value& v : pts) {
     const json::object& p = v.as_object();
     INFO(lines[row + 1]);

@@ -1,4 +1,4 @@
-// Damaged checkpoints: a real one (stopped inside a Monte Carlo run, so it holds finished runs
+// Damaged checkpoints: a real one (interrupted inside a Monte Carlo run, so it holds finished runs
 // and folded blocks of samples) truncated at every block boundary and inside every block, with
 // flipped bytes, and one of another study, are refused naming the file; the one safe recovery
 // (only the final newline lost) resumes to the numbers of an uninterrupted run. Through the
@@ -43,18 +43,18 @@ spinvar::Study load(const fs::path& file) {
                              [](const std::string&) { return pendulum_model().parameters(); });
 }
 
-// The study run in this process through `ck` (null: none), optionally stopped at the first
+// The study run in this process through `ck` (null: none), optionally interrupted at the first
 // progress line of its Monte Carlo (a block or a few folded by then).
-spinvar::StudyResult run(const spinvar::Study& study, Checkpoint* ck, bool stop_in_sampling) {
-  std::atomic<bool> stop{false};
+spinvar::StudyResult run(const spinvar::Study& study, Checkpoint* ck, bool interrupt_in_sampling) {
+  std::atomic<bool> interrupt{false};
   spinvar::RunOptions ro;
   ro.threads = 2;
   ro.checkpoint = ck;
-  ro.stop = &stop;
+  ro.stop = &interrupt;
   ro.progress = [&](const std::string& line) {
-    if (stop_in_sampling && line.find("monte carlo, case lengths:") != std::string::npos &&
+    if (interrupt_in_sampling && line.find("monte carlo, case lengths:") != std::string::npos &&
         line.find("samples") != std::string::npos)
-      stop = true;
+      interrupt = true;
   };
   return spinvar::run_study(pendulum_model(), study, ro);
 }

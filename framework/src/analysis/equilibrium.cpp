@@ -323,7 +323,8 @@ bool Continuation::look_ahead(double speed, const EquilibriumOptions& opt,
   // Back along that branch without the search (which could leave it), in steps halved where a
   // coordinate moves too far or the branch is lost: its amplitude grows like the root of the
   // distance from the bifurcation, steeply near it.
-  EquilibriumOptions& walk = s_.walk_options;
+  if (!s_.walk_options) s_.walk_options.emplace();
+  EquilibriumOptions& walk = *s_.walk_options;
   walk = opt;
   walk.branch_steps.clear();
   double at = far, h = far - speed;

@@ -4,6 +4,7 @@
 // continuation along the speed.
 #include <Eigen/Dense>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -56,8 +57,10 @@ void solve_equilibrium(const Model& model, Workspace& ws, std::span<const double
 struct ContinuationState {
   Eigen::VectorXd start, guess;
   Equilibrium last, before, trial, retry;
-  Equilibrium ahead, walk;          // the look-ahead's (EquilibriumOptions::look_ahead)
-  EquilibriumOptions walk_options;  // the path's, without the branch search
+  Equilibrium ahead, walk;  // the look-ahead's (EquilibriumOptions::look_ahead)
+  // The path's options without the branch search, made where a look-ahead first runs (their
+  // branch steps are a vector: a state made per sample allocates nothing until then).
+  std::optional<EquilibriumOptions> walk_options;
 };
 
 // Continuation one speed at a time from the plugin's initial coordinates, with a secant

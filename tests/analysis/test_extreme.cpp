@@ -5,12 +5,17 @@
 // sensitivities of an overdamped mode, and of the damping ratio at zero damping, against
 // central differences of the whole pipeline; Newton judged by its residual; mode tracking.
 #include <algorithm>
+#include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
 #include <numeric>
 #include <random>
+#include <span>
+#include <string>
+#include <vector>
 
+#include "plugins/double_pendulum/closed_form.hpp"
 #include "plugins/governor/closed_form.hpp"
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
@@ -116,6 +121,175 @@ const MomentRow* find_row(const StudyResult& r, const std::string& c, const std:
     if (row.case_name == c && row.method == method && row.speed == speed && row.mode == mode)
       return &row;
   return nullptr;
+}
+
+// Means and standard deviations of N quantities over independent samples drawn by the test,
+// with their standard errors (from the fourth central moment): a Monte Carlo reference that
+// shares nothing with the framework's sampling but the distribution. `value(rng, x)` draws one
+// sample and stores its N values in x, or returns false where the sample has none.
+struct Reference {
+  double mean = 0, std = 0, mean_se = 0, std_se = 0;
+  int failed = 0;
+};
+
+template <std::size_t N, class F>
+std::array<Reference, N> sample_reference(F value, int n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<std::array<double, N>> xs;
+  int failed = 0;
+  for (int i = 0; i < n; ++i) {
+    std::array<double, N> x{};
+    if (value(rng, x))
+      xs.push_back(x);
+    else
+      ++failed;
+  }
+  std::array<Reference, N> out;
+  const auto m = static_cast<double>(xs.size());
+  for (std::size_t k = 0; k < N; ++k) {
+    Reference& r = out[k];
+    r.failed = failed;
+    for (const auto& x : xs) r.mean += x[k] / m;
+    double m2 = 0, m4 = 0;
+    for (const auto& x : xs) {
+      const double d = (x[k] - r.mean) * (x[k] - r.mean);
+      m2 += d / m;
+      m4 += d * d / m;
+    }
+    r.std = std::sqrt(m2 * m / (m - 1));
+    r.mean_se = r.std / std::sqrt(m);
+    r.std_se = r.std > 0 ? std::sqrt(std::max(0.0, m4 - m2 * m2) / m) / (2.0 * r.std) : 0.0;
+  }
+  return out;
+}
+
+// A sampled row against a reference: within 4.5 combined standard errors.
+void check_sampled(const MomentRow& row, const Reference& ref) {
+  INFO("Monte Carlo " << row.mean << " +- " << row.mean_se << ", std " << row.std << " +- "
+                      << row.std_se << "; reference " << ref.mean << " +- " << ref.mean_se
+                      << ", std " << ref.std << " +- " << ref.std_se);
+  CHECK(std::abs(row.mean - ref.mean) <= 4.5 * std::hypot(row.mean_se, ref.mean_se));
+  CHECK(std::abs(row.std - ref.std) <= 4.5 * std::hypot(row.std_se, ref.std_se));
+}
+
+// The double pendulum's rows against its closed form at every speed: first order's mean is the
+// nominal frequency and its std that of the closed form's derivatives; Monte Carlo's against
+// the closed form over samples of its own. First order within 1e-6 (relative) of the critical
+// speed is left out: the closed form's conditioning, not the framework's, limits it there. A
+// case's tolerances are on L1 and L2.
+void check_pendulum(const StudyResult& r, const Study& s, int samples) {
+  const double_pendulum::Params cp = dp_params(s.parameters);
+  const double wc = double_pendulum::critical_speed(cp);
+  int compared = 0, untracked = 0;
+  for (const ToleranceCase& c : s.cases) {
+    std::array<double, 2> sigma{};  // L1, L2: a normal's T is 3 sigma
+    for (const Tolerance& t : c.tolerances) sigma.at(t.parameter - 2) = t.half_width / 3.0;
+    for (double w : s.speeds) {
+      const double_pendulum::Point ref = double_pendulum::solve(cp, w);
+      REQUIRE(ref.stable);
+      const auto sampled = sample_reference<2>(
+          [&](std::mt19937_64& rng, std::array<double, 2>& x) {
+            std::normal_distribution<double> z;
+            double_pendulum::Params q = cp;
+            q.L1 += sigma[0] * z(rng);
+            q.L2 += sigma[1] * z(rng);
+            const double_pendulum::Point pt = double_pendulum::solve(q, w);
+            x = {pt.omega(0), pt.omega(1)};
+            return pt.stable;
+          },
+          samples, 1000 + static_cast<std::uint64_t>(compared));
+      for (int mode : {1, 2}) {
+        INFO(c.name << ", speed " << w << ", mode " << mode);
+        const auto i = static_cast<std::size_t>(mode - 1);
+        const MomentRow* fo = find_row(r, c.name, "first_order", w, mode);
+        const MomentRow* mc = find_row(r, c.name, "monte_carlo", w, mode);
+        REQUIRE(fo);
+        REQUIRE(mc);
+        if (fo->status == Status::tracking_failed) {
+          // Which mode is which is not known along this path (with one arm a million times
+          // lighter the two modes are nearly degenerate and go soft together): said, not
+          // guessed, and the samples say so too.
+          CHECK(mc->tracking_failed_fraction > 0.0);
+          ++untracked;
+          continue;
+        }
+        REQUIRE(valued(fo->status));
+        const double omega = ref.omega(static_cast<Eigen::Index>(i));
+        if (std::abs(w * w / (wc * wc) - 1.0) >= 1e-6) {
+          const auto row = static_cast<Eigen::Index>(i);
+          const double fo_std = std::hypot(ref.domega(row, double_pendulum::kL1) * sigma[0],
+                                           ref.domega(row, double_pendulum::kL2) * sigma[1]);
+          CHECK(std::abs(fo->mean - omega) <= 1e-8 * omega);
+          CHECK(std::abs(fo->std - fo_std) <= 1e-6 * fo_std + 1e-12 * omega);
+        }
+        REQUIRE(mc->status == Status::ok);
+        REQUIRE(sampled[i].failed == 0);
+        if (sampled[i].std > 1e-9 * omega) {
+          check_sampled(*mc, sampled[i]);
+        } else {
+          // A spread below the frequencies' rounding (mode 1 at 1000 rad/s is the speed): both
+          // there, where the reference's own noise is all it measures.
+          CHECK(std::abs(mc->mean - sampled[i].mean) <= 1e-12 * omega);
+          CHECK(mc->std <= 1e-9 * omega);
+        }
+        ++compared;
+      }
+    }
+  }
+  CHECK(compared > untracked);
+}
+
+gv::Params governor_params(std::span<const double> p) {
+  gv::Params c;
+  for (int b = 0; b < gv::kParams; ++b) c[b] = p[static_cast<std::size_t>(b)];
+  return c;
+}
+
+// The governor's first-order and Monte Carlo rows (mode 1) against its closed form at every
+// speed, as check_pendulum; an overdamped design counts with damped frequency 0. Monte Carlo
+// only for the cases named in `sampled_cases`, over `samples` samples of the closed form.
+void check_governor(const StudyResult& r, const Study& s,
+                    const std::vector<std::string>& sampled_cases, int samples) {
+  const gv::Params cp = governor_params(s.parameters);
+  int compared = 0;
+  for (const ToleranceCase& c : s.cases)
+    for (double w : s.speeds) {
+      INFO(c.name << ", speed " << w);
+      const gv::Point ref = gv::solve(cp, w);
+      REQUIRE(ref.converged);
+      REQUIRE(ref.stable);
+      const MomentRow* fo = find_row(r, c.name, "first_order", w, 1);
+      REQUIRE(fo);
+      if (ref.overdamped) {
+        CHECK(fo->status == Status::overdamped);
+        CHECK(fo->mean == 0.0);
+      } else {
+        REQUIRE(valued(fo->status));
+        double var = 0;
+        for (const Tolerance& t : c.tolerances)
+          var += std::pow(ref.dfrequency[t.parameter] * t.half_width / 3.0, 2);
+        CHECK(std::abs(fo->mean - ref.frequency) <= 1e-8 * ref.frequency);
+        CHECK(std::abs(fo->std - std::sqrt(var)) <= 1e-6 * std::sqrt(var) + 1e-12 * ref.frequency);
+      }
+      if (std::find(sampled_cases.begin(), sampled_cases.end(), c.name) == sampled_cases.end())
+        continue;
+      const MomentRow* mc = find_row(r, c.name, "monte_carlo", w, 1);
+      REQUIRE(mc);
+      REQUIRE(mc->status == Status::ok);
+      const auto sampled = sample_reference<1>(
+          [&](std::mt19937_64& rng, std::array<double, 1>& x) {
+            std::normal_distribution<double> z;
+            gv::Params q = cp;
+            for (const Tolerance& t : c.tolerances)
+              q[static_cast<int>(t.parameter)] += t.half_width / 3.0 * z(rng);
+            const gv::Point pt = gv::solve(q, w);
+            x[0] = pt.overdamped ? 0.0 : pt.frequency;
+            return pt.converged && pt.stable;
+          },
+          samples, 2000 + static_cast<std::uint64_t>(compared++));
+      REQUIRE(sampled[0].failed == 0);
+      check_sampled(*mc, sampled[0]);
+    }
 }
 
 // Composite Gauss-Legendre (5 points per panel) of f over [a, b].
@@ -482,8 +656,11 @@ TEST_CASE(
         CHECK(std::abs(fo->bifurcation_margin) < 3.0);
         CHECK(mc->status == Status::ok);  // every sample has a stable equilibrium
         CHECK(mc->failed_fraction == 0.0);
-        CHECK(mc->std < 0.8 * wc);  // the true spread stays finite
       }
+    // Every row away from the critical speed against the closed form; the Monte Carlo rows
+    // beside it too, where the samples straddle the bifurcation (their spread is the distance
+    // of the bent branch from the vertical, not first order's).
+    check_pendulum(r, s, 1000);
     // Far from the bifurcation with a 0.01 % tolerance, first order is trusted and agrees with
     // Monte Carlo.
     const MomentRow* fo = find_row(r, cases[0].name, "first_order", 1.0, 1);
@@ -498,7 +675,6 @@ TEST_CASE(
     const MomentRow* fast = find_row(r, cases[1].name, "first_order", 1000.0, 2);
     REQUIRE(fast);
     CHECK(fast->status == Status::ok);
-    CHECK(fast->mean > 100.0);
   }
   SECTION("mass ratios 1e6 and 1e-6") {
     // Inside the masses' range [1e-6, 1e6] kg, so that no sample falls outside it.
@@ -509,6 +685,7 @@ TEST_CASE(
       const StudyResult r = run_study(model, s);
       INFO("m2/m1 = " << ratio);
       check_sound(r);
+      check_pendulum(r, s, 1000);
     }
   }
 }
@@ -532,6 +709,7 @@ TEST_CASE(
     const StudyResult r = run_study(model, s);
     INFO("c = " << c);
     check_sound(r);
+    check_governor(r, s, {cases[1].name, "c"}, 500);
     if (c == 4e5) {
       // Overdamped everywhere: first order 0 +- 0 and Monte Carlo counting every sample.
       const MomentRow* fo = find_row(r, cases[1].name, "first_order", 10.0, 1);
@@ -559,8 +737,8 @@ TEST_CASE(
     INFO("k = " << k);
     const StudyResult r = run_study(model, s);
     check_sound(r);
-    gv::Params cp;
-    for (int i = 0; i < gv::kParams; ++i) cp[i] = p[static_cast<std::size_t>(i)];
+    check_governor(r, s, {}, 0);
+    const gv::Params cp = governor_params(p);
     for (double w : speeds) {
       const MomentRow* fo = find_row(r, "T", "first_order", w, 1);
       const MomentRow* mc = find_row(r, "T", "monte_carlo", w, 1);
@@ -592,7 +770,9 @@ TEST_CASE(
         {0});
     s.parameters = p;
     INFO("ball / collar mass = " << ratio);
-    check_sound(run_study(model, s));
+    const StudyResult r = run_study(model, s);
+    check_sound(r);
+    check_governor(r, s, {"T"}, 500);
   }
 }
 
@@ -664,9 +844,14 @@ TEST_CASE(
       // 0.01 %: first order agrees with the closed form's damped frequency.
       CHECK(std::abs(row.mean - slider_damped(m, k, c, 1000.0)) <=
             1e-6 * std::sqrt(k / m) + 1e-9 * std::abs(row.mean));
-      CHECK(row.status == (c > 1.0001 * cc   ? Status::overdamped
-                           : c < 0.9999 * cc ? Status::ok
-                                             : row.status));
+      // Within 1e-4 of critical damping either status is right, with the value that goes with it.
+      if (c > 1.0001 * cc)
+        CHECK(row.status == Status::overdamped);
+      else if (c < 0.9999 * cc)
+        CHECK(row.status == Status::ok);
+      else
+        CHECK((row.status == Status::ok || row.status == Status::overdamped));
+      if (row.status == Status::overdamped) CHECK(row.mean == 0.0);
     }
   }
 }

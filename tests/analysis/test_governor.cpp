@@ -154,30 +154,49 @@ TEST_CASE(
   const auto p = model.parameters().nominal();
   const std::vector<std::size_t> vars = model.parameters().design_variables();
   REQUIRE(vars.size() == 12);
+  double worst_fd = 0, worst_cf = 0;
   for (double w : {0.0, 6.0, 12.0, 22.0, 30.0}) {
     const Point r = at(p, w, ws);
     REQUIRE(r.eq.status == Status::ok);
     const Sensitivity s = sensitivities(model, ws, p, w, r.eq, r.lin, r.modal, vars);
     REQUIRE(s.status == Status::ok);
     const gv::Point ref = gv::solve(closed_params(p), w);
+    const double f0 = r.modal.modes[0].frequency;
+    const double qs = std::max(1.0, r.eq.q.lpNorm<Eigen::Infinity>());
     for (std::size_t k = 0; k < vars.size(); ++k) {
       INFO("speed " << w << " variable " << model.parameters()[vars[k]].name);
-      const double h = 1e-6 * std::max(1e-3, std::abs(p[vars[k]]));
-      std::vector<double> lo = p, hi = p;
-      lo[vars[k]] -= h;
-      hi[vars[k]] += h;
-      const Point a = again(lo, w, ws, r.eq), b = again(hi, w, ws, r.eq);
+      const double pk = p[vars[k]];
+      // The pipeline's frequency, damping ratio and equilibrium as functions of p_k alone.
+      auto pipeline = [&](double x) {
+        std::vector<double> q = p;
+        q[vars[k]] = x;
+        const Point a = again(q, w, ws, r.eq);
+        REQUIRE(a.eq.status == Status::ok);
+        Eigen::VectorXd v(2 + a.eq.q.size());
+        v << a.modal.modes[0].frequency, a.modal.modes[0].damping_ratio, a.eq.q;
+        return v;
+      };
+      const Eigen::VectorXd fd = five_point(pipeline, pk, 1e-4 * std::abs(pk));
       const auto kk = static_cast<Eigen::Index>(k);
-      const double fd = (b.modal.modes[0].frequency - a.modal.modes[0].frequency) / (2 * h);
-      CHECK(std::abs(s.dfrequency(0, kk) - fd) < 1e-6 * (1.0 + std::abs(fd)));
-      const double fz = (b.modal.modes[0].damping_ratio - a.modal.modes[0].damping_ratio) / (2 * h);
-      CHECK(std::abs(s.ddamping(0, kk) - fz) < 1e-6 * (1.0 + std::abs(fz)));
-      const Eigen::VectorXd dq = (b.eq.q - a.eq.q) / (2 * h);
-      CHECK((s.dq.col(kk) - dq).norm() < 1e-6 * (1.0 + dq.norm()));
-      // The closed form moves both balls (arms) by symmetry; one alone is half of it.
-      CHECK(std::abs(s.dfrequency(0, kk) - ref.dfrequency[vars[k]]) < 1e-7 * (1.0 + std::abs(fd)));
+      // Floors at the differences' rounding (eps over the relative step) over the tolerance.
+      const double ef = scaled_error(s.dfrequency(0, kk), fd(0), pk, 1e-4 * f0);
+      const double ez = scaled_error(s.ddamping(0, kk), fd(1), pk, 1e-4);
+      const double eq = scaled_error(Eigen::VectorXd(s.dq.col(kk)),
+                                     Eigen::VectorXd(fd.tail(r.eq.q.size())), pk, 1e-4 * qs);
+      // The closed form moves both balls (arms) by symmetry; its derivative to one is half.
+      const double ec = scaled_error(s.dfrequency(0, kk), ref.dfrequency[vars[k]], pk, 1e-6 * f0);
+      worst_fd = std::max({worst_fd, ef, ez, eq});
+      worst_cf = std::max(worst_cf, ec);
+      // Measured: 7.9e-8 against the differences (near critical damping, at 12 rad/s), 1.2e-10
+      // against the closed form.
+      CHECK(ef <= 1e-6);
+      CHECK(ez <= 1e-6);
+      CHECK(eq <= 1e-6);
+      CHECK(ec <= 1e-9);
     }
   }
+  WARN("scaled errors: against differences " << worst_fd << ", against the closed form "
+                                             << worst_cf);
 }
 
 TEST_CASE("governor: one heavier ball makes the equilibrium asymmetric", "[governor]") {

@@ -18,6 +18,7 @@ TEST_CASE("double pendulum sensitivities match central differences of the whole 
   Workspace ws;
   std::mt19937_64 rng(11);
   const std::vector<std::size_t> vars{0, 1, 2, 3};
+  double worst_fd = 0, worst_cf = 0;
   for (int set = 0; set < 4; ++set) {
     std::vector<double> p = model.parameters().nominal();
     if (set > 0) p = random_dp_params(rng);
@@ -34,29 +35,47 @@ TEST_CASE("double pendulum sensitivities match central differences of the whole 
       REQUIRE(s.status == Status::ok);
       const auto ref = double_pendulum::solve(dp_params(p), speed);
       const Eigen::Matrix2d Tinv = dp_transform().inverse();
+      const double top = nominal.modal.modes[1].frequency;
+      const double qs = std::max(1.0, nominal.eq.q.lpNorm<Eigen::Infinity>());
       for (std::size_t k = 0; k < vars.size(); ++k) {
         INFO("set " << set << " speed " << speed << " variable " << vars[k]);
-        std::vector<double> lo = p, hi = p;
-        const double h = 1e-6 * p[vars[k]];
-        lo[vars[k]] -= h;
-        hi[vars[k]] += h;
-        const Pipeline a = run(model, ws, lo, speed, base.q), b = run(model, ws, hi, speed, base.q);
+        const double pk = p[vars[k]];
+        // Both frequencies and the equilibrium as functions of p_k alone.
+        auto pipeline = [&](double x) {
+          std::vector<double> q = p;
+          q[vars[k]] = x;
+          const Pipeline a = run(model, ws, q, speed, base.q);
+          REQUIRE(a.eq.status == Status::ok);
+          Eigen::VectorXd v(4);
+          v << a.modal.modes[0].frequency, a.modal.modes[1].frequency, a.eq.q;
+          return v;
+        };
+        const Eigen::VectorXd fd = five_point(pipeline, pk, 1e-3 * pk);
         const auto kk = static_cast<Eigen::Index>(k);
         for (std::size_t j = 0; j < 2; ++j) {
-          const double fd = (b.modal.modes[j].frequency - a.modal.modes[j].frequency) / (2 * h);
-          const double ad = s.dfrequency(static_cast<Eigen::Index>(j), kk);
-          CHECK(std::abs(ad - fd) < 1e-6 * (1.0 + std::abs(fd)));
+          const auto jj = static_cast<Eigen::Index>(j);
+          const double ad = s.dfrequency(jj, kk);
+          const double e_fd = scaled_error(ad, fd(jj), pk, 1e-6 * top);
           // Against the closed form's analytic sensitivity (the paper's analytical method).
-          CHECK(std::abs(ad - ref.domega(static_cast<Eigen::Index>(j), kk)) <
-                1e-8 * (1.0 + std::abs(ad)));
+          const double e_cf = scaled_error(ad, ref.domega(jj, kk), pk, 1e-9 * top);
+          worst_fd = std::max(worst_fd, e_fd);
+          worst_cf = std::max(worst_cf, e_cf);
+          CHECK(e_fd <= 1e-7);
+          CHECK(e_cf <= 1e-10);  // measured 3.1e-13; against the differences 3.9e-10
         }
-        const Eigen::Vector2d dq_ref = Tinv * ref.dtheta.col(kk);
-        CHECK((s.dq.col(kk) - dq_ref).norm() < 1e-8 * (1.0 + dq_ref.norm()));
-        const Eigen::VectorXd dq_fd = (b.eq.q - a.eq.q) / (2 * h);
-        CHECK((s.dq.col(kk) - dq_fd).norm() < 1e-6 * (1.0 + dq_fd.norm()));
+        const Eigen::VectorXd dq = s.dq.col(kk);
+        const Eigen::VectorXd dq_ref = Tinv * ref.dtheta.col(kk);
+        const double eq_cf = scaled_error(dq, dq_ref, pk, 1e-9 * qs);
+        const double eq_fd = scaled_error(dq, Eigen::VectorXd(fd.tail(2)), pk, 1e-6 * qs);
+        worst_fd = std::max(worst_fd, eq_fd);
+        worst_cf = std::max(worst_cf, eq_cf);
+        CHECK(eq_cf <= 1e-10);
+        CHECK(eq_fd <= 1e-7);
       }
     }
   }
+  WARN("scaled errors: against differences " << worst_fd << ", against the closed form "
+                                             << worst_cf);
 }
 
 TEST_CASE("damped slider: complex eigenvalue sensitivities by left and right modes",

@@ -56,9 +56,39 @@ inline Eigen::Matrix2d dp_transform() {
   return T;
 }
 
-inline double rel_err(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
-inline double rel_err(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).norm() / std::max(1.0, b.norm());
+// |a - b| relative to |b|, or to `scale` (the size of the quantity's kind) where b is smaller:
+// an angle that is 0 at rest is judged against the angles it takes, not against 1 of any unit.
+inline double rel_err(double a, double b, double scale = 0.0) {
+  const double d = std::abs(a - b);
+  return d == 0.0 ? 0.0 : d / std::max(std::abs(b), scale);
+}
+inline double rel_err(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double scale = 0.0) {
+  const double d = (a - b).norm();
+  return d == 0.0 ? 0.0 : d / std::max(b.norm(), scale);
+}
+
+// A derivative dX/dp against a reference, both scaled by the parameter (p dX/dp, in the units of
+// X) so that parameters of every size and unit are held alike: their difference relative to the
+// scaled reference, or to `floor` (a size of X itself) where the reference vanishes.
+template <class T>
+double scaled_error(const T& derivative, const T& reference, double p, double floor) {
+  using std::abs;
+  const double d = std::abs(p) * abs(derivative - reference);
+  return d == 0.0 ? 0.0 : d / std::max(std::abs(p) * abs(reference), floor);
+}
+inline double scaled_error(const Eigen::VectorXd& derivative, const Eigen::VectorXd& reference,
+                           double p, double floor) {
+  const double d = std::abs(p) * (derivative - reference).lpNorm<Eigen::Infinity>();
+  return d == 0.0 ? 0.0 : d / std::max(std::abs(p) * reference.lpNorm<Eigen::Infinity>(), floor);
+}
+
+// The derivative of f (any value with + - and * by a double) at x by the five-point central
+// stencil: central differences at h and 2h, Richardson-extrapolated (truncation O(h^4)).
+template <class F>
+auto five_point(F f, double x, double h) {
+  using R = decltype(f(x));
+  const R a = f(x + h), b = f(x - h), c = f(x + 2.0 * h), d = f(x - 2.0 * h);
+  return R(((a - b) * 8.0 - (c - d)) * (1.0 / (12.0 * h)));
 }
 
 // A collar of mass m on a rod that turns about the vertical at the drive speed; a spring

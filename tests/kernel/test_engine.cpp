@@ -1,7 +1,9 @@
 // The derivative engine: the lean-scalar tangents and the contracted second
 // derivatives against the engine they replaced (Eigen AutoDiffScalar, one nested pass per
 // variable building dK, dC, dM; kept verbatim in reference_engine.hpp) at every speed of the
-// shipped studies on all three plugins; a 64-link chain against its closed form; the engine's
+// shipped studies on all three plugins: a regression check, which proves the two engines agree,
+// not that either is right (test_shipped_closed_form.cpp holds the same points against the
+// closed forms); a 64-link chain against its closed form; the engine's
 // evaluations allocating nothing once a workspace is warm; and the lean scalar's own rules.
 #include <atomic>
 #include <catch2/catch.hpp>
@@ -18,8 +20,8 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
-#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/kernel/lean.hpp"
 #include "spinvar/kernel/tangent.hpp"
 #include "spinvar/model/plugin.hpp"
@@ -30,6 +32,7 @@
 #include "support/reference_engine.hpp"
 #include "support/support.hpp"
 using spinvar::test::bitwise;
+using spinvar::test::five_point;
 using spinvar_test::allocations;
 using spinvar_test::counting;
 
@@ -191,8 +194,9 @@ Compared compare_study(const std::string& name) {
 
 }  // namespace
 
-TEST_CASE("engine: tangents, modes and sensitivities equal the reference engine's to 1e-12",
-          "[engine]") {
+TEST_CASE(
+    "engine, regression: tangents, modes and sensitivities equal the replaced engine's to 1e-12",
+    "[engine]") {
   const std::map<std::string, std::size_t> studies{
       {"double_pendulum_paper", 150}, {"governor_spring", 100}, {"governor_damping", 100},
       {"governor_mass", 100},         {"governor_length", 100}, {"governor_asymmetric", 50},
@@ -317,7 +321,7 @@ TEST_CASE("engine: a warm workspace evaluates without allocating, both plugins",
 #endif
 
 #if SPINVAR_COUNT_ALLOCATIONS
-// Item 4: a Monte Carlo sample, at every speed of a paper study, allocates nothing once its
+// A Monte Carlo sample, at every speed of a paper study, allocates nothing once its
 // workspace is warm, and gives what a fresh workspace gives, bit for bit.
 TEST_CASE("engine: a warm workspace evaluates Monte Carlo samples without allocating", "[engine]") {
   for (const char* name : {"double_pendulum_paper", "governor_spring", "governor_damping"}) {
@@ -426,6 +430,7 @@ TEST_CASE("engine: contracted sensitivities against central differences of the w
   const std::vector<Case> cases{{"governor", {}, 25.0, 1.0},
                                 {"governor", {}, 20.0, 1.3},
                                 {"rotating_chain", {{"links", 3}, {"pin_springs", 1}}, 3.0, 1.0}};
+  double worst = 0;
   for (const Case& c : cases) {
     const Model model(registry().load(c.plugin), c.options);
     std::vector<double> p = model.parameters().nominal();
@@ -444,40 +449,41 @@ TEST_CASE("engine: contracted sensitivities against central differences of the w
     for (std::size_t i = 0; i < p.size(); ++i) vars[i] = i;
     const Sensitivity s = sensitivities(model, ws, p, c.speed, eq, lin, modal, vars);
     REQUIRE(s.status == Status::ok);
+    const double top = std::abs(modal.modes.back().eigenvalue);
     for (std::size_t k = 0; k < vars.size(); ++k) {
-      const double h = 1e-5 * std::max(1.0, std::abs(p[k]));
-      std::vector<std::complex<double>> lp, lm;
-      for (double sign : {1.0, -1.0}) {
+      const double pk = p[k] != 0.0 ? p[k] : 1.0;
+      // Every eigenvalue as a function of p_k alone.
+      auto eigenvalues = [&](double x) {
         std::vector<double> q = p;
-        q[k] += sign * h;
+        q[k] = x;
         const Equilibrium e =
             solve_equilibrium(model, ws, q, c.speed, eq.q, {}, nullptr, &eq.multipliers);
         REQUIRE(e.status == Status::ok);
         const ModalResult mr = modal_analysis(linearise(e));
         REQUIRE(mr.modes.size() == modal.modes.size());
-        for (const Mode& m : mr.modes) (sign > 0 ? lp : lm).push_back(m.eigenvalue);
-      }
+        Eigen::VectorXcd v(static_cast<Eigen::Index>(mr.modes.size()));
+        for (std::size_t j = 0; j < mr.modes.size(); ++j)
+          v(static_cast<Eigen::Index>(j)) = mr.modes[j].eigenvalue;
+        return v;
+      };
+      const Eigen::VectorXcd fd = five_point(eigenvalues, p[k], 1e-3 * pk);
       for (std::size_t j = 0; j < modal.modes.size(); ++j) {
         INFO("parameter " << model.parameters()[k].name << " mode " << j);
-        const std::complex<double> fd = (lp[j] - lm[j]) / (2 * h);
-        const std::complex<double> ad =
-            s.dlambda(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k));
-        CHECK(std::abs(ad - fd) < 1e-6 * (1.0 + std::abs(fd)));
-        if (std::abs(ad - fd) >= 1e-6 * (1.0 + std::abs(fd))) {
-          reference::RefWorkspace rws;
-          const Sensitivity r =
-              reference::sensitivities(model, rws, p, c.speed, eq, lin, modal, vars);
-          WARN("reference engine: "
-               << r.dlambda(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)) << ", new "
-               << ad << ", differences " << fd);
-        }
+        const auto jj = static_cast<Eigen::Index>(j);
+        const std::complex<double> ad = s.dlambda(jj, static_cast<Eigen::Index>(k));
+        // Scaled by the parameter; one that hardly moves this mode is judged at the size of
+        // the point's eigenvalues.
+        const double e = spinvar::test::scaled_error(ad, fd(jj), pk, 1e-6 * top);
+        worst = std::max(worst, e);
+        CHECK(e <= 2e-7);  // measured 2.6e-8
       }
     }
   }
+  WARN("scaled error against the differences: " << worst);
 }
 
 #if SPINVAR_COUNT_ALLOCATIONS
-// Item 4: a sweep's point (the equilibrium from the previous speed's, the linearisation, the
+// A sweep's point (the equilibrium from the previous speed's, the linearisation, the
 // modes, the sensitivities to every design variable), into the results of the last point, allocates
 // nothing once the workspace and those results have held every point of the sweep; and gives
 // what the returning functions give on a fresh workspace, bit for bit. Three sweeps warm up:

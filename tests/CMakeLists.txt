@@ -128,8 +128,11 @@ set_tests_properties(layering_catches_cycle PROPERTIES PASS_REGULAR_EXPRESSION
 # example (plugins/rotating_chain) against it, load it with the installed spinvar, run a study.
 # Release only: the sanitizer build would need the outside plugin sanitized too.
 if(NOT SPINVAR_SANITIZE AND NOT SPINVAR_TSAN)
+  add_executable(spinvar_csv_agree support/csv_agree.cpp)
+  add_dependencies(spinvar_tests spinvar_csv_agree)
   add_test(NAME out_of_tree COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DBINARY_DIR=${CMAKE_BINARY_DIR}
+    -DCSV_AGREE=$<TARGET_FILE:spinvar_csv_agree>
     -DSCRATCH=${CMAKE_BINARY_DIR}/out_of_tree -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/support/out_of_tree.cmake)
   set_tests_properties(out_of_tree PROPERTIES ENVIRONMENT "SPINVAR_PLUGIN_PATH=" TIMEOUT 900)

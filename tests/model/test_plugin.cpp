@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "plugins/double_pendulum/closed_form.hpp"
+#include "spinvar/analysis/linearisation.hpp"
+#include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/model/mechanism.hpp"
 #include "spinvar/model/model.hpp"
@@ -151,14 +153,20 @@ TEST_CASE("plugin: a loaded plugin outlives the registry that loaded it", "[plug
   CHECK(out[0] == 0.25);
   CHECK(out[1] == 0.75);
 
+  // The library's reference (its closed form) against the general multibody formulation of the
+  // same model: an answer from the library's code, checked by an independent derivation.
   const ReferencePoint ref = built.reference(p, 5.0);
-  const double_pendulum::Point cf = double_pendulum::solve({3.0, 3.0, 1.0, 1.0, 9.80665}, 5.0);
+  Workspace ws;
+  const Equilibrium e = equilibrium_at(built, ws, p, 5.0);
+  REQUIRE(e.status == Status::ok);
+  const ModalResult mr = modal_analysis(linearise(e));
+  REQUIRE(mr.status == Status::ok);
   REQUIRE(ref.outputs.size() == 2);
   REQUIRE(ref.modes.size() == 2);
-  CHECK(close(ref.outputs[0], cf.theta1, 1e-12));
-  CHECK(close(ref.outputs[1], cf.theta2, 1e-12));
-  for (int i = 0; i < 2; ++i)
-    CHECK(close(ref.modes[static_cast<std::size_t>(i)].frequency, cf.omega(i), 1e-12));
+  CHECK(std::abs(ref.outputs[0] - e.q(0)) <= 1e-9);
+  CHECK(std::abs(ref.outputs[1] - (e.q(0) + e.q(1))) <= 1e-9);
+  for (std::size_t i = 0; i < 2; ++i)
+    CHECK(close(ref.modes[i].frequency, mr.modes[i].frequency, 1e-9));
 
   // A Model built after the registry is gone holds the library as well.
   auto model = std::make_unique<Model>(plugin);

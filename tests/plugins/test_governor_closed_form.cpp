@@ -8,10 +8,15 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 // Relative path: the double pendulum has a closed_form.hpp of its own on the include path.
 #include "plugins/governor/closed_form.hpp"
+#include "spinvar/analysis/linearisation.hpp"
+#include "spinvar/analysis/modal.hpp"
+#include "spinvar/analysis/tracking.hpp"
+#include "support/support.hpp"
 
 namespace gv = spinvar::governor;
 using Eigen::Vector3d;
@@ -318,6 +323,34 @@ TEST_CASE("equilibrium: converged, unique, stable and rising with speed",
   }
 }
 
+namespace {
+
+// The largest value of f on [a, b] and where it is, by golden section: f unimodal there.
+template <class F>
+std::pair<double, double> golden_max(F f, double a, double b) {
+  const double r = (std::sqrt(5.0) - 1.0) / 2.0;
+  double x1 = b - r * (b - a), x2 = a + r * (b - a);
+  double f1 = f(x1), f2 = f(x2);
+  while (b - a > 1e-9 * (1.0 + std::abs(b))) {
+    if (f1 < f2) {
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + r * (b - a);
+      f2 = f(x2);
+    } else {
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - r * (b - a);
+      f1 = f(x1);
+    }
+  }
+  return f1 > f2 ? std::pair{x1, f1} : std::pair{x2, f2};
+}
+
+}  // namespace
+
 TEST_CASE("damping ratio peaks a little below 1 between 10 and 15 rad/s, frequency lowest there",
           "[governor_closed_form]") {
   const gv::Params p = gv::Params::nominal();
@@ -344,11 +377,36 @@ TEST_CASE("damping ratio peaks a little below 1 between 10 and 15 rad/s, frequen
   CHECK(at_f > 10);
   CHECK(at_f < 15);
   CHECK(std::abs(at_f - at_zeta) < 1);
-  // Values of this card (see the report of the closed form).
-  CHECK(zeta_max == Approx(0.9803).margin(1e-4));
-  CHECK(at_zeta == Approx(12.56).margin(0.02));
-  CHECK(f_min == Approx(1.4034).margin(1e-4));
-  CHECK(at_f == Approx(12.30).margin(0.02));
+  // Both extremes refined, on the closed form and through the general multibody formulation
+  // (the governor plugin): two derivations of each number, and of where it is.
+  using namespace spinvar;
+  const Model& model = test::governor_model();
+  const std::vector<double> nominal = model.parameters().nominal();
+  for (int b = 0; b < gv::kParams; ++b) REQUIRE(nominal[static_cast<std::size_t>(b)] == p[b]);
+  auto multibody = [&](double w) {
+    Workspace ws;
+    const ModalResult r = modal_analysis(linearise(equilibrium_at(model, ws, nominal, w)));
+    REQUIRE(r.status == Status::ok);
+    return r.modes.at(0);
+  };
+  auto damping = [&](double w) { return gv::solve(p, w).damping_ratio; };
+  auto frequency = [&](double w) { return -gv::solve(p, w).frequency; };
+  const auto [wz, z] = golden_max(damping, at_zeta - 0.02, at_zeta + 0.02);
+  const auto [wz_mb, z_mb] = golden_max([&](double w) { return multibody(w).damping_ratio; },
+                                        at_zeta - 0.02, at_zeta + 0.02);
+  const auto [wf, f] = golden_max(frequency, at_f - 0.02, at_f + 0.02);
+  const auto [wf_mb, f_mb] =
+      golden_max([&](double w) { return -multibody(w).frequency; }, at_f - 0.02, at_f + 0.02);
+  CHECK(std::abs(z - z_mb) <= 1e-10);
+  CHECK(std::abs(f - f_mb) <= 1e-10 * std::abs(f));
+  // A smooth extreme's place is known to about the root of the value's rounding.
+  CHECK(std::abs(wz - wz_mb) <= 1e-4);
+  CHECK(std::abs(wf - wf_mb) <= 1e-4);
+  // The grid's extremes are within its step of the refined ones, and below them.
+  CHECK(std::abs(wz - at_zeta) <= 0.01);
+  CHECK(std::abs(wf - at_f) <= 0.01);
+  CHECK(z >= zeta_max);
+  CHECK(-f <= f_min);
   // Rising before, falling after.
   CHECK(gv::solve(p, 0).damping_ratio < gv::solve(p, 5).damping_ratio);
   CHECK(gv::solve(p, 5).damping_ratio < gv::solve(p, 10).damping_ratio);

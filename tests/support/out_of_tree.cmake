@@ -79,8 +79,12 @@ file(WRITE ${SCRATCH}/study/study.json [=[
  "methods": ["first_order", "analytic"]}
 ]=])
 run(${prefix}/bin/spinvar run ${SCRATCH}/study/study.json --out ${SCRATCH}/out --no-plots --quiet)
-file(GLOB csv ${SCRATCH}/out/chain3*.csv)
-if(NOT csv)
-  message(FATAL_ERROR "the study wrote no CSV:\n${last_output}")
+# Its numbers: the framework's first order through the multibody formulation against the
+# plugin's closed form (the analytic method), every speed and mode.
+run(${CSV_AGREE} ${SCRATCH}/out/chain3.csv first_order analytic 1e-8 mean)
+run(${CSV_AGREE} ${SCRATCH}/out/chain3.csv first_order analytic 1e-6 std)
+string(FIND "${last_output}" "18 rows compared" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "the study's CSV has not the 9 speeds x 2 modes expected:\n${last_output}")
 endif()
 message(STATUS "out of tree: built, loaded and ran a study on ${SCRATCH}/build/rotating_chain.so")

@@ -239,8 +239,9 @@ TEST_CASE("timings per case: each method with the shared steps it needs, wall an
     CHECK(t.method == (i % 2 == 0 ? "first_order" : "monte_carlo"));
     CHECK(t.wall_seconds > 0);
     CHECK(t.cpu_seconds >= 0);
-    // CPU time over at most two threads cannot exceed twice the wall time (plus clock grain).
-    CHECK(t.cpu_seconds <= 2 * t.wall_seconds + 0.02);
+    // CPU time over at most two threads cannot exceed twice the wall time; the margin is the
+    // clocks' grain and their reads' skew on a loaded machine, not a speed.
+    CHECK(t.cpu_seconds <= 2 * t.wall_seconds + 0.25);
     if (t.method == "monte_carlo") {
       CHECK(t.evaluations == 200 * 31);
       sum_mc_wall += t.wall_seconds;

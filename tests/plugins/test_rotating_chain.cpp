@@ -49,7 +49,14 @@ std::vector<double> uneven(const Model& model, int links, bool springs, double d
   return p;
 }
 
-double rel(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
+double rel(double a, double b) { return a == b ? 0.0 : std::abs(a - b) / std::abs(b); }
+
+// p dX/dp against the closed form's, relative; a derivative that vanishes is judged at 1e-4 of
+// the frequency it belongs to.
+double scaled(double d, double ref, double p, double frequency) {
+  const double e = std::abs(p) * std::abs(d - ref);
+  return e == 0.0 ? 0.0 : e / std::max(std::abs(p * ref), 1e-4 * frequency);
+}
 
 }  // namespace
 
@@ -107,6 +114,7 @@ TEST_CASE("rotating chain closed form: gradient and Hessian are derivatives of t
 
 TEST_CASE("rotating chain: the framework against the closed form, N = 1, 2, 5, 20",
           "[rotating_chain]") {
+  double worst = 0;
   for (int links : {1, 2, 5, 20}) {
     for (bool springs : {false, true}) {
       const Model model = chain_model(links, springs);
@@ -159,15 +167,23 @@ TEST_CASE("rotating chain: the framework against the closed form, N = 1, 2, 5, 2
         REQUIRE(s.status == Status::ok);
         for (std::size_t k = 0; k < check; ++k) {
           const auto kk = static_cast<Eigen::Index>(k);
-          CHECK(rel(s.dfrequency(kk, 0), ref.dfrequency.length(kk, 0)) < 1e-6);
-          CHECK(rel(s.dfrequency(kk, 1), ref.dfrequency.mass(kk, 0)) < 1e-6);
-          CHECK(rel(s.dfrequency(kk, 2), ref.dfrequency.length(kk, links - 1)) < 1e-6);
-          CHECK(rel(s.dfrequency(kk, 3), ref.dfrequency.mass(kk, links - 1)) < 1e-6);
-          if (springs) CHECK(rel(s.dfrequency(kk, 4), ref.dfrequency.stiffness(kk, 0)) < 1e-6);
+          const double f = ref.frequency(kk);
+          const std::vector<double> refs{ref.dfrequency.length(kk, 0), ref.dfrequency.mass(kk, 0),
+                                         ref.dfrequency.length(kk, links - 1),
+                                         ref.dfrequency.mass(kk, links - 1),
+                                         springs ? ref.dfrequency.stiffness(kk, 0) : 0.0};
+          for (std::size_t v = 0; v < vars.size(); ++v) {
+            INFO("mode " << k + 1 << ", " << ps[vars[v]].name);
+            const double e =
+                scaled(s.dfrequency(kk, static_cast<Eigen::Index>(v)), refs[v], p[vars[v]], f);
+            worst = std::max(worst, e);
+            CHECK(e < 1e-8);
+          }
         }
       }
     }
   }
+  WARN("sensitivities against the closed form: scaled error " << worst);
 }
 
 TEST_CASE("rotating chain: damped pins, frequencies and damping ratios against the closed form",

@@ -10,9 +10,10 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/linearisation.hpp"
 #include "spinvar/analysis/modal.hpp"
-#include "spinvar/analysis/tracking.hpp"
 #include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/analysis/tracking.hpp"
 #include "support/cardan.hpp"
+#include "support/support.hpp"
 
 using namespace spinvar;
 namespace cf = spinvar::test::cardan;
@@ -174,35 +175,43 @@ TEST_CASE(
       REQUIRE(s.status == Status::ok);
       for (std::size_t k = 0; k < vars.size(); ++k) {
         INFO("set " << set << " speed " << w << " variable " << cf::kNames[vars[k]]);
-        const double h = 1e-6 * std::abs(p[vars[k]]);
-        std::vector<double> lo = p, hi = p;
-        lo[vars[k]] -= h;
-        hi[vars[k]] += h;
-        const Pipeline a = again(lo, w, nominal.eq.q, ws), b = again(hi, w, nominal.eq.q, ws);
-        REQUIRE(a.eq.status == Status::ok);
-        REQUIRE(b.eq.status == Status::ok);
-        for (std::size_t j = 0; j < 2; ++j) {
-          // The mode of each shifted pipeline closest to the nominal one.
-          auto near = [&](const Pipeline& x) {
+        // Both eigenvalues (each shifted pipeline's mode nearest the nominal one) and the
+        // equilibrium as functions of p_k alone, differenced by the five-point stencil at 1e-3
+        // of the parameter: its truncation and rounding both stay near 1e-11 relative, where
+        // two-point differences at 1e-6 lose up to 5e-9 of |lambda| on a small inertia.
+        const auto nq = nominal.eq.q.size();
+        auto pipeline = [&](double x) {
+          std::vector<double> q = p;
+          q[vars[k]] = x;
+          const Pipeline a = again(q, w, nominal.eq.q, ws);
+          REQUIRE(a.eq.status == Status::ok);
+          Eigen::VectorXcd v(2 + nq);
+          for (std::size_t j = 0; j < 2; ++j) {
             const auto l0 = nominal.modal.modes[j].eigenvalue;
-            std::complex<double> best = x.modal.modes[0].eigenvalue;
-            for (const Mode& m : x.modal.modes)
+            std::complex<double> best = a.modal.modes[0].eigenvalue;
+            for (const Mode& m : a.modal.modes)
               if (std::abs(m.eigenvalue - l0) < std::abs(best - l0)) best = m.eigenvalue;
-            return best;
-          };
-          // Scaled by the parameter (p dlambda/dp), to compare across units and sizes.
-          const double scale = p[vars[k]];
-          const std::complex<double> fd = scale * (near(b) - near(a)) / (2 * h);
-          const std::complex<double> ad =
-              scale * s.dlambda(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k));
-          CHECK(std::abs(ad - fd) < 1e-6 * (1.0 + std::abs(fd)));
-          CHECK(std::abs(scale * s.dfrequency(static_cast<Eigen::Index>(j),
-                                              static_cast<Eigen::Index>(k)) -
-                         fd.imag()) < 1e-6 * (1.0 + std::abs(fd)));
+            v(static_cast<Eigen::Index>(j)) = best;
+          }
+          v.tail(nq) = a.eq.q.cast<std::complex<double>>();
+          return v;
+        };
+        // Scaled by the parameter (p dlambda/dp), to compare across units and sizes.
+        const double scale = p[vars[k]];
+        const Eigen::VectorXcd fd =
+            scale * spinvar::test::five_point(pipeline, scale, 1e-3 * std::abs(scale));
+        for (std::size_t j = 0; j < 2; ++j) {
+          const auto jj = static_cast<Eigen::Index>(j), kk = static_cast<Eigen::Index>(k);
+          const std::complex<double> ad = scale * s.dlambda(jj, kk);
+          // Relative, or at 1e-3 of the mode's |lambda| where the parameter hardly moves it.
+          const double floor = 1e-3 * std::abs(nominal.modal.modes[j].eigenvalue);
+          CHECK(std::abs(ad - fd(jj)) <= 1e-7 * std::max(std::abs(fd(jj)), floor));
+          CHECK(std::abs(scale * s.dfrequency(jj, kk) - fd(jj).imag()) <=
+                1e-7 * std::max(std::abs(fd(jj).imag()), floor));
         }
-        const Eigen::VectorXd dq_fd = p[vars[k]] * (b.eq.q - a.eq.q) / (2 * h);
-        CHECK((p[vars[k]] * s.dq.col(static_cast<Eigen::Index>(k)) - dq_fd).norm() <
-              1e-6 * (1.0 + dq_fd.norm()));
+        const Eigen::VectorXd dq_fd = fd.tail(nq).real();
+        CHECK((p[vars[k]] * s.dq.col(static_cast<Eigen::Index>(k)) - dq_fd).norm() <=
+              1e-7 * std::max(dq_fd.norm(), 1e-3));
       }
     }
   }

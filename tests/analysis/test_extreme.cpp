@@ -221,6 +221,11 @@ void check_pendulum(const StudyResult& r, const Study& s, int samples) {
                                            ref.domega(row, double_pendulum::kL2) * sigma[1]);
           CHECK(std::abs(fo->mean - omega) <= 1e-8 * omega);
           CHECK(std::abs(fo->std - fo_std) <= 1e-6 * fo_std + 1e-12 * omega);
+          // The validity columns: zero frequency omega / sigma standard deviations away (capped);
+          // undamped, critical damping never in reach.
+          const double margin = fo_std > 0 ? std::min(omega / fo_std, kValidityCap) : kValidityCap;
+          CHECK(std::abs(fo->bifurcation_margin - margin) <= 1e-6 * margin);
+          CHECK(fo->damping_margin == kValidityCap);
         }
         REQUIRE(mc->status == Status::ok);
         REQUIRE(sampled[i].failed == 0);
@@ -270,7 +275,18 @@ void check_governor(const StudyResult& r, const Study& s,
           var += std::pow(ref.dfrequency[t.parameter] * t.half_width / 3.0, 2);
         CHECK(std::abs(fo->mean - ref.frequency) <= 1e-8 * ref.frequency);
         CHECK(std::abs(fo->std - std::sqrt(var)) <= 1e-6 * std::sqrt(var) + 1e-12 * ref.frequency);
+        const double margin =
+            var > 0 ? std::min(ref.frequency / std::sqrt(var), kValidityCap) : kValidityCap;
+        CHECK(std::abs(fo->bifurcation_margin - margin) <= 1e-6 * margin);
       }
+      // Critical damping (1 - zeta) / sigma_zeta standard deviations away, overdamped or not.
+      double var_z = 0;
+      for (const Tolerance& t : c.tolerances)
+        var_z += std::pow(ref.ddamping[t.parameter] * t.half_width / 3.0, 2);
+      const double dmargin = var_z > 0 ? std::clamp((1.0 - ref.damping_ratio) / std::sqrt(var_z),
+                                                    -kValidityCap, kValidityCap)
+                                       : kValidityCap;
+      CHECK(std::abs(fo->damping_margin - dmargin) <= 1e-6 * std::abs(dmargin) + 1e-9);
       if (std::find(sampled_cases.begin(), sampled_cases.end(), c.name) == sampled_cases.end())
         continue;
       const MomentRow* mc = find_row(r, c.name, "monte_carlo", w, 1);

@@ -1,4 +1,5 @@
 // Modal analysis: frequencies, damping, left and right modes, tracking.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <random>
 
@@ -70,7 +71,9 @@ TEST_CASE("past critical damping the mode is overdamped, with its real roots and
   const double K = 800.0 - 128.0, disc = std::sqrt(400.0 * 400.0 - 8.0 * K);
   CHECK(rel_err(m.modes[0].eigenvalue.real(), (-400.0 + disc) / 4.0) < 1e-9);
   CHECK(rel_err(m.modes[0].partner.real(), (-400.0 - disc) / 4.0) < 1e-9);
-  CHECK(m.modes[0].damping_ratio > 1.0);
+  // The two real roots' product and sum: natural frequency sqrt(K / m), c / (2 sqrt(m K)).
+  CHECK(rel_err(m.modes[0].natural_frequency, std::sqrt(K / 2.0)) < 1e-10);
+  CHECK(rel_err(m.modes[0].damping_ratio, 400.0 / (2.0 * std::sqrt(2.0 * K))) < 1e-10);
 }
 
 TEST_CASE("general C: right and left eigenvectors are null vectors of P(lambda)", "[modal]") {
@@ -97,6 +100,32 @@ TEST_CASE("general C: right and left eigenvectors are null vectors of P(lambda)"
                                  lin.K.cast<std::complex<double>>();
       CHECK((P * mode.right).norm() < 1e-10 * P.norm() * mode.right.norm());
       CHECK((mode.left.transpose() * P).norm() < 1e-10 * P.norm() * mode.left.norm());
+      // The reported quantities from the root they belong to.
+      if (mode.status == Status::ok) {
+        CHECK(mode.frequency == l.imag());
+        CHECK(std::abs(mode.damping_ratio + l.real() / std::abs(l)) <= 1e-12);
+      }
+    }
+    // Every root, once: the modes' roots and partners are the 2n eigenvalues of the first-order
+    // companion matrix, solved on their own.
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+    A.topRightCorner(n, n).setIdentity();
+    A.bottomLeftCorner(n, n) = -lin.M.lu().solve(lin.K);
+    A.bottomRightCorner(n, n) = -lin.M.lu().solve(lin.C);
+    const Eigen::VectorXcd roots = Eigen::EigenSolver<Eigen::MatrixXd>(A).eigenvalues();
+    std::vector<std::complex<double>> ours;
+    for (const Mode& mode : m.modes) {
+      ours.push_back(mode.eigenvalue);
+      ours.push_back(mode.partner);
+    }
+    REQUIRE(ours.size() == static_cast<std::size_t>(2 * n));
+    for (Eigen::Index i = 0; i < roots.size(); ++i) {
+      auto near = std::min_element(ours.begin(), ours.end(), [&](auto x, auto y) {
+        return std::abs(x - roots(i)) < std::abs(y - roots(i));
+      });
+      INFO("root " << roots(i) << ", nearest " << *near);
+      CHECK(std::abs(*near - roots(i)) <= 1e-10 * std::abs(roots(i)));
+      ours.erase(near);
     }
   }
 }
@@ -112,7 +141,11 @@ TEST_CASE("track_modes restores the previous order by MAC", "[modal]") {
   track_modes(a, b);
   CHECK(b.modes[0].frequency < b.modes[1].frequency);
   CHECK(mac(a.modes[0].right, b.modes[0].right) > 0.99);
-  CHECK(mac(a.modes[0].right, a.modes[0].right) == Approx(1.0));
+  // |u^H v|^2 / (|u|^2 |v|^2) by hand: (1, 1) against (1, 0) is 1 / 2, against (1, -1) 0.
+  const Eigen::VectorXcd u = Eigen::Vector2cd(1.0, 1.0), e1 = Eigen::Vector2cd(1.0, 0.0),
+                         w = Eigen::Vector2cd(1.0, -1.0);
+  CHECK(std::abs(mac(u, e1) - 0.5) <= 1e-15);
+  CHECK(std::abs(mac(u, w)) <= 1e-15);
 }
 
 TEST_CASE("the modal analysis reuses the stability check's decomposition, to the bit", "[modal]") {

@@ -247,11 +247,22 @@ TEST_CASE("engine: a 64-link chain at one speed against its closed form", "[engi
                                       ps.index("length_64"), ps.index("mass_64")};
   const Sensitivity s = sensitivities(model, ws, p, speed, eq, lin, modal, vars);
   REQUIRE(s.status == Status::ok);
-  const double scale = std::abs(ref.dfrequency.length(0, 0)) + std::abs(ref.dfrequency.mass(0, 0));
-  CHECK(std::abs(s.dfrequency(0, 0) - ref.dfrequency.length(0, 0)) < 1e-6 * scale);
-  CHECK(std::abs(s.dfrequency(0, 1) - ref.dfrequency.mass(0, 0)) < 1e-6 * scale);
-  CHECK(std::abs(s.dfrequency(0, 2) - ref.dfrequency.length(0, links - 1)) < 1e-6 * scale);
-  CHECK(std::abs(s.dfrequency(0, 3) - ref.dfrequency.mass(0, links - 1)) < 1e-6 * scale);
+  // Each scaled by its parameter, relative; one that hardly moves the mode is judged at 1e-4 of
+  // its frequency.
+  const double f1 = ref.frequency(0);
+  const std::vector<double> refs{ref.dfrequency.length(0, 0), ref.dfrequency.mass(0, 0),
+                                 ref.dfrequency.length(0, links - 1),
+                                 ref.dfrequency.mass(0, links - 1)};
+  double worst = 0;
+  for (std::size_t v = 0; v < vars.size(); ++v) {
+    INFO(ps[vars[v]].name << ": " << s.dfrequency(0, static_cast<Eigen::Index>(v)) << " against "
+                          << refs[v]);
+    const double e = spinvar::test::scaled_error(s.dfrequency(0, static_cast<Eigen::Index>(v)),
+                                                 refs[v], p[vars[v]], 1e-4 * f1);
+    worst = std::max(worst, e);
+    CHECK(e <= 1e-7);
+  }
+  WARN("64 links: sensitivities against the closed form, scaled error " << worst);
 }
 
 #if SPINVAR_COUNT_ALLOCATIONS

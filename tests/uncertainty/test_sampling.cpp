@@ -196,16 +196,25 @@ TEST_CASE("sampling: correlated variables through the unit-cube map", "[sampling
   const std::size_t n = 4096;
   const std::vector<double> u = sobol_points(n, 2, 11);
   const std::vector<double> nominal = {1.0, 5.0};
-  double s0 = 0, s1 = 0, min1 = 1e9, max1 = -1e9, s00 = 0;
+  double s0 = 0, s1 = 0, min1 = 1e9, max1 = -1e9, s00 = 0, s11 = 0, s01 = 0;
   std::vector<double> v;
   for (std::size_t i = 0; i < n; ++i) {
     map_unit_sample(nominal, c, L, std::span<const double>(u).subspan(2 * i, 2), v);
     s0 += v[0];
     s1 += v[1];
     s00 += (v[0] - 1.0) * (v[0] - 1.0);
+    s11 += (v[1] - 5.0) * (v[1] - 5.0);
+    s01 += (v[0] - 1.0) * (v[1] - 5.0);
     min1 = std::min(min1, v[1]);
     max1 = std::max(max1, v[1]);
   }
+  // The Gaussian copula: a normal and a uniform Phi(Z') with corr(Z, Z') = rho have correlation
+  // rho sqrt(3 / pi) (E[Z Phi(Z')] = rho / (2 sqrt(pi)) over the uniform's sd 1 / sqrt(12)); the
+  // uniform on 5 +- 2 has sd 2 / sqrt(3).
+  const double sd1 = std::sqrt(s11 / n);
+  CHECK(std::abs(sd1 - 2.0 / std::sqrt(3.0)) <= 1e-2 * 2.0 / std::sqrt(3.0));
+  CHECK(std::abs(s01 / n / (std::sqrt(s00 / n) * sd1) - 0.6 * std::sqrt(3.0 / std::numbers::pi)) <=
+        0.01);
   CHECK(s0 / n == Approx(1.0).margin(1e-3));
   CHECK(std::sqrt(s00 / n) == Approx(1.0).epsilon(1e-2));
   CHECK(s1 / n == Approx(5.0).margin(1e-3));

@@ -97,7 +97,14 @@ TEST_CASE(
       const ModalResult m = modal_analysis(lin);
       REQUIRE(m.modes.size() == 1);
       if (ref.overdamped) {
+        // Two real roots: the slower one, and the partner (-C - sqrt(C^2 - 4 M K)) / (2 M).
         CHECK(m.modes[0].status == Status::overdamped);
+        const double partner =
+            (-ref.C - std::sqrt(ref.C * ref.C - 4.0 * ref.M * ref.K)) / (2.0 * ref.M);
+        CHECK(rel_err(m.modes[0].eigenvalue.real(), ref.lambda.real()) < 1e-8);
+        CHECK(rel_err(m.modes[0].partner.real(), partner) < 1e-8);
+        CHECK(rel_err(m.modes[0].natural_frequency, std::sqrt(ref.K / ref.M)) < 1e-8);
+        CHECK(rel_err(m.modes[0].damping_ratio, ref.C / (2.0 * std::sqrt(ref.K * ref.M))) < 1e-8);
         continue;
       }
       CHECK(std::abs(m.modes[0].eigenvalue - ref.lambda) < 1e-8 * std::abs(ref.lambda));
@@ -250,6 +257,10 @@ TEST_CASE("governor: past critical damping the mode is overdamped, with no frequ
   const gv::Point ref = gv::solve(closed_params(p), 12.0);
   CHECK(ref.overdamped);
   CHECK(rel_err(r.modal.modes[0].eigenvalue.real(), ref.lambda.real()) < 1e-8);
+  const double partner = (-ref.C - std::sqrt(ref.C * ref.C - 4.0 * ref.M * ref.K)) / (2.0 * ref.M);
+  CHECK(rel_err(r.modal.modes[0].partner.real(), partner) < 1e-8);
+  CHECK(rel_err(r.modal.modes[0].natural_frequency, std::sqrt(ref.K / ref.M)) < 1e-8);
+  CHECK(rel_err(r.modal.modes[0].damping_ratio, ref.C / (2.0 * std::sqrt(ref.K * ref.M))) < 1e-8);
   const auto fo = first_order_moment(r.modal.modes[0].frequency, Eigen::VectorXd::Zero(1),
                                      Eigen::MatrixXd::Identity(1, 1), r.modal.modes[0].status);
   CHECK(fo.status == Status::overdamped);

@@ -1,5 +1,8 @@
 // spinvar run: rejected studies write nothing; a valid one the same results on one thread and
 // two; a design study; plots without gnuplot; the memory limit.
+#include <array>
+
+#include "plugins/double_pendulum/closed_form.hpp"
 #include "support/cli.hpp"
 
 // ---------------------------------------------------------------------------------------------
@@ -354,12 +357,33 @@ TEST_CASE("cli: a design study writes its report; a bad one writes nothing", "[c
   CHECK(o.at("optimum").at("feasible").as_bool());
   CHECK(o.at("monte_carlo_check").at("agrees").as_bool());
   CHECK(o.at("confirmed").as_bool());
-  // The nominals stay; the tolerances moved, the weighted one wider (cost w / T).
+  // The nominals stay; the tolerances are the Lagrange optimum of the closed form: with
+  // a_i = (d omega / d L_i L_i / 3)^2 (sigma = T L / 3) and one std constraint active,
+  // T_i = kappa (w_i / a_i)^(1/3), kappa = s / sqrt(sum a_i^(1/3) w_i^(2/3)). Of the two
+  // speeds' solutions, the one that satisfies the other speed's constraint.
   CHECK(o.at("optimum").at("design").at("L1").to_number<double>() == 1.0);
   const double t1 = o.at("optimum").at("tolerances").at("L1").to_number<double>();
   const double t2 = o.at("optimum").at("tolerances").at("L2").to_number<double>();
-  CHECK(t1 != 0.05);
-  CHECK(t2 > 0.0);
+  const double_pendulum::Params cp{3.0, 3.0, 1.0, 1.0, 9.80665};
+  const double w[2] = {1.0, 2.0}, s_max = 0.01;
+  auto a_of = [&](double speed) {
+    const double_pendulum::Point pt = double_pendulum::solve(cp, speed);
+    return std::array<double, 2>{std::pow(pt.domega(0, double_pendulum::kL1) / 3.0, 2),
+                                 std::pow(pt.domega(0, double_pendulum::kL2) / 3.0, 2)};
+  };
+  int matched = 0;
+  for (double speed : {4.0, 5.0}) {
+    const auto a = a_of(speed), other = a_of(speed == 4.0 ? 5.0 : 4.0);
+    const double kappa = s_max / std::sqrt(std::cbrt(a[0]) * std::cbrt(w[0] * w[0]) +
+                                           std::cbrt(a[1]) * std::cbrt(w[1] * w[1]));
+    const double T1 = kappa * std::cbrt(w[0] / a[0]), T2 = kappa * std::cbrt(w[1] / a[1]);
+    if (std::sqrt(other[0] * T1 * T1 + other[1] * T2 * T2) > s_max * (1 + 1e-9)) continue;
+    ++matched;
+    INFO("Lagrange optimum at " << speed << " rad/s: " << T1 << ", " << T2);
+    CHECK(std::abs(t1 - T1) <= 1e-3 * T1);
+    CHECK(std::abs(t2 - T2) <= 1e-3 * T2);
+  }
+  CHECK(matched == 1);
   for (const auto& c : o.at("optimum").at("constraints").as_array()) {
     CHECK(c.at("satisfied").as_bool());
     CHECK(c.at("value").to_number<double>() <= 0.01 * (1 + 1e-6));

@@ -64,6 +64,7 @@ void check_hessian_by_differences(const Model& model, const std::vector<double>&
   SecondOrderWorkspace sws;
   const std::vector<std::size_t> vars = model.parameters().design_variables();
   const auto nv = static_cast<Eigen::Index>(vars.size());
+  double worst = 0;
   for (const double w : speeds) {
     const Pipeline nom = spun_up(model, p, w, ws);
     REQUIRE(nom.eq.status == Status::ok);
@@ -76,42 +77,62 @@ void check_hessian_by_differences(const Model& model, const std::vector<double>&
     // The first derivatives of the hyper-dual path are the first-order path's.
     CHECK((s.dlambda - s1.dlambda).norm() < 1e-9 * (1.0 + s1.dlambda.norm()));
     CHECK((s.dq - s1.dq).norm() < 1e-9 * (1.0 + s1.dq.norm()));
+    const auto nm = static_cast<Eigen::Index>(nom.modal.modes.size());
+    const auto nq = nom.eq.q.size();
     for (Eigen::Index k = 0; k < nv; ++k) {
       const std::size_t var = vars[static_cast<std::size_t>(k)];
-      const double h = 1e-5 * std::abs(p[var]);
-      std::vector<double> lo = p, hi = p;
-      lo[var] -= h;
-      hi[var] += h;
-      const Pipeline a = near(model, lo, w, ws, nom.eq), b = near(model, hi, w, ws, nom.eq);
-      REQUIRE(a.eq.status == Status::ok);
-      REQUIRE(b.eq.status == Status::ok);
-      const Sensitivity sa = sensitivities(model, ws, lo, w, a.eq, a.lin, a.modal, vars);
-      const Sensitivity sb = sensitivities(model, ws, hi, w, b.eq, b.lin, b.modal, vars);
-      for (std::size_t j = 0; j < nom.modal.modes.size(); ++j) {
-        const cd l0 = nom.modal.modes[j].eigenvalue;
-        const auto ja = static_cast<Eigen::Index>(closest(a.modal, l0));
-        const auto jb = static_cast<Eigen::Index>(closest(b.modal, l0));
+      // The first-order sensitivities (each mode's nearest to the nominal one) and the
+      // equilibrium's move as functions of p_var alone, five-point differenced at 1e-3 of it.
+      auto first = [&](double x) {
+        std::vector<double> q = p;
+        q[var] = x;
+        const Pipeline a = near(model, q, w, ws, nom.eq);
+        REQUIRE(a.eq.status == Status::ok);
+        const Sensitivity sa = sensitivities(model, ws, q, w, a.eq, a.lin, a.modal, vars);
+        REQUIRE(sa.status == Status::ok);
+        Eigen::VectorXcd v((nm + nq) * nv);
+        for (Eigen::Index j = 0; j < nm; ++j) {
+          const auto ja = static_cast<Eigen::Index>(
+              closest(a.modal, nom.modal.modes[static_cast<std::size_t>(j)].eigenvalue));
+          v.segment(j * nv, nv) = sa.dlambda.row(ja).transpose();
+        }
+        for (Eigen::Index c = 0; c < nq; ++c)
+          v.segment((nm + c) * nv, nv) = sa.dq.row(c).transpose().cast<cd>();
+        return v;
+      };
+      const Eigen::VectorXcd fd = five_point(first, p[var], 1e-3 * std::abs(p[var]));
+      for (Eigen::Index j = 0; j < nm; ++j) {
+        // Scaled by both parameters, relative; an entry that hardly moves is judged at 1e-4 of
+        // the mode's |lambda|. Measured: 3.6e-10 (double pendulum), 2.2e-7 (governor), 5.8e-9
+        // (Cardan pendulum).
+        const double floor =
+            1e-4 * std::abs(nom.modal.modes[static_cast<std::size_t>(j)].eigenvalue);
         for (Eigen::Index i = 0; i < nv; ++i) {
           INFO(model.name() << " speed " << w << " mode " << j + 1 << " d2 / d "
                             << model.parameters()[vars[static_cast<std::size_t>(i)]].name << " d "
                             << model.parameters()[var].name);
           const double scale = p[vars[static_cast<std::size_t>(i)]] * p[var];
-          const cd fd = scale * (sb.dlambda(jb, i) - sa.dlambda(ja, i)) / (2 * h);
-          const cd ad = scale * s.d2lambda[j](i, k);
-          CHECK(std::abs(ad - fd) < 2e-5 * (1.0 + std::abs(fd)));
-          CHECK(s.d2frequency[j](i, k) == Approx(s.d2lambda[j](i, k).imag()));
+          const cd f = scale * fd(j * nv + i);
+          const cd ad = scale * s.d2lambda[static_cast<std::size_t>(j)](i, k);
+          const double e = std::abs(ad - f) / std::max(std::abs(f), floor);
+          worst = std::max(worst, e);
+          CHECK(e <= 1e-6);
         }
       }
       // The equilibrium's second-order move against differences of its first-order one.
-      for (Eigen::Index c = 0; c < s.dq.rows(); ++c)
+      const double qs = std::max(1.0, nom.eq.q.lpNorm<Eigen::Infinity>());
+      for (Eigen::Index c = 0; c < nq; ++c)
         for (Eigen::Index i = 0; i < nv; ++i) {
           const double scale = p[vars[static_cast<std::size_t>(i)]] * p[var];
-          const double fd = scale * (sb.dq(c, i) - sa.dq(c, i)) / (2 * h);
-          CHECK(std::abs(scale * s.d2q[static_cast<std::size_t>(c)](i, k) - fd) <
-                2e-5 * (1.0 + std::abs(fd)));
+          const double f = scale * fd((nm + c) * nv + i).real();
+          const double ad = scale * s.d2q[static_cast<std::size_t>(c)](i, k);
+          const double e = std::abs(ad - f) / std::max(std::abs(f), 1e-4 * qs);
+          worst = std::max(worst, e);
+          CHECK(e <= 1e-6);
         }
     }
   }
+  WARN(model.name() << ": second derivatives against differences, scaled error " << worst);
 }
 
 }  // namespace

@@ -77,10 +77,18 @@ TEST_CASE("rotating chain closed form: two links are the double pendulum's close
     REQUIRE(a.stable);
     CHECK(std::abs(a.theta(0) - b.theta1) < 1e-9);
     CHECK(std::abs(a.theta(1) - b.theta2) < 1e-9);
+    // Two exact derivations of every derivative, each scaled by its parameter.
+    const double p[] = {d.m1, d.m2, d.L1, d.L2, d.g};
     for (int k = 0; k < 2; ++k) {
       CHECK(rel(a.frequency(k), b.omega(k)) < 1e-9);
-      CHECK(rel(a.dfrequency.length(k, 0), b.domega(k, double_pendulum::kL1)) < 1e-6);
-      CHECK(rel(a.dfrequency.mass(k, 1), b.domega(k, double_pendulum::kM2)) < 1e-6);
+      const double f = b.omega(k);
+      const double chain[] = {a.dfrequency.mass(k, 0), a.dfrequency.mass(k, 1),
+                              a.dfrequency.length(k, 0), a.dfrequency.length(k, 1),
+                              a.dfrequency.g(k)};
+      for (int j = 0; j < double_pendulum::kParams; ++j) {
+        INFO("mode " << k + 1 << ", parameter " << j);
+        CHECK(scaled(chain[j], b.domega(k, j), p[j], f) < 1e-9);
+      }
     }
   }
   CHECK(rel(rc::critical_speed(c), double_pendulum::critical_speed(d)) < 1e-12);

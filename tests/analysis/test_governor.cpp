@@ -147,8 +147,10 @@ TEST_CASE("governor: multipliers are the links' tensions", "[governor]") {
     REQUIRE(r.eq.multipliers.size() == 2);
     // Against the collar's free-body balance: 2 T cos(beta) + spring force = collar weight.
     const double hand = gv::link_tension(closed_params(p), ref.phi);
-    CHECK(std::abs(r.eq.multipliers(0) - hand) < 1e-8 * (1.0 + std::abs(hand)));
-    CHECK(std::abs(r.eq.multipliers(1) - hand) < 1e-8 * (1.0 + std::abs(hand)));
+    // Relative, or at the mechanism's weight where a tension passes through zero.
+    const double weight = (p[gv::kBallMass1] + p[gv::kBallMass2] + p[gv::kCollarMass]) * p[gv::kG];
+    CHECK(std::abs(r.eq.multipliers(0) - hand) <= 1e-8 * std::max(std::abs(hand), weight));
+    CHECK(std::abs(r.eq.multipliers(1) - hand) <= 1e-8 * std::max(std::abs(hand), weight));
   }
 }
 
@@ -221,8 +223,9 @@ TEST_CASE("governor: one heavier ball makes the equilibrium asymmetric", "[gover
   CHECK(rel_err(r.eq.q(0), ref.phi) < 1e-8);
   CHECK(rel_err(r.modal.modes[0].frequency, ref.frequency) < 1e-8);
   const auto t = gv::arm_link_tensions(closed_params(p), 15.0, ref.phi);
-  CHECK(std::abs(r.eq.multipliers(0) - t[0]) < 1e-7 * (1.0 + std::abs(t[0])));
-  CHECK(std::abs(r.eq.multipliers(1) - t[1]) < 1e-7 * (1.0 + std::abs(t[1])));
+  const double weight = (p[gv::kBallMass1] + p[gv::kBallMass2] + p[gv::kCollarMass]) * p[gv::kG];
+  CHECK(std::abs(r.eq.multipliers(0) - t[0]) <= 1e-8 * std::max(std::abs(t[0]), weight));
+  CHECK(std::abs(r.eq.multipliers(1) - t[1]) <= 1e-8 * std::max(std::abs(t[1]), weight));
 }
 
 TEST_CASE("governor: the automatic choice of independent coordinate gives the same modes",

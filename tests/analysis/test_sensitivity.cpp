@@ -92,20 +92,22 @@ TEST_CASE("damped slider: complex eigenvalue sensitivities by left and right mod
   const std::complex<double> l = slider_lambda(m, k, c, w), d = 2.0 * m * l + c;
   // From m l^2 + c l + (k - m w^2) = 0.
   const std::complex<double> expect[4] = {-(l * l - w * w) / d, -1.0 / d, -l / d, 0.0};
+  // The natural frequency sqrt(K / m), K = k - m w^2, and the damping ratio c / (2 sqrt(D)),
+  // D = m K, differentiated by hand in m, k, c and r0 (which moves only the equilibrium).
+  const double K = k - m * w * w, wn = std::sqrt(K / m), D = m * K;
+  const double dnatural[4] = {-k / (2.0 * m * m * wn), 1.0 / (2.0 * m * wn), 0.0, 0.0};
+  const double ddamping[4] = {-c * (k - 2.0 * m * w * w) / (4.0 * std::pow(D, 1.5)),
+                              -c * m / (4.0 * std::pow(D, 1.5)), 1.0 / (2.0 * std::sqrt(D)), 0.0};
   for (int j = 0; j < 4; ++j) {
     INFO("variable " << j);
-    CHECK(std::abs(s.dlambda(0, j) - expect[j]) < 1e-10 * (1.0 + std::abs(expect[j])));
-    CHECK(std::abs(s.dfrequency(0, j) - expect[j].imag()) < 1e-10 * (1.0 + std::abs(expect[j])));
+    // Relative; a derivative that vanishes, to the eigenvalue's rounding.
+    const double floor = 1e-6 * std::abs(l) / p[static_cast<std::size_t>(j)];
+    CHECK(std::abs(s.dlambda(0, j) - expect[j]) <= 1e-10 * std::max(std::abs(expect[j]), floor));
+    CHECK(std::abs(s.dfrequency(0, j) - expect[j].imag()) <=
+          1e-10 * std::max(std::abs(expect[j].imag()), floor));
+    CHECK(std::abs(s.dnatural(0, j) - dnatural[j]) <=
+          1e-10 * std::max(std::abs(dnatural[j]), floor));
+    CHECK(std::abs(s.ddamping(0, j) - ddamping[j]) <=
+          1e-10 * std::max(std::abs(ddamping[j]), 1e-6 / p[static_cast<std::size_t>(j)]));
   }
-  // Damping ratio zeta = c / (2 sqrt(m K)): its derivative in c by differences of the pipeline.
-  std::vector<double> hi = p, lo = p;
-  hi[2] += 1e-5;
-  lo[2] -= 1e-5;
-  const double fd = (run(model, ws, hi, w, guess).modal.modes[0].damping_ratio -
-                     run(model, ws, lo, w, guess).modal.modes[0].damping_ratio) /
-                    2e-5;
-  CHECK(std::abs(s.ddamping(0, 2) - fd) < 1e-7);
-  const double fdn =
-      (std::abs(slider_lambda(m, k, hi[2], w)) - std::abs(slider_lambda(m, k, lo[2], w))) / 2e-5;
-  CHECK(std::abs(s.dnatural(0, 2) - fdn) < 1e-7);
 }

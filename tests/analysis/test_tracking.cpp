@@ -142,7 +142,14 @@ TEST_CASE("tracking: a single speed lands on the branch a sweep reports", "[trac
     REQUIRE(e.status == Status::ok);
     CHECK((e.q - path.equilibria[k].q).lpNorm<Eigen::Infinity>() <= 1e-9);
   }
-  CHECK(std::fabs(path.equilibria[static_cast<std::size_t>(std::lround(5.0 / 0.05))].q(0)) > 0.3);
+  // In the plane (joint 1 at 0) before the first bifurcation and after the second, out of it
+  // between them.
+  auto at = [&](double w) {
+    return path.equilibria[static_cast<std::size_t>(std::lround(w / 0.05))];
+  };
+  CHECK(std::fabs(at(4.0).q(0)) <= 1e-9);
+  CHECK(std::fabs(at(5.0).q(0)) > 0.3);
+  CHECK(std::fabs(at(6.0).q(0)) <= 1e-9);
 }
 
 TEST_CASE(

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <numbers>
 #include <sstream>
+#include <utility>
 
 #include "plugins/double_pendulum/closed_form.hpp"
 #include "spinvar/common/errors.hpp"
@@ -68,6 +69,16 @@ json::object small_study() {
 }
 
 const ParametersOf kPendulum = [](const std::string&) { return pendulum_model().parameters(); };
+
+// Gauss-Hermite nodes and weights for the standard normal (probabilists'), n points, by
+// Golub-Welsch: the eigenvalues of the Jacobi matrix and the squares of its eigenvectors' first
+// entries.
+std::pair<Eigen::VectorXd, Eigen::VectorXd> gauss_hermite(int n) {
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
+  for (int k = 0; k + 1 < n; ++k) J(k, k + 1) = J(k + 1, k) = std::sqrt(k + 1.0);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(J);
+  return {es.eigenvalues(), es.eigenvectors().row(0).transpose().cwiseAbs2()};
+}
 
 }  // namespace
 
@@ -234,7 +245,45 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
   // At the smooth point three Gauss points per variable beat 100 random samples by far.
   CHECK(col3 >= 0);
   CHECK(col3 < 1e-3 * mc100);
+  // The smooth point (1 rad/s) on the closed form: the reference's moments by a 40 x 40
+  // Gauss-Hermite product rule in L1, L2 (sigma = 1 % each), and first order's errors from the
+  // closed form's frequency and derivatives.
+  const double_pendulum::Params cp{3.0, 3.0, 1.0, 1.0, 9.80665};
+  const auto [x, wt] = gauss_hermite(40);
+  double m1 = 0, m2 = 0;
+  for (int a = 0; a < 40; ++a)
+    for (int b = 0; b < 40; ++b) {
+      double_pendulum::Params q = cp;
+      q.L1 *= 1.0 + 0.01 * x(a);
+      q.L2 *= 1.0 + 0.01 * x(b);
+      const double f = double_pendulum::solve(q, 1.0).omega(0);
+      m1 += wt(a) * wt(b) * f;
+      m2 += wt(a) * wt(b) * f * f;
+    }
+  const double gh_std = std::sqrt(m2 - m1 * m1);
+  const double_pendulum::Point nominal = double_pendulum::solve(cp, 1.0);
+  const double fo_std = 0.01 * std::hypot(nominal.domega(0, double_pendulum::kL1),
+                                          nominal.domega(0, double_pendulum::kL2));
   const json::value j = json::parse(read_text(out / "dp_acc_accuracy.json"));
+  {
+    const json::object& r1 =
+        j.at("points").as_array()[0].at("modes").as_array()[0].at("reference").as_object();
+    CHECK(std::abs(r1.at("mean").to_number<double>() - m1) <= 1e-9 * m1);
+    CHECK(std::abs(r1.at("std").to_number<double>() - gh_std) <= 1e-6 * gh_std);
+    std::istringstream again(csv);
+    std::getline(again, line);
+    int found = 0;
+    while (std::getline(again, line)) {
+      if (line.rfind("1,1,1,first_order,", 0) != 0) continue;
+      std::vector<std::string> f;
+      std::stringstream ss(line);
+      for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+      ++found;
+      CHECK(std::abs(std::stod(f[5]) - std::abs(nominal.omega(0) - m1)) <= 1e-6 * gh_std);
+      CHECK(std::abs(std::stod(f[6]) - std::abs(fo_std - gh_std)) <= 1e-6 * gh_std);
+    }
+    CHECK(found == 1);
+  }
   const json::array& pts = j.at("points").as_array();
   REQUIRE(pts.size() == 2);
   const json::object& ref = pts[1].at("modes").as_array()[0].at("reference").as_object();

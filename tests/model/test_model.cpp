@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 
+#include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/kernel/assembly.hpp"
 #include "spinvar/kernel/dynamics.hpp"
 #include "spinvar/kernel/tangent.hpp"
@@ -202,6 +203,15 @@ TEST_CASE("model: torsional and linear joint springs against closed forms", "[mo
   CHECK(std::abs(t.K(0, 0) - (m * g * L + k)) < 1e-10);
   CHECK(std::abs(t.C(0, 0) - c) < 1e-14);
   CHECK(std::abs(t.M(0, 0) - (m * L * L + J)) < 1e-12);
+  // The static pose: the root of m g L sin x = k (a0 - x) in (0, a0), by bisection.
+  double lo = 0.0, hi = a0;
+  for (int i = 0; i < 200 && hi - lo > 1e-16; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (m * g * L * std::sin(mid) < k * (a0 - mid) ? lo : hi) = mid;
+  }
+  const Equilibrium e = solve_equilibrium(model, ws, p, 0.0, q0);
+  REQUIRE(e.status == Status::ok);
+  CHECK(std::abs(e.q(0) - 0.5 * (lo + hi)) <= 1e-12);
   // Linear, on a prismatic joint: the slider of support.hpp with its point spring replaced.
   const Model slide(std::make_shared<Tweak>([&](ModelBuilder& b, Mechanism<Value>& mech) {
     const Value kk = b.parameter({"k", "N/m", "stiffness", 500.0, 0.0, 1e4});

@@ -118,6 +118,17 @@ TEST_CASE("rotating chain closed form: gradient and Hessian are derivatives of t
   const Eigen::MatrixXd M = rc::mass_matrix(c, th);
   CHECK((M - M.transpose()).norm() == 0.0);
   CHECK(Eigen::LLT<Eigen::MatrixXd>(M).info() == Eigen::Success);
+  // Hanging straight and turning rigidly about the first pin (every thetad equal), the chain is
+  // one bar: 1^T M(0) 1 is its moment of inertia, sum_k m_k (a_k^2 + a_k L_k + L_k^2 / 3) with
+  // a_k the distance of link k's top from the pin.
+  const Eigen::MatrixXd M0 = rc::mass_matrix(c, Eigen::VectorXd::Zero(5));
+  double inertia = 0, a = 0;
+  for (std::size_t k = 0; k < 5; ++k) {
+    const double L = c.length[k];
+    inertia += c.mass[k] * (a * a + a * L + L * L / 3.0);
+    a += L;
+  }
+  CHECK(std::abs(M0.sum() - inertia) <= 1e-13 * inertia);
 }
 
 TEST_CASE("rotating chain: the framework against the closed form, N = 1, 2, 5, 20",

@@ -44,6 +44,25 @@ std::pair<double, double> slider_moments(double sigma_k, double tm) {
   return {mean, std::sqrt(s2 / s0 - mean * mean)};
 }
 
+// The mean damping ratio c / (2 sqrt(m (k - m W^2))) over the same distribution, the same way.
+double slider_mean_damping(double sigma_k, double tm) {
+  const int nk = 2000, nm = tm > 0 ? 400 : 0;
+  double s0 = 0.0, s1 = 0.0;
+  for (int a = 0; a <= nk; ++a) {
+    const double xi = -10.0 + 20.0 * a / nk;
+    const double wk = (a == 0 || a == nk ? 1.0 : (a % 2 ? 4.0 : 2.0)) * std::exp(-0.5 * xi * xi);
+    for (int b = 0; b <= nm; ++b) {
+      const double u = nm ? -1.0 + 2.0 * b / nm : 0.0;
+      const double wm = nm ? (b == 0 || b == nm ? 1.0 : (b % 2 ? 4.0 : 2.0)) : 1.0;
+      const double m = 2.0 + tm * u, K = 800.0 + sigma_k * xi - m * kSpeed * kSpeed;
+      s0 += wk * wm;
+      // (Where K <= 0, 9.4 standard deviations out, the density is below 1e-19.)
+      if (K > 0) s1 += wk * wm * 10.0 / (2.0 * std::sqrt(m * K));
+    }
+  }
+  return s1 / s0;
+}
+
 Study slider_study(std::vector<MethodSpec> methods, bool two_variables) {
   const Model& model = slider_model();
   Study s;
@@ -98,6 +117,8 @@ TEST_CASE("collocation on the slider equals the closed form's moments, one and t
         if (level == 8) {
           CHECK(std::abs(row.mean - mean) < 1e-9 * mean);
           CHECK(std::abs(row.std - std) < 1e-7 * std);
+          const double zeta = slider_mean_damping(80.0, two ? 0.4 : 0.0);
+          CHECK(std::abs(row.damping_ratio - zeta) < 1e-9 * zeta);
         }
         if (g == CollocationGrid::tensor) {
           CHECK(err < std::max(0.1 * previous, 1e-9));

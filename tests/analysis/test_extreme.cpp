@@ -226,6 +226,22 @@ void check_pendulum(const StudyResult& r, const Study& s, int samples) {
           const double margin = fo_std > 0 ? std::min(omega / fo_std, kValidityCap) : kValidityCap;
           CHECK(std::abs(fo->bifurcation_margin - margin) <= 1e-6 * margin);
           CHECK(fo->damping_margin == kValidityCap);
+          // The nonlinearity by hand: the closed form one standard deviation either side along
+          // the first-order direction u = sigma g / s in the standard normals, then the secant
+          // slope d and curvature k against first order's slope s.
+          if (fo_std > 0) {
+            auto along = [&](double t) {
+              double_pendulum::Params q = cp;
+              q.L1 += t * sigma[0] * sigma[0] * ref.domega(row, double_pendulum::kL1) / fo_std;
+              q.L2 += t * sigma[1] * sigma[1] * ref.domega(row, double_pendulum::kL2) / fo_std;
+              return double_pendulum::solve(q, w).omega(row);
+            };
+            const double up = along(1.0), down = along(-1.0);
+            const double d = (up - down) / 2.0, k = up - 2.0 * omega + down;
+            const double departure = std::sqrt((d - fo_std) * (d - fo_std) + k * k / 2.0);
+            CHECK(std::abs(fo->nonlinearity * fo_std - departure) <=
+                  1e-4 * departure + 1e-9 * omega);
+          }
         }
         REQUIRE(mc->status == Status::ok);
         REQUIRE(sampled[i].failed == 0);
@@ -278,6 +294,25 @@ void check_governor(const StudyResult& r, const Study& s,
         const double margin =
             var > 0 ? std::min(ref.frequency / std::sqrt(var), kValidityCap) : kValidityCap;
         CHECK(std::abs(fo->bifurcation_margin - margin) <= 1e-6 * margin);
+        // The nonlinearity by hand, as check_pendulum's (an overdamped side at frequency 0).
+        const double s1 = std::sqrt(var);
+        if (s1 > 0) {
+          auto along = [&](double t) {
+            gv::Params q = cp;
+            for (const Tolerance& tol : c.tolerances) {
+              const double sd = tol.half_width / 3.0;
+              q[static_cast<int>(tol.parameter)] +=
+                  t * sd * sd * ref.dfrequency[tol.parameter] / s1;
+            }
+            const gv::Point pt = gv::solve(q, w);
+            return pt.overdamped ? 0.0 : pt.frequency;
+          };
+          const double up = along(1.0), down = along(-1.0);
+          const double d = (up - down) / 2.0, k = up - 2.0 * ref.frequency + down;
+          const double departure = std::sqrt((d - s1) * (d - s1) + k * k / 2.0);
+          CHECK(std::abs(fo->nonlinearity * s1 - departure) <=
+                1e-4 * departure + 1e-9 * ref.frequency);
+        }
       }
       // Critical damping (1 - zeta) / sigma_zeta standard deviations away, overdamped or not.
       double var_z = 0;

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 #include "spinvar/common/errors.hpp"
@@ -238,19 +240,26 @@ fs::path checkpoint_path(const fs::path& dir, const std::string& study) {
 }
 
 std::string build_id(const ModelPlugin& plugin) {
-  static const std::string library = [] {
+  // The framework's library (megabytes) is hashed once per process, each plugin's once per file:
+  // a checkpoint is opened and written many times in a run.
+  static const Hash library = [] {
     const std::string f = object_file(reinterpret_cast<const void*>(&checkpoint_path));
-    return f.empty() ? std::string() : file_bytes(f);
+    Hash h;
+    h.add(f.empty() ? std::string() : file_bytes(f));
+    return h;
   }();
-  Hash h;
-  h.add(library);
   // The plugin's code: the library holding its virtual table (the Itanium C++ ABI keeps the
   // table's address first in the object).
   const void* vtable = *reinterpret_cast<const void* const*>(&plugin);
   const std::string f = object_file(vtable);
+  static std::mutex mutex;
+  static std::map<std::string, std::string> ids;
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (const auto it = ids.find(f); it != ids.end()) return it->second;
+  Hash h = library;
   h.add("|plugin|");
   h.add(f.empty() ? std::string() : file_bytes(f));
-  return h.hex();
+  return ids.emplace(f, h.hex()).first->second;
 }
 
 std::string study_hash(const Study& study) {

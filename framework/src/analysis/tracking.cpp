@@ -86,16 +86,21 @@ void TrackedPath::advance(double speed) {
   while (cont_.last_speed() < speed) {
     const double from = cont_.last_speed();
     const double rest = speed - from;
+    // The smallest step: min_speed_step, or twice the spacing of doubles at `from` where that is
+    // coarser (at 1e15 rad/s and above a step of 1e-2 rad/s would not move from `from`, and the
+    // path would stall there for ever).
+    const double spacing = std::nextafter(from, HUGE_VAL) - from;
+    const double smallest = std::min(std::max(opt_.min_speed_step, 2.0 * spacing), rest);
     double h = step_ > 0 ? std::min(step_, rest) : rest;
     // No sliver of a last step: within a step's tenth of the speed, go all the way.
     if (rest - h < 0.1 * h) h = rest;
     for (;;) {
       const double to = h == rest ? speed : from + h;
       bool ambiguous = false;
-      const bool last_chance = h <= opt_.min_speed_step;
+      const bool last_chance = h <= smallest;
       const bool refused = try_step(to, last_chance, ambiguous);
       if (refused && !last_chance) {
-        h = std::max(0.5 * h, std::min(opt_.min_speed_step, rest));
+        h = std::max(0.5 * h, smallest);
         continue;
       }
       if (ambiguous) lost_ = true;

@@ -13,6 +13,8 @@ using namespace detail;
 
 namespace {
 
+constexpr int max_continuation_steps = 10'000;
+
 // "speeds": {...} or "speed": W, exactly one of them (when `required`).
 std::vector<double> read_speed_set(const Reader& r, const json::object& o, const std::string& path,
                                    bool required) {
@@ -298,8 +300,21 @@ DesignStudy load_design_study(const StudyDocument& document, const ParametersOf&
         dv.weight = r.number(*w, p + ".weight");
         if (!(dv.weight > 0)) r.expected(p + ".weight", "a positive weight", *w);
       }
+      // The cost sum(weight / T) and the optimiser's logarithmic scale of T, max / min, must
+      // stay finite over the bounds (a min of 1e-320 made the optimum's cost infinite).
+      if (!std::isfinite(dv.weight / dv.lower) || !std::isfinite(dv.upper / dv.lower))
+        r.fail(p + ".min", "a min of " + format_number(dv.lower) +
+                               " makes weight / min = " + format_number(dv.weight / dv.lower) +
+                               " or max / min = " + format_number(dv.upper / dv.lower) +
+                               " overflow; give a larger min or a smaller weight");
     }
     pr.variables.push_back(dv);
+  }
+  if (pr.kind == DesignKind::allocate) {
+    double cost = 0.0;  // the largest, at every min
+    for (const DesignVariable& v : pr.variables) cost += v.weight / v.lower;
+    if (!std::isfinite(cost))
+      r.fail(vars_key, "the largest cost, sum(weight / min), overflows; give smaller weights");
   }
 
   if (const json::value* o = doc.if_contains("objective"))
@@ -336,6 +351,17 @@ DesignStudy load_design_study(const StudyDocument& document, const ParametersOf&
     if (!(pr.continuation_step > 0 && pr.continuation_step <= 100))
       r.expected("continuation_step", "a speed step in (0, 100] rad/s", *c);
   }
+  // Every analysis follows the path from rest in these steps, keeping each point: a path of
+  // millions of points would run for hours and fill the memory before the first result.
+  const std::vector<double> named = named_speeds(pr, true);
+  const double steps = named.empty() ? 0.0 : named.back() / pr.continuation_step;
+  if (steps > max_continuation_steps)
+    r.fail("continuation_step",
+           "expected at most " + std::to_string(max_continuation_steps) +
+               " continuation steps from rest to the largest speed named, got " +
+               format_number(std::ceil(steps)) + " (" + format_number(named.back()) +
+               " rad/s in steps of " + format_number(pr.continuation_step) +
+               " rad/s); raise continuation_step or lower the speeds");
   return s;
 }
 

@@ -116,7 +116,8 @@ Equilibrium equilibrium_at(const Model& model, Workspace& ws, std::span<const do
   SPINVAR_THROW_UNLESS(step > 0, "a continuation step > 0");
   const auto steps = static_cast<int>(std::clamp(std::ceil(speed / step) + 1.0, 2.0, 2001.0));
   TrackedPath path(model, ws, p, opt, ModalDetail::frequencies);
-  for (int i = 0; i < steps; ++i) path.advance(i + 1 == steps ? speed : speed * i / (steps - 1));
+  for (int i = 0; i < steps; ++i)
+    path.advance(i + 1 == steps ? speed : speed * (static_cast<double>(i) / (steps - 1)));
   return path.equilibrium();
 }
 

@@ -70,16 +70,6 @@ json::object small_study() {
 
 const ParametersOf kPendulum = [](const std::string&) { return pendulum_model().parameters(); };
 
-// Gauss-Hermite nodes and weights for the standard normal (probabilists'), n points, by
-// Golub-Welsch: the eigenvalues of the Jacobi matrix and the squares of its eigenvectors' first
-// entries.
-std::pair<Eigen::VectorXd, Eigen::VectorXd> gauss_hermite(int n) {
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
-  for (int k = 0; k + 1 < n; ++k) J(k, k + 1) = J(k + 1, k) = std::sqrt(k + 1.0);
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(J);
-  return {es.eigenvalues(), es.eigenvectors().row(0).transpose().cwiseAbs2()};
-}
-
 }  // namespace
 
 TEST_CASE("accuracy reference on the slider equals the closed form's moments", "[accuracy]") {

@@ -211,6 +211,26 @@ TEST_CASE("quasi Monte Carlo and Latin hypercube agree with Monte Carlo on the p
     CHECK(std::abs(qmc.std - mc.std) < 4 * std::hypot(mc.std_se, qmc.std_se));
     CHECK(std::abs(lhs.std - mc.std) < 4 * std::hypot(mc.std_se, lhs.std_se));
     CHECK(qmc.mean_se < 0.2 * mc.mean_se);  // with twice the samples, far more than sqrt(2)
+    // Each against the exact moments (a 20 x 20 Gauss-Hermite rule on the closed form, L1 and L2
+    // at sigma 0.02 m), within 4.5 of its own standard errors.
+    const auto [x, wt] = gauss_hermite(20);
+    double m1 = 0, m2 = 0;
+    for (int a = 0; a < 20; ++a)
+      for (int b = 0; b < 20; ++b) {
+        double_pendulum::Params q = dp_params(s.parameters);
+        q.L1 += 0.02 * x(a);
+        q.L2 += 0.02 * x(b);
+        const double f = double_pendulum::solve(q, mc.speed).omega(mc.mode - 1);
+        m1 += wt(a) * wt(b) * f;
+        m2 += wt(a) * wt(b) * f * f;
+      }
+    const double exact_std = std::sqrt(m2 - m1 * m1);
+    for (const MomentRow* row : {&mc, &qmc, &lhs}) {
+      INFO(row->method << ": " << row->mean << " +- " << row->mean_se << ", std " << row->std
+                       << " +- " << row->std_se << "; exact " << m1 << ", " << exact_std);
+      CHECK(std::abs(row->mean - m1) <= 4.5 * row->mean_se);
+      CHECK(std::abs(row->std - exact_std) <= 4.5 * row->std_se);
+    }
   }
   // The same numbers on one thread.
   const StudyResult a = run_study(pendulum_model(), s, one);

@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "plugins/double_pendulum/closed_form.hpp"
@@ -80,6 +81,16 @@ inline double scaled_error(const Eigen::VectorXd& derivative, const Eigen::Vecto
                            double p, double floor) {
   const double d = std::abs(p) * (derivative - reference).lpNorm<Eigen::Infinity>();
   return d == 0.0 ? 0.0 : d / std::max(std::abs(p) * reference.lpNorm<Eigen::Infinity>(), floor);
+}
+
+// Gauss-Hermite nodes and weights for the standard normal (probabilists'), n points, by
+// Golub-Welsch: the eigenvalues of the Jacobi matrix and the squares of its eigenvectors' first
+// entries. Written here, apart from the framework's quadrature it checks.
+inline std::pair<Eigen::VectorXd, Eigen::VectorXd> gauss_hermite(int n) {
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
+  for (int k = 0; k + 1 < n; ++k) J(k, k + 1) = J(k + 1, k) = std::sqrt(k + 1.0);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(J);
+  return {es.eigenvalues(), es.eigenvectors().row(0).transpose().cwiseAbs2()};
 }
 
 // The derivative of f (any value with + - and * by a double) at x by the five-point central

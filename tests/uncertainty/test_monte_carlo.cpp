@@ -127,13 +127,17 @@ TEST_CASE("a draw outside a parameter's range is a failed sample, not a crash", 
   ToleranceCase c;
   c.tolerances = {{2, 3.0, Distribution::normal}};  // sigma = L1: some lengths are negative
   MonteCarloOptions o;
-  o.samples = 200;
+  o.samples = 2000;
   const std::vector<double> speeds{1.0};
   const std::vector<int> modes{0};
   const MonteCarloResult mc = monte_carlo(model, p, speeds, modes, c, o);
-  CHECK(mc.points[0][0].failures > 0);
   CHECK(mc.points[0][0].status == Status::partial);
   CHECK(std::isfinite(mc.points[0][0].std));
+  // The share refused is the normal's tail below L1's range (1e-6 m): Phi(-(1 - 1e-6)), within
+  // four binomial standard errors.
+  const double tail = 0.5 * std::erfc((1.0 - 1e-6) / std::sqrt(2.0));
+  const double share = static_cast<double>(mc.points[0][0].failures) / 2000.0;
+  CHECK(std::abs(share - tail) <= 4.0 * std::sqrt(tail * (1.0 - tail) / 2000.0));
 }
 
 namespace {

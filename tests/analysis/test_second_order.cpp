@@ -524,4 +524,8 @@ TEST_CASE("second order on the governor with every variable toleranced: against 
   CHECK(std::abs(so.std - mc.std) < 4.0 * mc.std_se);
   CHECK(std::abs(fo.mean - mc.mean) > 8.0 * mc.mean_se);
   CHECK(mc.std - fo.std > 6.0 * mc.std_se);
+  // What the comment above says: first order misses about a fifth of the spread (more than a
+  // tenth, less than a third, beyond Monte Carlo's errors).
+  CHECK(mc.std - fo.std - 4.0 * mc.std_se > 0.1 * mc.std);
+  CHECK(mc.std - fo.std + 4.0 * mc.std_se < 0.33 * mc.std);
 }

@@ -711,7 +711,7 @@ TEST_CASE(
     // Every row away from the critical speed against the closed form; the Monte Carlo rows
     // beside it too, where the samples straddle the bifurcation (their spread is the distance
     // of the bent branch from the vertical, not first order's).
-    check_pendulum(r, s, 400);
+    check_pendulum(r, s, 300);
     // Far from the bifurcation with a 0.01 % tolerance, first order is trusted and agrees with
     // Monte Carlo.
     const MomentRow* fo = find_row(r, cases[0].name, "first_order", 1.0, 1);
@@ -736,7 +736,7 @@ TEST_CASE(
       const StudyResult r = run_study(model, s);
       INFO("m2/m1 = " << ratio);
       check_sound(r);
-      check_pendulum(r, s, 400);
+      check_pendulum(r, s, 300);
     }
   }
 }
@@ -760,7 +760,7 @@ TEST_CASE(
     const StudyResult r = run_study(model, s);
     INFO("c = " << c);
     check_sound(r);
-    check_governor(r, s, {cases[1].name, "c"}, 300);
+    check_governor(r, s, {cases[1].name, "c"}, 200);
     if (c == 4e5) {
       // Overdamped everywhere: first order 0 +- 0 and Monte Carlo counting every sample.
       const MomentRow* fo = find_row(r, cases[1].name, "first_order", 10.0, 1);
@@ -823,7 +823,7 @@ TEST_CASE(
     INFO("ball / collar mass = " << ratio);
     const StudyResult r = run_study(model, s);
     check_sound(r);
-    check_governor(r, s, {"T"}, 300);
+    check_governor(r, s, {"T"}, 200);
   }
 }
 

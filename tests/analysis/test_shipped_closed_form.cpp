@@ -22,6 +22,7 @@
 #include "spinvar/analysis/sensitivity.hpp"
 #include "spinvar/model/plugin.hpp"
 #include "spinvar/study/study.hpp"
+#include "support/support.hpp"
 
 using namespace spinvar;
 namespace fs = std::filesystem;
@@ -36,14 +37,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const PluginRegistry& registry() {
   static const PluginRegistry reg({std::string(SPINVAR_BINARY_DIR) + "/plugins"});
   return reg;
-}
-
-Study shipped_study(const std::string& name) {
-  const fs::path file = fs::path(SPINVAR_SOURCE_DIR) / "studies" / (name + ".json");
-  const ParametersOf parameters_of = [](const std::string& plugin, const OptionValues& options) {
-    return Model(registry().load(plugin), options).parameters();
-  };
-  return load_study(file, parameters_of);
 }
 
 // A closed form's answer at one speed: the modes in ascending natural frequency, and per mode
@@ -141,13 +134,9 @@ struct Worst {
 // At every speed of `name`: the framework's point (continuation through the study's speeds,
 // as the engine's test takes it) against the closed form.
 Worst compare_study(const std::string& name) {
-  const Study study = shipped_study(name);
+  const Study study = spinvar::test::shipped_study(name);
   const Model model(registry().load(study.plugin), study.options);
-  std::vector<std::size_t> vars;
-  for (const ToleranceCase& c : study.cases)
-    for (const Tolerance& t : c.tolerances)
-      if (std::find(vars.begin(), vars.end(), t.parameter) == vars.end())
-        vars.push_back(t.parameter);
+  const std::vector<std::size_t> vars = spinvar::test::toleranced_variables(study);
   REQUIRE(!vars.empty());
   const std::vector<double>& p = study.parameters;
   Workspace ws;

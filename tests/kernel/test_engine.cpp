@@ -72,25 +72,12 @@ struct Compared {
   std::size_t points = 0, modes = 0, sensitivities = 0;
 };
 
-// A shipped study, studies/<name>.json.
-Study shipped_study(const std::string& name) {
-  const fs::path file = fs::path(SPINVAR_SOURCE_DIR) / "studies" / (name + ".json");
-  const ParametersOf parameters_of = [](const std::string& plugin, const OptionValues& options) {
-    return Model(registry().load(plugin), options).parameters();
-  };
-  return load_study(file, parameters_of);
-}
-
 // At every speed of `study`: the new engine's tangent, modes and sensitivities (to every
 // toleranced variable of every case) against the reference engine's.
 Compared compare_study(const std::string& name) {
-  const Study study = shipped_study(name);
+  const Study study = spinvar::test::shipped_study(name);
   const Model model(registry().load(study.plugin), study.options);
-  std::vector<std::size_t> vars;
-  for (const ToleranceCase& c : study.cases)
-    for (const Tolerance& t : c.tolerances)
-      if (std::find(vars.begin(), vars.end(), t.parameter) == vars.end())
-        vars.push_back(t.parameter);
+  const std::vector<std::size_t> vars = spinvar::test::toleranced_variables(study);
   REQUIRE(!vars.empty());
   Workspace ws;
   reference::RefWorkspace rws;
@@ -337,7 +324,7 @@ TEST_CASE("engine: a warm workspace evaluates without allocating, both plugins",
 TEST_CASE("engine: a warm workspace evaluates Monte Carlo samples without allocating", "[engine]") {
   for (const char* name : {"double_pendulum_paper", "governor_spring", "governor_damping"}) {
     INFO(name);
-    const Study study = shipped_study(name);
+    const Study study = spinvar::test::shipped_study(name);
     const Model model(registry().load(study.plugin), study.options);
     REQUIRE(!study.cases.empty());
     const ToleranceCase& c = study.cases.front();
@@ -503,7 +490,7 @@ TEST_CASE("engine: contracted sensitivities against central differences of the w
 TEST_CASE("engine: a warm workspace evaluates a sweep's points without allocating", "[engine]") {
   for (const char* name : {"double_pendulum_paper", "governor_spring"}) {
     INFO(name);
-    const Study study = shipped_study(name);
+    const Study study = spinvar::test::shipped_study(name);
     const Model model(registry().load(study.plugin), study.options);
     const std::vector<double>& p = study.parameters;
     const std::vector<std::size_t> vars = model.parameters().design_variables();

@@ -18,6 +18,7 @@
 #include "spinvar/model/model.hpp"
 #include "spinvar/model/plugin.hpp"
 #include "spinvar/model/plugin_api.hpp"
+#include "spinvar/study/study.hpp"
 
 namespace spinvar::test {
 
@@ -164,6 +165,27 @@ inline const Model& governor_model() {
   static const Model model(
       PluginRegistry({std::string(SPINVAR_BINARY_DIR) + "/plugins"}).load("governor"));
   return model;
+}
+
+// A shipped study, studies/<name>.json, read with the built plugins.
+inline Study shipped_study(const std::string& name) {
+  static const PluginRegistry reg({std::string(SPINVAR_BINARY_DIR) + "/plugins"});
+  const std::filesystem::path file =
+      std::filesystem::path(SPINVAR_SOURCE_DIR) / "studies" / (name + ".json");
+  const ParametersOf parameters_of = [](const std::string& plugin, const OptionValues& options) {
+    return Model(reg.load(plugin), options).parameters();
+  };
+  return load_study(file, parameters_of);
+}
+
+// Every variable toleranced in some case of `study`, once each, in order of first appearance.
+inline std::vector<std::size_t> toleranced_variables(const Study& study) {
+  std::vector<std::size_t> vars;
+  for (const ToleranceCase& c : study.cases)
+    for (const Tolerance& t : c.tolerances)
+      if (std::find(vars.begin(), vars.end(), t.parameter) == vars.end())
+        vars.push_back(t.parameter);
+  return vars;
 }
 
 // One point of the pipeline from a guess: equilibrium, linearisation, modes.

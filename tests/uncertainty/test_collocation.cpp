@@ -25,9 +25,10 @@ double slider_frequency(double m, double k, double c) {
   return slider_lambda(m, k, c, kSpeed).imag();
 }
 
-// Moments of the closed form over k ~ N(800, sigma_k) and m uniform on 2 +- tm, by composite
+// E[g] and E[g^2] of g(m, k) over k ~ N(800, sigma_k) and m uniform on 2 +- tm, by composite
 // Simpson rules (nothing shared with the quadrature under test).
-std::pair<double, double> slider_moments(double sigma_k, double tm) {
+template <class G>
+std::pair<double, double> slider_simpson(double sigma_k, double tm, G g) {
   const int nk = 2000, nm = tm > 0 ? 400 : 0;
   double s0 = 0.0, s1 = 0.0, s2 = 0.0;
   for (int a = 0; a <= nk; ++a) {
@@ -36,31 +37,30 @@ std::pair<double, double> slider_moments(double sigma_k, double tm) {
     for (int b = 0; b <= nm; ++b) {
       const double u = nm ? -1.0 + 2.0 * b / nm : 0.0;
       const double wm = nm ? (b == 0 || b == nm ? 1.0 : (b % 2 ? 4.0 : 2.0)) : 1.0;
-      const double f = slider_frequency(2.0 + tm * u, 800.0 + sigma_k * xi, 10.0);
+      const double f = g(2.0 + tm * u, 800.0 + sigma_k * xi);
       s0 += wk * wm, s1 += wk * wm * f, s2 += wk * wm * f * f;
     }
   }
-  const double mean = s1 / s0;
-  return {mean, std::sqrt(s2 / s0 - mean * mean)};
+  return {s1 / s0, s2 / s0};
 }
 
-// The mean damping ratio c / (2 sqrt(m (k - m W^2))) over the same distribution, the same way.
+// Mean and standard deviation of the closed form's damped frequency.
+std::pair<double, double> slider_moments(double sigma_k, double tm) {
+  const auto [mean, second] =
+      slider_simpson(sigma_k, tm, [](double m, double k) { return slider_frequency(m, k, 10.0); });
+  return {mean, std::sqrt(second - mean * mean)};
+}
+
+// The mean damping ratio c / (2 sqrt(m (k - m W^2))) over the same distribution.
 double slider_mean_damping(double sigma_k, double tm) {
-  const int nk = 2000, nm = tm > 0 ? 400 : 0;
-  double s0 = 0.0, s1 = 0.0;
-  for (int a = 0; a <= nk; ++a) {
-    const double xi = -10.0 + 20.0 * a / nk;
-    const double wk = (a == 0 || a == nk ? 1.0 : (a % 2 ? 4.0 : 2.0)) * std::exp(-0.5 * xi * xi);
-    for (int b = 0; b <= nm; ++b) {
-      const double u = nm ? -1.0 + 2.0 * b / nm : 0.0;
-      const double wm = nm ? (b == 0 || b == nm ? 1.0 : (b % 2 ? 4.0 : 2.0)) : 1.0;
-      const double m = 2.0 + tm * u, K = 800.0 + sigma_k * xi - m * kSpeed * kSpeed;
-      s0 += wk * wm;
-      // (Where K <= 0, 9.4 standard deviations out, the density is below 1e-19.)
-      if (K > 0) s1 += wk * wm * 10.0 / (2.0 * std::sqrt(m * K));
-    }
-  }
-  return s1 / s0;
+  return slider_simpson(sigma_k, tm,
+                        [](double m, double k) {
+                          const double K = k - m * kSpeed * kSpeed;
+                          // (Where K <= 0, 9.4 standard deviations out, the density is below
+                          // 1e-19.)
+                          return K > 0 ? 10.0 / (2.0 * std::sqrt(m * K)) : 0.0;
+                        })
+      .first;
 }
 
 Study slider_study(std::vector<MethodSpec> methods, bool two_variables) {

@@ -452,18 +452,46 @@ TEST_CASE("second order in a study: the same numbers on one thread and on severa
   two.threads = 2;
   const StudyResult a = run_study(model, s, one), b = run_study(model, s, two);
   REQUIRE(a.rows.size() == b.rows.size());
-  int second = 0;
+  int second = 0, tied = 0;
   for (std::size_t i = 0; i < a.rows.size(); ++i) {
     CHECK(a.rows[i].method == b.rows[i].method);
     CHECK(std::memcmp(&a.rows[i].mean, &b.rows[i].mean, sizeof(double)) == 0);
     CHECK(std::memcmp(&a.rows[i].std, &b.rows[i].std, sizeof(double)) == 0);
-    if (a.rows[i].method == "second_order") {
-      ++second;
-      CHECK(std::isfinite(a.rows[i].mean));
-      CHECK(std::isfinite(a.rows[i].std));
-    }
+    if (a.rows[i].method != "second_order") continue;
+    ++second;
+    CHECK(std::isfinite(a.rows[i].mean));
+    CHECK(std::isfinite(a.rows[i].std));
+    if (a.rows[i].case_name != "mass") continue;
+    // Both balls are one uniform draw u on [-0.06, 0.06] kg (sigma^2 = 0.0012), so the quadratic
+    // model is f0 + g u + h u^2 / 2 with g and h along (1, 1): mean f0 + h sigma^2 / 2 and
+    // variance g^2 sigma^2 + h^2 (E u^4 - sigma^4) / 4 = g^2 sigma^2 + h^2 sigma^4 / 5. g from the
+    // closed form's derivatives, h from their central difference.
+    ++tied;
+    const double w = a.rows[i].speed;
+    INFO("mass case at " << w << " rad/s");
+    auto slope = [&](double u) {
+      governor::Params cp = governor::Params::nominal();
+      cp[governor::kBallMass1] += u;
+      cp[governor::kBallMass2] += u;
+      const governor::Point pt = governor::solve(cp, w);
+      REQUIRE(pt.stable);
+      REQUIRE_FALSE(pt.overdamped);
+      return std::pair{pt.frequency,
+                       pt.dfrequency[governor::kBallMass1] + pt.dfrequency[governor::kBallMass2]};
+    };
+    const double du = 1e-4;
+    const auto [f0, g] = slope(0.0);
+    const double h = (slope(du).second - slope(-du).second) / (2 * du);
+    const double var = 0.06 * 0.06 / 3.0;
+    const double mean = f0 + 0.5 * h * var;
+    const double std = std::sqrt(g * g * var + h * h * var * var / 5.0);
+    CHECK(std::abs(a.rows[i].mean - mean) <= 1e-9 * f0);
+    CHECK(std::abs(a.rows[i].std - std) <= 1e-7 * std);
+    // The kurtosis term is what distinguishes the uniform from a normal here.
+    CHECK(std::abs(std::sqrt(g * g * var + h * h * var * var / 2.0) - std) > 1e-6 * std);
   }
   CHECK(second == 10);
+  CHECK(tied == 5);
 }
 
 TEST_CASE("second order with a damper of zero nominal value: the curvature in c",

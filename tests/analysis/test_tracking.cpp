@@ -2,6 +2,7 @@
 // other speeds asked, across the bifurcations of a 3-D gyroscopic mechanism (the cardan_rod test
 // plugin) and of the paper's double pendulum; a single speed lands where a sweep does; the match
 // of the modes reports its margin.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <complex>
@@ -10,6 +11,7 @@
 
 #include "plugins/double_pendulum/closed_form.hpp"
 #include "spinvar/analysis/evaluator.hpp"
+#include "spinvar/analysis/second_order.hpp"
 #include "spinvar/analysis/tracking.hpp"
 #include "spinvar/model/plugin.hpp"
 #include "spinvar/uncertainty/monte_carlo.hpp"
@@ -34,7 +36,7 @@ std::vector<double> grid(double to, double step) {
 
 ToleranceCase relative(const Model& model, std::vector<std::string> names, double t) {
   ToleranceCase c;
-  c.name = "T";
+  c.name = std::string(1, 'T');  // not = "T": a false -Wstringop-overflow of GCC 12
   const std::vector<double> p = model.parameters().nominal();
   for (const std::string& n : names) {
     Tolerance tol;
@@ -90,7 +92,8 @@ TEST_CASE("tracking: the double pendulum past its bifurcation on a coarse grid",
 TEST_CASE("tracking: Monte Carlo agrees with first order across the Cardan rod's branches",
           "[tracking]") {
   // Where first order holds (away from the two bifurcations, where the soft mode's frequency
-  // passes through zero), the samples' spread is first order's; a sample whose modes were
+  // passes through zero), the samples' spread is first order's and their mean the second-order
+  // one (within 4 standard errors, no slack); a sample whose modes were
   // swapped by tracking would add the gap between the modes (about 11 rad/s) to it.
   const Model& model = cardan_rod();
   const ToleranceCase c = relative(model, {"k", "L"}, 0.05);
@@ -108,6 +111,17 @@ TEST_CASE("tracking: Monte Carlo agrees with first order across the Cardan rod's
   rq.covariance = covariance(c);
   Workspace ws;
   const Evaluation ev = evaluate(model, ws, p, rq);
+  // The second-order mean on the same nominal path: Monte Carlo's mean within its error of it.
+  const NominalPath path = follow_path(model, ws, p, speeds);
+  std::vector<std::size_t> vars = rq.variables;
+  std::sort(vars.begin(), vars.end());
+  // Where each tolerance's variable is among the sorted ones (second_order_moment takes the
+  // case's order).
+  std::vector<Eigen::Index> col;
+  for (std::size_t v : rq.variables)
+    col.push_back(std::find(vars.begin(), vars.end(), v) - vars.begin());
+  const auto nt = static_cast<Eigen::Index>(col.size());
+  SecondOrderWorkspace sws;
   int compared = 0;
   for (std::size_t i = 0; i < speeds.size(); ++i) {
     const double w = speeds[i];
@@ -119,8 +133,21 @@ TEST_CASE("tracking: Monte Carlo agrees with first order across the Cardan rod's
       REQUIRE(fo.status == Status::ok);
       CHECK(x.std < 0.5);  // a swapped sample alone would give more
       if (!holds) continue;
-      // The mean moves by the second-order term, a fraction of the spread.
-      CHECK(std::fabs(x.mean - fo.frequency) <= 4.0 * x.mean_se + 0.5 * fo.std);
+      const SecondOrderSensitivity so = second_order_sensitivities(
+          model, sws, p, w, path.equilibria[i], path.linearisations[i], path.modal[i], vars);
+      REQUIRE(so.mode_status[m] == Status::ok);
+      Eigen::VectorXd g(nt);
+      Eigen::MatrixXd h(nt, nt);
+      for (Eigen::Index a = 0; a < nt; ++a) {
+        g(a) = so.dlambda(static_cast<Eigen::Index>(m), col[a]).imag();
+        for (Eigen::Index b = 0; b < nt; ++b) h(a, b) = so.d2frequency[m](col[a], col[b]);
+      }
+      const SecondOrderMoment sm =
+          second_order_moment(path.modal[i].modes[m].frequency, g, h, c, Status::ok);
+      REQUIRE(sm.status == Status::ok);
+      INFO("first order " << fo.frequency << " +- " << fo.std << ", second-order mean " << sm.mean
+                          << ", Monte Carlo " << x.mean << " +- " << x.mean_se);
+      CHECK(std::fabs(x.mean - sm.mean) <= 4.0 * x.mean_se);
       CHECK(std::fabs(x.std - fo.std) <= 4.0 * x.std_se + 0.1 * fo.std);
       ++compared;
     }

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "plugins/double_pendulum/closed_form.hpp"
+#include "plugins/governor/closed_form.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/design/optimise.hpp"
 #include "spinvar/model/plugin.hpp"
@@ -371,7 +372,21 @@ TEST_CASE("a design that fails the analysis is infeasible with finite values", "
   CHECK_FALSE(near.feasible);
   CHECK(std::isfinite(near.objective));
   REQUIRE(near.validity.size() == 1);
-  CHECK(near.validity[0] > 0);
+  // The validity row is 3 sigma / omega - 1 of first order: from the closed form's derivatives.
+  const governor::Params cp = governor::Params::nominal();
+  const governor::Point pt = governor::solve(cp, 11.0);
+  REQUIRE(pt.stable);
+  REQUIRE_FALSE(pt.overdamped);
+  double var = 0.0;
+  for (const Tolerance& t : pr.tolerances.tolerances) {
+    const int b = static_cast<int>(t.parameter);
+    REQUIRE(governor::kParamNames[b] == ps[t.parameter].name);
+    var += std::pow(pt.dfrequency[b] * t.relative * cp[b] / 3.0, 2);
+  }
+  const double spread = 3.0 * std::sqrt(var) / pt.frequency;
+  INFO("closed-form 3 sigma / omega " << spread);
+  REQUIRE(spread > 1.0);
+  CHECK(std::abs(near.validity[0] - (spread - 1.0)) <= 1e-9 * spread);
 }
 
 TEST_CASE("peak std speed: the grid's largest refined by Brent", "[optimise]") {

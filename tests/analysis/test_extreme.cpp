@@ -41,8 +41,7 @@ double slider_damped(double m, double k, double c, double w) {
 }
 
 bool valued(Status s) {
-  return s == Status::ok || s == Status::partial || s == Status::overdamped ||
-         s == Status::near_bifurcation;
+  return s == Status::ok || s == Status::partial || s == Status::overdamped || doubtful(s);
 }
 
 // Every row of a study result is sound: a row with a value has finite numbers, a row without

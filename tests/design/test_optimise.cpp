@@ -12,6 +12,7 @@
 #include "spinvar/model/plugin.hpp"
 #include "spinvar/run/design_run.hpp"
 #include "spinvar/study/design_study.hpp"
+#include "support/governor_rule.hpp"
 #include "support/scratch.hpp"
 #include "support/support.hpp"
 
@@ -362,31 +363,34 @@ TEST_CASE("a design that fails the analysis is infeasible with finite values", "
   CHECK(std::isfinite(sp.objective));
   CHECK(sp.objective_gradient.allFinite());
   // The nominal design with 6 % on k, c, the balls and the arms sits near critical damping at
-  // 11 rad/s: flagged, values present, infeasible.
+  // 11 rad/s: flagged for that cause, values present, infeasible.
   for (const char* n : {"c", "ball_mass_1", "ball_mass_2", "arm_length_1", "arm_length_2"})
     pr.tolerances.tolerances.push_back(relative(ps.index(n), 0.06, pr.parameters[ps.index(n)]));
   pr.objective.speeds = {11.0};
   const DesignEvaluation near = evaluate_design(model, ws, pr, std::vector<double>{400.0});
-  CHECK(near.status == Status::near_bifurcation);
+  CHECK(near.status == Status::near_critical_damping);
   CHECK(near.analysed);
   CHECK_FALSE(near.feasible);
   CHECK(std::isfinite(near.objective));
   REQUIRE(near.validity.size() == 1);
-  // The validity row is 3 sigma / omega - 1 of first order: from the closed form's derivatives.
+  // The validity row is the rule's excess less 1: from the closed form's derivatives, where
+  // critical damping is nearer than zero natural frequency.
   const governor::Params cp = governor::Params::nominal();
   const governor::Point pt = governor::solve(cp, 11.0);
   REQUIRE(pt.stable);
   REQUIRE_FALSE(pt.overdamped);
-  double var = 0.0;
+  std::vector<std::pair<int, double>> sigmas;
   for (const Tolerance& t : pr.tolerances.tolerances) {
     const int b = static_cast<int>(t.parameter);
     REQUIRE(governor::kParamNames[b] == ps[t.parameter].name);
-    var += std::pow(pt.dfrequency[b] * t.relative * cp[b] / 3.0, 2);
+    sigmas.push_back({b, t.relative * cp[b] / 3.0});
   }
-  const double spread = 3.0 * std::sqrt(var) / pt.frequency;
-  INFO("closed-form 3 sigma / omega " << spread);
-  REQUIRE(spread > 1.0);
-  CHECK(std::abs(near.validity[0] - (spread - 1.0)) <= 1e-9 * spread);
+  const GovernorSpread gs = governor_spread(pt, sigmas);
+  INFO("closed form: 3 sigma / omega " << 3 * gs.frequency_std / gs.frequency << ", 3 sigma / "
+                                       << "(1 - zeta) " << 3 * gs.damping_std / (1 - gs.damping));
+  REQUIRE(gs.excess > 1.0);
+  CHECK(gs.damping_std / (1 - gs.damping) > gs.natural_std / gs.natural);
+  CHECK(std::abs(near.validity[0] - (gs.excess - 1.0)) <= 1e-9 * gs.excess);
 }
 
 TEST_CASE("peak std speed: the grid's largest refined by Brent", "[optimise]") {

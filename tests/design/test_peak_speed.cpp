@@ -10,6 +10,7 @@
 #include "plugins/governor/closed_form.hpp"
 #include "spinvar/design/design_evaluation.hpp"
 #include "spinvar/design/problem.hpp"
+#include "support/governor_rule.hpp"
 #include "support/support.hpp"
 
 namespace spinvar::test {
@@ -17,8 +18,9 @@ namespace {
 
 namespace gv = spinvar::governor;
 
-// The tolerances of the test: 3 % relative (T = 3 sigma, normal) on k and c.
-constexpr double kRelative = 0.03;
+// The tolerances of the test: 1.5 % relative (T = 3 sigma, normal) on k and c, so that first
+// order is trusted on the whole grid (at 3 % critical damping is within 3 sigma at the peak).
+constexpr double kRelative = 0.015;
 const char* const kToleranced[] = {"k", "c"};
 
 gv::Params closed_form_params(const Model& model, const std::vector<double>& p) {
@@ -28,19 +30,20 @@ gv::Params closed_form_params(const Model& model, const std::vector<double>& p) 
   return cp;
 }
 
-// First-order std of the damped frequency of the closed form, the tolerances relative to the
+// First-order stds of the closed form (governor_rule.hpp), the tolerances relative to the
 // values in `cp`: sqrt(sum (d omega / d b_i sigma_i)^2), sigma_i = T_i / 3.
 struct Spread {
   double std = 0, frequency = 0;
 };
-Spread closed_form_std(const gv::Params& cp, double speed) {
+GovernorSpread closed_form_spread(const gv::Params& cp, double speed) {
   const gv::Point pt = gv::solve(cp, speed);
-  double var = 0;
-  for (int b : {gv::kK, gv::kC}) {
-    const double sigma = kRelative * std::fabs(cp[b]) / 3.0;
-    var += std::pow(pt.dfrequency[b] * sigma, 2);
-  }
-  return {std::sqrt(var), pt.frequency};
+  std::vector<std::pair<int, double>> sigmas;
+  for (int b : {gv::kK, gv::kC}) sigmas.push_back({b, kRelative * std::fabs(cp[b]) / 3.0});
+  return governor_spread(pt, sigmas);
+}
+Spread closed_form_std(const gv::Params& cp, double speed) {
+  const GovernorSpread s = closed_form_spread(cp, speed);
+  return {s.frequency_std, s.frequency};
 }
 
 // The speed of the largest closed-form std on [lo, hi]: a 0.02 rad/s scan, then golden section
@@ -119,13 +122,11 @@ TEST_CASE("peak_std_speed: evaluate_design finds the closed form's peak and judg
         (closed_form_std(cp, peak + h).std - 2 * s0 + closed_form_std(cp, peak - h).std) / (h * h);
     REQUIRE(curv < 0);
     const double speed_tol = std::sqrt(2 * 1e-12 * s0 / -curv) + 4e-8 * peak;
-    // The largest 3 sigma / frequency over the grid, what the validity row carries.
-    double max_spread = 0;
-    for (int i = 0; i <= 26; ++i) {
-      const Spread s = closed_form_std(cp, 4.0 + i);
-      max_spread = std::max(max_spread, 3 * s.std / s.frequency);
-    }
-    REQUIRE(max_spread < 1.0);  // first order trusted on the whole grid: status ok
+    // The rule's largest excess over the grid, what the validity row carries.
+    double max_excess = 0;
+    for (int i = 0; i <= 26; ++i)
+      max_excess = std::max(max_excess, closed_form_spread(cp, 4.0 + i).excess);
+    REQUIRE(max_excess < 1.0);  // first order trusted on the whole grid: status ok
 
     struct Band {
       double lo, hi, margin;
@@ -157,7 +158,7 @@ TEST_CASE("peak_std_speed: evaluate_design finds the closed form's peak and judg
       CHECK(cv.satisfied == b.satisfied);
       CHECK(ev.feasible == b.satisfied);
       REQUIRE(ev.validity.size() == 1);
-      CHECK(std::abs(ev.validity[0] - (max_spread - 1.0)) <= 1e-9 * max_spread);
+      CHECK(std::abs(ev.validity[0] - (max_excess - 1.0)) <= 1e-9 * max_excess);
     }
   }
 }

@@ -46,8 +46,11 @@ TEST_CASE("first order through the multibody formulation equals the analytic met
       REQUIRE(an.method == "analytic");
       REQUIRE(fo.speed == an.speed);
       if (std::abs(fo.speed - 2.679) < 0.05) continue;  // both flag it; the numbers are huge
-      CHECK(fo.status == an.status);
-      if (fo.status != Status::ok) continue;
+      // The analytic rows judge by 3 sigma against the frequency alone; first order by the
+      // whole rule, its nonlinearity too: what the analytic rows doubt, first order doubts.
+      if (doubtful(an.status)) CHECK(doubtful(fo.status));
+      if (!doubtful(fo.status)) CHECK(fo.status == an.status);
+      if (fo.status != Status::ok && !doubtful(fo.status)) continue;
       CHECK(std::abs(fo.mean - an.mean) < 1e-8 * an.mean);
       CHECK(std::abs(fo.std - an.std) < 1e-8 * an.std);
       ++compared;

@@ -178,6 +178,16 @@ inline Study shipped_study(const std::string& name) {
   return load_study(file, parameters_of);
 }
 
+// A study written in the test, not read from a file: `model`'s nominal values, no speeds yet.
+inline Study inline_study(const std::string& plugin, const Model& model) {
+  Study s;
+  s.file = "inline.json";
+  s.name = "inline";
+  s.plugin = plugin;
+  s.parameters = model.parameters().nominal();
+  return s;
+}
+
 // Every variable toleranced in some case of `study`, once each, in order of first appearance.
 inline std::vector<std::size_t> toleranced_variables(const Study& study) {
   std::vector<std::size_t> vars;

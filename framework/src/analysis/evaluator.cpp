@@ -9,6 +9,7 @@
 #include "spinvar/analysis/moments.hpp"
 #include "spinvar/analysis/tracking.hpp"
 #include "spinvar/common/contract.hpp"
+#include "spinvar/model/uncertainty.hpp"
 
 namespace spinvar {
 
@@ -97,12 +98,22 @@ ModeValue mode_value(const NominalPath& path, std::size_t i, std::size_t mode,
     v.status = s && s->status != Status::ok ? s->status : Status::failed;
     return v;
   }
-  const Eigen::VectorXd g = s->dfrequency.row(static_cast<Eigen::Index>(mode)).transpose();
+  const auto row = static_cast<Eigen::Index>(mode);
+  const Eigen::VectorXd g = s->dfrequency.row(row).transpose();
   const FirstOrderMoment fm = first_order_moment(m.frequency, g, *covariance, Status::ok);
-  v.status = fm.status;
   v.std = fm.std;
   v.spread = fm.spread;
   v.gradient = g;
+  // Margins in standard deviations, as the study's first-order rows have them.
+  auto margin = [&](double distance, const Eigen::MatrixXd& d) {
+    const double sd = propagate(d.row(row).transpose(), *covariance);
+    return sd > 0 ? distance / sd : std::numeric_limits<double>::infinity();
+  };
+  const FirstOrderMargins fom{.frequency = margin(m.frequency, s->dfrequency),
+                              .natural = margin(m.natural_frequency, s->dnatural),
+                              .damping = margin(1.0 - m.damping_ratio, s->ddamping)};
+  v.excess = first_order_excess(fom);
+  v.status = fm.status == Status::ok || doubtful(fm.status) ? first_order_verdict(fom) : fm.status;
   return v;
 }
 

@@ -102,16 +102,15 @@ Peak find_peak_std(const Model& model, Workspace& ws, std::span<const double> p,
   double best = -1.0;
   for (std::size_t i = 0; i < search.size(); ++i) {
     const ModeValue* v = a.value(search[i], mode);
-    const bool has = v && std::isfinite(v->std) &&
-                     (v->status == Status::ok || v->status == Status::near_bifurcation);
+    const bool has = v && std::isfinite(v->std) && (v->status == Status::ok || doubtful(v->status));
     if (!has) {  // a hole in the curve: no peak to speak of
       peak.status = !v || v->status == Status::ok ? Status::failed : v->status;
       peak.grid_index = i;
       peak.speed = kNaN;
       return peak;
     }
-    if (v->status == Status::near_bifurcation) peak.status = v->status;
-    peak.max_spread = std::max(peak.max_spread, v->spread);
+    if (doubtful(v->status) && peak.status == Status::ok) peak.status = v->status;
+    peak.max_excess = std::max(peak.max_excess, v->excess);
     peak.grid_std[i] = v->std;
     if (v->std > best) best = v->std, peak.grid_index = i;
   }
@@ -149,7 +148,7 @@ Peak find_peak_std(const Model& model, Workspace& ws, std::span<const double> p,
     if (path.modal[j].status == Status::ok) track_modes(path.modal[j], probe.modal[0], ws.modal);
     add_sensitivities(model, ws, p, probe, a.request.variables, probe_at);
     const ModeValue v = mode_value(probe, 0, static_cast<std::size_t>(mode), &a.request.covariance);
-    return v.status == Status::ok || v.status == Status::near_bifurcation ? -v.std : 0.0;
+    return v.status == Status::ok || doubtful(v.status) ? -v.std : 0.0;
   };
   std::uintmax_t iterations = 60;
   const auto r = boost::math::tools::brent_find_minima(

@@ -50,19 +50,19 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
     }
   };
   auto fail = [&](Status s, const std::string& why) {
-    if (ev.analysed && ev.status == Status::near_bifurcation) ev.status = Status::ok;
+    if (ev.analysed && doubtful(ev.status)) ev.status = Status::ok;
     if (ev.analysed) flag(s, why);
     ev.analysed = false;
   };
   // A std at one speed: flagged or failed by its status, its validity row kept.
   auto use_std = [&](const ModeValue* v, int mode, double w, const char* what) {
     const Status st = v ? v->status : Status::failed;
-    if (!v || !std::isfinite(v->std) || (st != Status::ok && st != Status::near_bifurcation)) {
+    if (!v || !std::isfinite(v->std) || (st != Status::ok && !doubtful(st))) {
       fail(st == Status::ok ? Status::failed : st, describe_failure(st, what, mode, w));
       return false;
     }
-    if (st == Status::near_bifurcation) flag(st, describe_failure(st, what, mode, w));
-    ev.validity.push_back(v->spread - 1.0);
+    if (doubtful(st)) flag(st, describe_failure(st, what, mode, w));
+    ev.validity.push_back(v->excess - 1.0);
     return true;
   };
   try {
@@ -134,11 +134,11 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
             find_peak_std(model, ws, ev.parameters, c.mode, c.search, a, pr.equilibrium);
         const std::string why =
             describe_failure(pk.status, "peak std search", c.mode, c.search[pk.grid_index]);
-        if (pk.status == Status::near_bifurcation)
+        if (doubtful(pk.status))
           flag(pk.status, why);
         else if (pk.status != Status::ok)
           fail(pk.status, why);
-        if (std::isfinite(pk.speed)) ev.validity.push_back(pk.max_spread - 1.0);
+        if (std::isfinite(pk.speed)) ev.validity.push_back(pk.max_excess - 1.0);
         if (std::isfinite(pk.speed)) {
           cv.speed = pk.speed;
           cv.value = pk.speed;
@@ -169,15 +169,15 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
       if (v) switch (c.quantity) {
           case QuantityKind::frequency:
             value = v->frequency;
-            if (st == Status::near_bifurcation) st = Status::ok;
+            if (doubtful(st)) st = Status::ok;
             break;
           case QuantityKind::natural_frequency:
             value = v->natural_frequency;
-            if (st == Status::overdamped || st == Status::near_bifurcation) st = Status::ok;
+            if (st == Status::overdamped || doubtful(st)) st = Status::ok;
             break;
           case QuantityKind::damping_ratio:
             value = v->damping_ratio;
-            if (st == Status::overdamped || st == Status::near_bifurcation) st = Status::ok;
+            if (st == Status::overdamped || doubtful(st)) st = Status::ok;
             break;
           case QuantityKind::std:
             value = v->std;

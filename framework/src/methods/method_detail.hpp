@@ -17,7 +17,7 @@ inline MomentRow first_order_row(const ToleranceCase& c, double speed, int mode,
                                  std::string_view method, double nominal, const Eigen::VectorXd& g,
                                  const Eigen::MatrixXd& cov, Status st, double zeta) {
   const FirstOrderMoment fm = first_order_moment(nominal, g, cov, st);
-  const bool usable = fm.status == Status::ok || fm.status == Status::near_bifurcation;
+  const bool usable = fm.status == Status::ok || doubtful(fm.status);
   return {c.name, speed,    mode, std::string(method),  fm.mean,
           fm.std, 0.0,      0.0,  usable ? zeta : kNaN, 1,
           0.0,    fm.status};

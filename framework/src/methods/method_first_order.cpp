@@ -151,7 +151,9 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
     for (const int mode : x.modes) {
       const auto mi = static_cast<std::size_t>(mode);
       const Sensitivity& sens = path.sensitivities[i];
-      Eigen::VectorXd g = Eigen::VectorXd::Zero(nt), gz = Eigen::VectorXd::Zero(nt);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(nt), gz = Eigen::VectorXd::Zero(nt),
+                      gn = Eigen::VectorXd::Zero(nt);
+      double natural = detail::kNaN;
       double nominal = detail::kNaN, zeta = detail::kNaN;
       Status st = mode_status(path, i, mi);
       const bool overdamped = st == Status::overdamped;
@@ -159,10 +161,12 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
           sens.dfrequency.rows() > static_cast<Eigen::Index>(mi)) {
         nominal = path.modal[i].modes[mi].frequency;
         zeta = path.modal[i].modes[mi].damping_ratio;
+        natural = path.modal[i].modes[mi].natural_frequency;
         for (Eigen::Index j = 0; j < nt; ++j) {
           const Eigen::Index col = path.column(c.tolerances[static_cast<std::size_t>(j)].parameter);
           g(j) = sens.dfrequency(static_cast<Eigen::Index>(mi), col);
           gz(j) = sens.ddamping(static_cast<Eigen::Index>(mi), col);
+          gn(j) = sens.dnatural(static_cast<Eigen::Index>(mi), col);
         }
       } else if (st == Status::ok) {
         st = sens.status == Status::ok ? Status::failed : sens.status;
@@ -187,6 +191,12 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
         row.nonlinearity = nonlinearity(x, ws, pp, c, L, i, mi, nominal, g, gz);
         row.bifurcation_margin = margin(nominal, propagate(g, cov));
         row.damping_margin = margin(1.0 - zeta, propagate(gz, cov));
+        // The one rule (moments.hpp) names the row's status where first order is doubtful.
+        if (row.status == Status::ok || doubtful(row.status))
+          row.status = first_order_verdict({.frequency = row.bifurcation_margin,
+                                            .natural = margin(natural, propagate(gn, cov)),
+                                            .damping = row.damping_margin,
+                                            .nonlinearity = row.nonlinearity});
       }
       out.rows.push_back(row);
       if (st == Status::ok) {

@@ -9,6 +9,8 @@
 #include "methods/method_detail.hpp"
 #include "spinvar/analysis/moments.hpp"
 #include "spinvar/analysis/second_order.hpp"
+#include "spinvar/analysis/sensitivity.hpp"
+#include "spinvar/model/uncertainty.hpp"
 
 namespace spinvar {
 namespace {
@@ -62,10 +64,27 @@ MethodOutput run_second_order(const MethodContext& x, const ToleranceCase& c, co
         st = ms;
       }
       SecondOrderMoment sm = second_order_moment(nominal, g, H, c, st);
-      // As for first order: a 3 sigma band that reaches zero frequency is not to be trusted.
-      if (sm.status == Status::ok && !(3.0 * sm.std <= kFirstOrderSpreadLimit * sm.mean))
-        sm.status = Status::near_bifurcation;
-      const bool usable = sm.status == Status::ok || sm.status == Status::near_bifurcation;
+      // As for first order, a 3 sigma band that reaches zero frequency is not to be trusted; its
+      // cause named by the one rule (moments.hpp), from the first-order margins of the natural
+      // frequency and the damping ratio.
+      if (sm.status == Status::ok && !(3.0 * sm.std <= kFirstOrderSpreadLimit * sm.mean)) {
+        const Mode& md = path.modal[i].modes[mi];
+        Eigen::VectorXd gn(nt), gz(nt);
+        for (Eigen::Index a = 0; a < nt; ++a) {
+          const std::complex<double> dl =
+              s.dlambda(static_cast<Eigen::Index>(mi), col[static_cast<std::size_t>(a)]);
+          const ReportedDerivative rd = reported_derivatives(md, dl, std::conj(dl));
+          gn(a) = rd.dnatural;
+          gz(a) = rd.ddamping;
+        }
+        const Eigen::MatrixXd cov = covariance(c);
+        const double sn = propagate(gn, cov), sz = propagate(gz, cov);
+        const Status why =
+            first_order_verdict({.natural = sn > 0 ? md.natural_frequency / sn : detail::kNaN,
+                                 .damping = sz > 0 ? (1.0 - md.damping_ratio) / sz : detail::kNaN});
+        sm.status = why == Status::near_critical_damping ? why : Status::near_bifurcation;
+      }
+      const bool usable = sm.status == Status::ok || doubtful(sm.status);
       out.rows.push_back({c.name, x.speeds[i], mode + 1, "second_order", sm.mean, sm.std, 0.0, 0.0,
                           usable ? zeta : detail::kNaN, 1, 0.0, sm.status});
     }

@@ -32,13 +32,13 @@ std::vector<const MomentRow*> select(const StudyResult& r, const std::string& c,
                                      const std::string& method, int mode);
 
 // Per case, method and mode: the largest and mean standard deviation over the rows with a
-// finite std that are usable, overdamped or near_bifurcation (report_layout.cpp).
+// finite std that are usable, overdamped or doubtful (report_layout.cpp).
 struct Stats {
   std::string case_name, method;
   int mode = 0;
   std::size_t points = 0, used = 0;  // rows, and rows with a finite std that count
-  std::size_t flagged = 0;           // of those, near_bifurcation rows
-  bool max_flagged = false;          // the largest std is a near_bifurcation row's
+  std::size_t flagged = 0;           // of those, doubtful rows (status.hpp)
+  bool max_flagged = false;          // the largest std is a doubtful row's
   double max_std = nan_v, speed_at_max = nan_v, mean_std = nan_v;
   long evaluations = 0;
   double seconds = 0.0;

@@ -42,7 +42,7 @@ std::vector<const MomentRow*> select(const StudyResult& r, const std::string& c,
   return out;
 }
 
-// Usable rows count, and so do first order's near_bifurcation rows (the blow-up near the
+// Usable rows count, and so do first order's doubtful rows (the blow-up near the
 // critical speed must show in the headline number; Stats::max_flagged says so) and overdamped
 // rows (a damped frequency of 0 is a value).
 std::vector<Stats> summarise(const StudyResult& r, const Layout& l) {
@@ -58,7 +58,7 @@ std::vector<Stats> summarise(const StudyResult& r, const Layout& l) {
           ++s.points;
           s.evaluations += row->evaluations;
           s.seconds += row->seconds;
-          const bool flagged = row->status == Status::near_bifurcation;
+          const bool flagged = doubtful(row->status);
           if (!(usable(row->status) || flagged || row->status == Status::overdamped) ||
               !std::isfinite(row->std))
             continue;

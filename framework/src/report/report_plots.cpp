@@ -124,11 +124,26 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
     if (m != baseline_method) others.push_back(m);
   const std::string base(baseline_method);
   const bool fo = has_method(l, base);
+  // A method's std, and where first order is doubtful (the status rule, moments.hpp) the same
+  // curve dotted, joined to its trusted neighbours: no gap where a peak is.
   auto std_series = [&](const std::string& c, std::size_t ci, const std::string& method, int mode) {
     Series s{c + ", " + method_label(method), method_style(method), colour(ci), {}};
-    for (const MomentRow* row : select(r, c, method, mode))
-      s.points.emplace_back(row->speed, usable(row->status) ? row->std : nan_v);
-    return s;
+    Series d{
+        c + ", " + method_label(method) + ", doubtful", "with lines lw 1 dt 3", colour(ci), {}};
+    const std::vector<const MomentRow*> rows = select(r, c, method, mode);
+    auto flagged = [&](std::size_t i) { return i < rows.size() && doubtful(rows[i]->status); };
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const MomentRow& row = *rows[i];
+      s.points.emplace_back(row.speed, usable(row.status) ? row.std : nan_v);
+      const bool joins =
+          flagged(i) || (usable(row.status) && (flagged(i + 1) || (i > 0 && flagged(i - 1))));
+      d.points.emplace_back(row.speed, joins ? row.std : nan_v);
+    }
+    std::vector<Series> out{std::move(s)};
+    if (std::any_of(rows.begin(), rows.end(),
+                    [](const MomentRow* x) { return doubtful(x->status); }))
+      out.push_back(std::move(d));
+    return out;
   };
   for (int mode : l.modes) {
     const std::string m = std::to_string(mode);
@@ -138,14 +153,14 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
       p.y_from_zero = true;
       std::vector<bool> is_fo;
       for (std::size_t c = 0; c < l.cases.size(); ++c) {
-        if (fo) {
-          p.series.push_back(std_series(l.cases[c], c, base, mode));
-          is_fo.push_back(true);
-        }
-        if (other) {
-          p.series.push_back(std_series(l.cases[c], c, *other, mode));
-          is_fo.push_back(false);
-        }
+        auto add = [&](const std::string& method, bool first_order) {
+          for (Series& s : std_series(l.cases[c], c, method, mode)) {
+            p.series.push_back(std::move(s));
+            is_fo.push_back(first_order);
+          }
+        };
+        if (fo) add(base, true);
+        if (other) add(*other, false);
       }
       clip_std(p, is_fo);
       plots.push_back(std::move(p));

@@ -4,6 +4,7 @@
 #include <ostream>
 
 #include "report/report_detail.hpp"
+#include "spinvar/analysis/moments.hpp"
 #include "spinvar/io/text_table.hpp"
 #include "spinvar/methods/method.hpp"
 #include "spinvar/report/report.hpp"
@@ -14,36 +15,43 @@ using namespace detail;
 
 namespace {
 
-// First order is doubtful where its second-order term is a tenth of it or more, or where zero
-// frequency or critical damping is within three of its standard deviations.
-constexpr double kNonlinearityLimit = 0.1, kMarginLimit = 3.0;
-
 // A margin at the cap (kValidityCap: no spread, or no design standard deviation changes it) is
 // no limit at all: said so rather than printed as a number.
 std::string margin_text(double margin) {
   return std::abs(margin) >= kValidityCap ? std::string("none") : table_number(margin);
 }
 
+// The rows the one rule (moments.hpp) calls doubtful, by cause, as their status column says; an
+// overdamped row counts where critical damping is within the limit.
 void print_validity_warning(const StudyResult& r, std::ostream& os) {
-  std::size_t rows = 0, doubtful = 0;
+  std::size_t rows = 0, doubtful_rows = 0;
+  std::vector<std::pair<Status, std::size_t>> causes;
   const MomentRow* worst = nullptr;
-  double worst_badness = 0.0;
+  double worst_excess = 0.0;
   for (const MomentRow& row : r.rows) {
     if (std::isnan(row.nonlinearity)) continue;
     ++rows;
-    // How far past each limit (above 1: past it). An overdamped row's damped frequency is 0
-    // by definition, not by a bifurcation: only its distance to critical damping counts.
-    auto over = [](double margin) { return kMarginLimit / std::max(std::abs(margin), 1e-300); };
-    double badness = row.nonlinearity / kNonlinearityLimit;
-    if (row.status != Status::overdamped) badness = std::max(badness, over(row.bifurcation_margin));
-    badness = std::max(badness, over(row.damping_margin));
-    if (!(badness > 1.0)) continue;
-    ++doubtful;
-    if (!worst || badness > worst_badness) worst = &row, worst_badness = badness;
+    const bool overdamped = row.status == Status::overdamped;
+    const double excess = first_order_excess({.frequency = row.bifurcation_margin,
+                                              .damping = row.damping_margin,
+                                              .nonlinearity = row.nonlinearity,
+                                              .overdamped = overdamped});
+    if (!doubtful(row.status) && !(overdamped && excess > 1.0)) continue;
+    ++doubtful_rows;
+    auto it = std::find_if(causes.begin(), causes.end(),
+                           [&](const auto& c) { return c.first == row.status; });
+    if (it == causes.end())
+      causes.push_back({row.status, 1});
+    else
+      ++it->second;
+    if (!worst || excess > worst_excess) worst = &row, worst_excess = excess;
   }
-  if (doubtful == 0) return;
-  os << "\nwarning: first order is doubtful at " << doubtful << " of " << rows
-     << " points (nonlinearity above " << table_number(kNonlinearityLimit)
+  if (doubtful_rows == 0) return;
+  os << "\nwarning: first order is doubtful at " << doubtful_rows << " of " << rows
+     << (rows == 1 ? " point" : " points") << " (";
+  for (std::size_t i = 0; i < causes.size(); ++i)
+    os << (i ? ", " : "") << causes[i].second << " " << to_string(causes[i].first);
+  os << "; the status column: nonlinearity above " << table_number(kNonlinearityLimit)
      << ", or zero frequency or critical damping within " << table_number(kMarginLimit)
      << " std); worst: case " << worst->case_name << ", mode " << worst->mode << ", speed "
      << table_number(worst->speed) << " rad/s, nonlinearity " << table_number(worst->nonlinearity)
@@ -68,8 +76,11 @@ void print_summary(const StudyResult& r, std::ostream& os) {
                    table_number(s.speed_at_max), table_number(s.mean_std),
                    std::to_string(s.used) + "/" + std::to_string(s.points),
                    std::to_string(s.evaluations), table_number(s.seconds)});
+    const bool starred =
+        std::any_of(stats.begin(), stats.end(), [](const auto& s) { return s.max_flagged; });
     os << "\nstandard deviation of the damped frequencies (rad/s; speed in rad/s; points "
-          "used/total; * the largest is a near_bifurcation point, where first order blows up)\n";
+          "used/total"
+       << (starred ? "; * the largest is at a point where first order is doubtful" : "") << ")\n";
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }
   print_validity_warning(r, os);

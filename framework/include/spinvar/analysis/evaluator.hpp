@@ -59,13 +59,17 @@ struct ModeValue {
   Status status = Status::failed;
   double frequency = kNaN;  // damped, rad/s; NaN when overdamped
   double natural_frequency = kNaN, damping_ratio = kNaN;
-  double std = kNaN;         // first-order std of the damped frequency
-  double spread = kNaN;      // 3 std / frequency
+  double std = kNaN;     // first-order std of the damped frequency
+  double spread = kNaN;  // 3 std / frequency
+  // first_order_excess of the std's margins (moments.hpp; no nonlinearity): above 1 the status
+  // is first_order_verdict's cause of doubt.
+  double excess = kNaN;
   Eigen::VectorXd gradient;  // d frequency / d variables, where a std was computed
 };
 
 // The values of mode `mode` at point i of `path`; with a `covariance` (over path.variables) and
-// the point's sensitivities, the first-order std of its damped frequency too.
+// the point's sensitivities, the first-order std of its damped frequency too, judged by the
+// one rule (moments.hpp) on its margins to zero frequency and to critical damping.
 ModeValue mode_value(const NominalPath& path, std::size_t i, std::size_t mode,
                      const Eigen::MatrixXd* covariance);
 

@@ -27,11 +27,11 @@ DesignAnalysis analyse_design(const Model& model, Workspace& ws, std::span<const
 
 // The speed of the largest first-order std of `mode` over `search` for parameters p and the
 // tolerances c: the grid's largest, then Brent's method between its neighbours. Status is not
-// ok if any grid point fails or is flagged near a bifurcation.
+// ok if any grid point fails or is doubtful (moments.hpp's rule).
 struct Peak {
-  Status status = Status::ok;  // near_bifurcation: some grid point is flagged (values exist)
+  Status status = Status::ok;  // doubtful(status): the first doubtful grid point's (values exist)
   double speed = 0.0, std = 0.0;
-  double max_spread = 0.0;  // the largest 3 sigma / frequency over the grid
+  double max_excess = 0.0;  // the largest ModeValue::excess over the grid
   std::size_t grid_index = 0;
   std::vector<double> grid_std;  // per search speed (NaN where it failed)
 };
@@ -48,7 +48,7 @@ Peak find_peak_std(const Model& model, Workspace& ws, std::span<const double> p,
 // followed from rest: what the report draws and what the contributions split.
 struct ProfilePoint {
   double speed = 0.0;
-  Status status = Status::failed;  // ok, overdamped, near_bifurcation, no_equilibrium, ...
+  Status status = Status::failed;  // ok, overdamped, a doubtful one, no_equilibrium, ...
   double frequency = std::numeric_limits<double>::quiet_NaN();
   double damping_ratio = std::numeric_limits<double>::quiet_NaN();
   double std = std::numeric_limits<double>::quiet_NaN();

@@ -47,12 +47,51 @@ TEST_CASE("gnuplot: quoting and the script of a plot", "[gnuplot]") {
   const std::string s = gnuplot::plot_script(p, "/tmp/out.png", block);
   CHECK(block == 4);  // one data block: the empty series is left out
   CHECK(s.find("set output '/tmp/out.png'\n") != std::string::npos);
-  CHECK(s.find("set xlabel \"iteration\"\n") != std::string::npos);
+  CHECK(s.find("set xlabel \"iteration\" noenhanced\n") != std::string::npos);
   CHECK(s.find("set logscale y\n") != std::string::npos);
   CHECK(s.find("set logscale x\n") == std::string::npos);
+  // A log axis ticks at powers of ten, written 10^k: the terminal's enhanced mode on for them,
+  // every text still plain.
+  CHECK(s.find("set termoption enhanced\n") != std::string::npos);
+  CHECK(s.find("set format y \"10^{%L}\"\n") != std::string::npos);
+  CHECK(s.find("set format x") == std::string::npos);
+  CHECK(s.find("title \"run 1\" noenhanced") != std::string::npos);
+  CHECK(s.find("set rmargin") != std::string::npos);  // the last x label not clipped
   CHECK(s.find("$d3 << EOD\n1 3\n2 1.5\n\n4 0.5\nEOD\n") != std::string::npos);  // NaN: a gap
   CHECK(s.find("title \"run 1\"") != std::string::npos);
   CHECK(s.find("unset output") != std::string::npos);
+}
+
+TEST_CASE("gnuplot: point labels, horizontal levels, key entries without data, ranges",
+          "[gnuplot]") {
+  gnuplot::Plot p("x.png", "t", "y");
+  p.x_range = std::pair{1e-5, 10.0};
+  gnuplot::Series named{"", "with labels", gnuplot::colour(2), {{1, 2}, {3, std::nan("")}, {4, 5}}};
+  named.labels = {"samples=100", "never drawn", "level=2"};
+  p.series.push_back(named);
+  gnuplot::Series none{"start 4: ROUNDOFF_LIMITED", "with lines lw 2", gnuplot::colour(3), {}};
+  none.key_without_data = true;
+  p.series.push_back(none);
+  p.levels.push_back({0.01, "target 1 %", "dt 3", "#000000"});
+  std::size_t block = 0;
+  const std::string s = gnuplot::plot_script(p, "/tmp/out.png", block);
+  CHECK(block == 1);
+  CHECK(s.find("$d0 << EOD\n1 2 \"samples=100\"\n\n4 5 \"level=2\"\nEOD\n") != std::string::npos);
+  CHECK(s.find("$d0 using 1:2:3 with labels noenhanced tc rgb") != std::string::npos);
+  CHECK(s.find("keyentry with lines lw 2 lc rgb \"" + std::string(gnuplot::colour(3)) +
+               "\" title \"start 4: ROUNDOFF_LIMITED\" noenhanced") != std::string::npos);
+  CHECK(s.find("0.01 with lines dt 3 lc rgb \"#000000\" title \"target 1 %\" noenhanced") !=
+        std::string::npos);
+  CHECK(s.find("set xrange [1e-05:10]\n") != std::string::npos);
+  CHECK(s.find("set termoption noenhanced\n") != std::string::npos);  // no log axis
+  // gnuplot draws it.
+  Scratch dir;
+  Staging staging;
+  gnuplot::Plot q = p;
+  q.file = dir.dir() / "q.png";
+  gnuplot::stage_plots(staging, {q});
+  staging.commit();
+  CHECK(fs::exists(dir.dir() / "q.png"));
 }
 
 TEST_CASE("gnuplot: PNGs are staged and appear with the other files", "[gnuplot]") {

@@ -23,7 +23,7 @@ namespace spinvar::gnuplot {
 
 namespace fs = std::filesystem;
 
-// Double-quoted gnuplot string; the terminal is noenhanced, so only \ and " need escaping.
+// Double-quoted gnuplot string; every text is drawn noenhanced, so only \ and " need escaping.
 std::string quote_text(std::string_view s) {
   std::string out = "\"";
   for (char c : s) {
@@ -71,33 +71,60 @@ std::string png_terminal() {
 
 std::string plot_script(const Plot& p, const fs::path& output, std::size_t& block) {
   std::ostringstream s;
+  // Texts are noenhanced one by one, so that a log axis can use the enhanced mode for its
+  // superscripts while names such as "governor_min_variance" keep their underscores.
   s << "reset\n"
     << "set output " << quote_path(output) << '\n'
-    << "set title " << quote_text(p.title) << '\n'
-    << "set xlabel " << quote_text(p.xlabel) << '\n'
-    << "set ylabel " << quote_text(p.ylabel) << '\n'
+    << "set title " << quote_text(p.title) << " noenhanced\n"
+    << "set xlabel " << quote_text(p.xlabel) << " noenhanced\n"
+    << "set ylabel " << quote_text(p.ylabel) << " noenhanced\n"
     << "set grid\n"
-    << "set key below center horizontal\n";
-  if (p.log_x) s << "set logscale x\n";
-  if (p.log_y) s << "set logscale y\n";
-  if (p.y_max)
+    << "set key below center horizontal\n"
+    // Room for the last tick label on the right, which would otherwise be clipped.
+    << "set rmargin 6\n";
+  // `reset` keeps the terminal: a script's earlier plot may have turned enhanced on.
+  s << "set termoption " << (p.log_x || p.log_y ? "enhanced" : "noenhanced") << '\n';
+  for (const auto& [on, axis] : {std::pair{p.log_x, 'x'}, std::pair{p.log_y, 'y'}})
+    if (on)
+      s << "set logscale " << axis << "\nset format " << axis << " \"10^{%L}\"\nset " << axis
+        << "tics 10\nset m" << axis << "tics 10\n";
+  if (p.x_range)
+    s << "set xrange [" << number_text(p.x_range->first) << ':' << number_text(p.x_range->second)
+      << "]\n";
+  if (p.y_range)
+    s << "set yrange [" << number_text(p.y_range->first) << ':' << number_text(p.y_range->second)
+      << "]\n";
+  else if (p.y_max)
     s << "set yrange [" << (p.y_from_zero ? "0" : "*") << ':' << number_text(*p.y_max) << "]\n";
   else if (p.y_from_zero)
     s << "set yrange [0:*]\n";
   if (!p.note.empty())
-    s << "set label 1 " << quote_text(p.note) << " at graph 0.01, graph 0.97 left front\n";
+    s << "set label 1 " << quote_text(p.note)
+      << " at graph 0.01, graph 0.97 left front noenhanced\n";
 
+  auto key = [](const std::string& title) {
+    return title.empty() ? std::string("notitle") : "title " + quote_text(title) + " noenhanced";
+  };
   std::vector<std::string> clauses;
   for (const auto& ser : p.series) {
-    if (!ser.has_data()) continue;
+    if (!ser.has_data()) {
+      if (ser.key_without_data && !ser.title.empty())
+        clauses.push_back("keyentry " + ser.style + " lc rgb \"" + ser.colour + "\" " +
+                          key(ser.title));
+      continue;
+    }
+    const bool labelled = !ser.labels.empty();
     const std::string name = "$d" + std::to_string(block++);
     s << name << " << EOD\n";
     // A blank line breaks a gnuplot line, so unusable points become gaps rather than zeros
     // or bridges across a failed region.
     bool gap = true;
-    for (const auto& [x, y] : ser.points) {
+    for (std::size_t i = 0; i < ser.points.size(); ++i) {
+      const auto& [x, y] = ser.points[i];
       if (std::isfinite(x) && std::isfinite(y)) {
-        s << number_text(x) << ' ' << number_text(y) << '\n';
+        s << number_text(x) << ' ' << number_text(y);
+        if (labelled) s << ' ' << quote_text(i < ser.labels.size() ? ser.labels[i] : "");
+        s << '\n';
         gap = false;
       } else if (!gap) {
         s << '\n';
@@ -105,9 +132,14 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
       }
     }
     s << "EOD\n";
-    clauses.push_back(name + " using 1:2 " + ser.style + " lc rgb \"" + ser.colour + "\" " +
-                      (ser.title.empty() ? "notitle" : "title " + quote_text(ser.title)));
+    // Labels take a text colour; lines and points a line colour.
+    clauses.push_back(name + (labelled ? " using 1:2:3 " : " using 1:2 ") + ser.style +
+                      (labelled ? " noenhanced tc rgb \"" : " lc rgb \"") + ser.colour + "\" " +
+                      key(ser.title));
   }
+  for (const Level& l : p.levels)
+    clauses.push_back(number_text(l.y) + " with lines " + l.style + " lc rgb \"" + l.colour +
+                      "\" " + key(l.title));
   s << "plot ";
   for (std::size_t i = 0; i < clauses.size(); ++i) s << (i ? ", \\\n     " : "") << clauses[i];
   s << "\nunset output\n";

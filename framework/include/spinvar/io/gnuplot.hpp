@@ -25,8 +25,9 @@
 
 namespace spinvar::gnuplot {
 
-// A double-quoted gnuplot string for titles and labels. The PNG terminal is noenhanced, so only
-// \ and " are escaped; line breaks and tabs become spaces.
+// A double-quoted gnuplot string for titles and labels. Every text is drawn noenhanced (also
+// where a log axis turns the terminal's enhanced mode on for its ticks), so only \ and " are
+// escaped; line breaks and tabs become spaces.
 std::string quote_text(std::string_view s);
 
 // A single-quoted gnuplot string for a file name: no escapes, a quote is doubled.
@@ -40,7 +41,19 @@ struct Series {
   std::string style;   // a "with ..." clause: "with lines lw 2 dt 1", "with points pt 7 ps 0.9"
   std::string colour;  // "#rrggbb"
   std::vector<std::pair<double, double>> points;  // (x, y); a non-finite y or x is a gap
-  bool has_data() const;                          // some point is finite
+  // Per point, a text drawn beside it (the style then "with labels ..."); empty: none.
+  std::vector<std::string> labels = {};
+  // Kept in the key without data (gnuplot's keyentry), so that the key can say what has none.
+  bool key_without_data = false;
+  bool has_data() const;  // some point is finite
+};
+
+// A horizontal line across the plot, e.g. a target or a bound.
+struct Level {
+  double y = 0.0;
+  std::string title;   // in the key
+  std::string style;   // "dt 2 lw 1.5"
+  std::string colour;  // "#rrggbb"
 };
 
 struct Plot {
@@ -50,11 +63,15 @@ struct Plot {
   std::string title, ylabel;
   std::string xlabel = "speed (rad/s)";
   std::vector<Series> series;  // drawn in order; those without data are left out
+  std::vector<Level> levels;   // drawn after the series
   bool y_from_zero = false;    // y axis from 0 (to y_max or automatic)
   std::optional<double> y_max;
-  bool log_x = false, log_y = false;  // logarithmic axes (non-positive values are then gaps)
-  std::string note;                   // a label at the top left, e.g. why the range is clipped
-  bool has_data() const;              // some series has data
+  // Logarithmic axes (non-positive values are then gaps), ticked at powers of ten written
+  // 10^k: with these, the plot's fixed range (x_range, y_range) best spans whole decades.
+  bool log_x = false, log_y = false;
+  std::optional<std::pair<double, double>> x_range, y_range;  // fixed ranges; else automatic
+  std::string note;       // a label at the top left, e.g. why the range is clipped
+  bool has_data() const;  // some series has data
 };
 
 // The terminal commands every script starts with: 1000 x 700 PNGs, pngcairo where gnuplot has

@@ -7,11 +7,13 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "spinvar/model/plugin.hpp"
 #include "spinvar/report/accuracy_report.hpp"
 #include "spinvar/report/design_report.hpp"
 #include "spinvar/run/accuracy_run.hpp"
@@ -101,35 +103,46 @@ TEST_CASE("design summary: every line a user needs, its numbers those of the JSO
   CHECK(read_csv(s.dir() / "out" / "dsum_history.csv").size() ==
         1 + static_cast<std::size_t>(j.at("evaluations").as_int64()));
 
-  // The table: header, the two variables, the objective, one row per constraint value, feasible.
+  // The table: header, the two variables, the objective, one row per constraint value, feasible;
+  // each with the unit of its values (the model's for a variable).
   std::size_t row = 2;
-  REQUIRE(cells(lines[row]) == std::vector<std::string>{"start", "optimum"});
+  REQUIRE(cells(lines[row]) == std::vector<std::string>{"unit", "start", "optimum"});
   const json::object &start = j.at("start").as_object(), &opt = j.at("optimum").as_object();
+  const spinvar::ParameterSet& params = pendulum_model().parameters();
   for (const char* name : {"m2", "L2"}) {
     const auto c = cells(lines[++row]);
     INFO(lines[row]);
-    REQUIRE(c.size() == 3);
+    REQUIRE(c.size() == 4);
     CHECK(c[0] == name);
-    CHECK(printed(c[1], start.at("design").at(name), 6));
-    CHECK(printed(c[2], opt.at("design").at(name), 6));
+    CHECK(c[1] == params[*params.find(name)].unit);
+    for (const auto& [cell, side] : {std::pair{c[2], &start}, std::pair{c[3], &opt}}) {
+      // A value at a bound of its box says which, as the JSON does.
+      const json::value& at = side->at("at_bound").at(name);
+      const std::string mark =
+          at.is_null() ? "" : " (at " + std::string(at.as_string()) + " bound)";
+      REQUIRE(cell.size() > mark.size());
+      CHECK(cell.substr(cell.size() - mark.size()) == mark);
+      CHECK(printed(cell.substr(0, cell.size() - mark.size()), side->at("design").at(name), 6));
+    }
   }
   {
     const auto c = cells(lines[++row]);
-    REQUIRE(c.size() == 3);
+    REQUIRE(c.size() == 4);
     CHECK(c[0] == "objective: std");
-    CHECK(printed(c[1], start.at("objective"), 6));
-    CHECK(printed(c[2], opt.at("objective"), 6));
+    CHECK(c[1] == "rad/s");
+    CHECK(printed(c[2], start.at("objective"), 6));
+    CHECK(printed(c[3], opt.at("objective"), 6));
   }
   const json::array& cons = opt.at("constraints").as_array();
   const json::array& cons0 = start.at("constraints").as_array();
   REQUIRE(cons.size() == 5);  // natural frequency, std, frequency at two speeds, peak
   const std::regex label(
-      R"((\w+) mode (\d+)(?: at (\S+))?(?: in \[(\S+), (\S+)\]| >= (\S+)| <= (\S+)|)"
+      R"((\w+) mode (\d+)(?: at (\S+) rad/s)?(?: in \[(\S+), (\S+)\]| >= (\S+)| <= (\S+)|)"
       R"( outside \((\S+), (\S+)\)))");
   for (std::size_t i = 0; i < cons.size(); ++i) {
     const auto c = cells(lines[++row]);
     INFO(lines[row]);
-    REQUIRE(c.size() == 3);
+    REQUIRE(c.size() == 4);
     const json::object& k = cons[i].as_object();
     REQUIRE(std::regex_match(c[0], m, label));
     CHECK(m[1] == std::string(k.at("quantity").as_string()));
@@ -142,7 +155,9 @@ TEST_CASE("design summary: every line a user needs, its numbers those of the JSO
     if (m[7].matched) CHECK((printed(m[7], k.at("max"), 4) && k.at("min").is_null()));
     if (m[8].matched)
       CHECK((peak && printed(m[8], k.at("min"), 4) && printed(m[9], k.at("max"), 4)));
-    for (const auto& [cell, value] : {std::pair{c[1], &cons0[i]}, std::pair{c[2], &cons[i]}}) {
+    // Frequencies, their std and the peak's speed in rad/s; the damping ratio has none.
+    CHECK(c[1] == (k.at("quantity").as_string() == "damping_ratio" ? "-" : "rad/s"));
+    for (const auto& [cell, value] : {std::pair{c[2], &cons0[i]}, std::pair{c[3], &cons[i]}}) {
       const bool violated = cell.size() > 11 && cell.substr(cell.size() - 11) == " (violated)";
       CHECK(violated == !value->at("satisfied").as_bool());
       CHECK(printed(violated ? cell.substr(0, cell.size() - 11) : cell, value->at("value"), 6));
@@ -156,6 +171,27 @@ TEST_CASE("design summary: every line a user needs, its numbers those of the JSO
     CHECK((c[2] == "yes") == opt.at("feasible").as_bool());
   }
 
+  // Every start: its NLopt result, evaluations, feasibility and objective, the best marked.
+  const json::array& runs = j.at("runs").as_array();
+  while (row < lines.size() && lines[row] != "starts:") ++row;
+  REQUIRE(row + 1 + runs.size() < lines.size());
+  CHECK(cells(lines[++row]) ==
+        std::vector<std::string>{"start", "result", "evaluations", "feasible", "objective"});
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const json::object& run = runs[k].as_object();
+    const auto c = cells(lines[++row]);
+    INFO(lines[row]);
+    REQUIRE(c.size() >= 5);
+    CHECK(c[0] == std::to_string(k + 1));
+    CHECK(c[1] == std::string(run.at("result").as_string()));
+    CHECK(std::stol(c[2]) == run.at("evaluations").as_int64());
+    CHECK((c[3] == "yes") == run.at("feasible").as_bool());
+    CHECK(printed(c[4], run.at("feasible").as_bool() ? run.at("objective") : json::value(nullptr),
+                  6));
+    const bool best = static_cast<std::int64_t>(k) == j.at("best_start").as_int64();
+    CHECK((c.size() > 5 && c[5].rfind("best", 0) == 0) == best);
+  }
+
   // The Monte Carlo check: a line per checked speed (at most six here), then the verdicts.
   const json::object& mc = j.at("monte_carlo_check").as_object();
   const json::array& pts = mc.at("points").as_array();
@@ -164,7 +200,8 @@ TEST_CASE("design summary: every line a user needs, its numbers those of the JSO
   while (row < lines.size() && lines[row].rfind("Monte Carlo check at the optimum", 0) != 0) ++row;
   REQUIRE(row < lines.size());
   CHECK(lines[row] == "Monte Carlo check at the optimum (" +
-                          std::to_string(mc.at("samples").as_int64()) + " samples, mode 1):");
+                          std::to_string(mc.at("samples").as_int64()) + " samples, mode 1, " +
+                          std::to_string(pts.size()) + " speeds):");
   const std::regex point(R"( +(\S+) rad/s: first-order std (\S+), Monte Carlo (\S+) \+- (\S+) )"
                          R"(\((\S+) se\)( +DISAGREES)?)");
   for (const json::value& v : pts) {
@@ -185,6 +222,57 @@ TEST_CASE("design summary: every line a user needs, its numbers those of the JSO
                             (opt.at("feasible").as_bool() ? "feasible" : "NOT feasible") + "; " +
                             (j.at("confirmed").as_bool() ? "confirmed by Monte Carlo"
                                                          : "NOT confirmed by Monte Carlo"));
+}
+
+TEST_CASE("design summary: an optimum at a bound of its box is marked in the table and the JSON",
+          "[summaries]") {
+  // One variable, m2 in [1, 20], the std of mode 1 at 1.5 rad/s with L1 and L2 at 6 % (3 sigma,
+  // so sigma 2 % of each). By the closed form that std is monotone in m2 over the box, so the
+  // least lies at the end where it is smaller, and nowhere inside.
+  namespace dp = spinvar::double_pendulum;
+  const double lo = 1.0, hi = 20.0;
+  auto fo_std = [](double m2) {
+    const dp::Point pt = dp::solve({3.0, m2, 1.0, 1.0, 9.80665}, 1.5);
+    return 0.02 * std::hypot(pt.domega(0, dp::kL1), pt.domega(0, dp::kL2));
+  };
+  int sign = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double a = lo + (hi - lo) * i / 200, b = lo + (hi - lo) * (i + 1) / 200;
+    const int d = fo_std(b) > fo_std(a) ? 1 : -1;
+    REQUIRE((sign == 0 || d == sign));
+    sign = d;
+  }
+  const std::string side = sign > 0 ? "lower" : "upper";
+  const Scratch s;
+  const fs::path file = s.write("bound.json", R"({
+    "study": "bound", "kind": "optimise", "plugin": "double_pendulum",
+    "model": ")" + kModelFile.string() + R"(",
+    "case": {"name": "T6", "tolerances": {"L1": {"relative": 0.06}, "L2": {"relative": 0.06}}},
+    "design": {"m2": {"min": 1, "max": 20}},
+    "objective": {"minimise": "std", "mode": 1, "speed": 1.5},
+    "optimiser": {"algorithm": "LN_BOBYQA", "starts": 2, "seed": 1, "max_evaluations": 200}})");
+  const spinvar::DesignStudy study = spinvar::load_design_study(file, kPendulum);
+  const spinvar::DesignStudyResult r = spinvar::run_design_study(pendulum_model(), study, {2, {}});
+  spinvar::ReportOptions ro;
+  ro.plots = false;
+  spinvar::write_design_report(r, s.dir() / "out", ro);
+  const json::object j = json::parse(read_file(s.dir() / "out" / "bound.json")).as_object();
+  const double m2 = j.at("optimum").at("design").at("m2").to_number<double>();
+  CHECK(std::abs(m2 - (sign > 0 ? lo : hi)) <= 1e-6 * (hi - lo));
+  CHECK(j.at("optimum").at("at_bound").at("m2") == json::value(side));
+  CHECK(j.at("start").at("at_bound").at("m2").is_null());  // the model's 3 kg, inside
+  const json::array& runs = j.at("runs").as_array();
+  REQUIRE(runs.size() == 2);
+  for (const json::value& run : runs) CHECK(run.at("at_bound").at("m2") == json::value(side));
+  std::ostringstream os;
+  spinvar::print_design_summary(r, os);
+  const std::string text = os.str();
+  INFO(text);
+  const std::vector<std::string> lines = lines_of(text);
+  REQUIRE(lines.size() > 3);
+  CHECK(cells(lines[3]) == std::vector<std::string>{"m2", "kg", "3", cells(lines[3]).back()});
+  CHECK(cells(lines[3]).back().find(" (at " + side + " bound)") != std::string::npos);
+  CHECK_THAT(text, Catch::Contains("at a bound of its box: m2 = "));
 }
 
 TEST_CASE("accuracy summary: references and cheapest settings, those of the JSON and the CSV",

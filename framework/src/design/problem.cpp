@@ -114,6 +114,23 @@ std::vector<double> start_design(const DesignProblem& pr) {
   return x;
 }
 
+std::string_view to_string(BoundSide b) {
+  return b == BoundSide::lower ? "lower" : b == BoundSide::upper ? "upper" : "none";
+}
+
+std::vector<BoundSide> bounds_reached(const DesignProblem& pr, std::span<const double> design) {
+  SPINVAR_THROW_UNLESS(design.size() == pr.variables.size(), "one value per design variable");
+  std::vector<BoundSide> out;
+  for (std::size_t i = 0; i < design.size(); ++i) {
+    const DesignVariable& v = pr.variables[i];
+    const double tol = kBoundTolerance * (v.upper - v.lower);
+    out.push_back(design[i] <= v.lower + tol   ? BoundSide::lower
+                  : design[i] >= v.upper - tol ? BoundSide::upper
+                                               : BoundSide::none);
+  }
+  return out;
+}
+
 std::vector<double> named_speeds(const DesignProblem& pr, bool with_search) {
   std::vector<double> v;
   if (objective_needs_analysis(pr.objective.kind))

@@ -4,13 +4,16 @@
 #include <cmath>
 #include <iomanip>
 #include <map>
+#include <span>
 #include <sstream>
+#include <tuple>
 
 #include "spinvar/io/csv.hpp"
 #include "spinvar/io/gnuplot.hpp"
 #include "spinvar/io/json_writer.hpp"
 #include "spinvar/io/number_text.hpp"
 #include "spinvar/io/staging.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/report/report_contributions.hpp"
 
 namespace spinvar {
@@ -27,7 +30,25 @@ std::string text(double x, int digits = 6) {
   return os.str();
 }
 
-json::object design_json(const DesignStudyResult& r, const DesignEvaluation& e) {
+// The optimum's design vector: its start's final point.
+std::vector<double> optimum_design(const DesignStudyResult& r) {
+  const auto& starts = r.result.starts;
+  const auto best = static_cast<std::size_t>(r.result.best_start);
+  return best < starts.size() ? starts[best].final : start_design(r.result.problem);
+}
+
+// The bound each variable sits at: "lower", "upper" or null (kBoundTolerance of the box width).
+json::object bounds_json(const DesignStudyResult& r, std::span<const double> design) {
+  json::object o;
+  const std::vector<BoundSide> at = bounds_reached(r.result.problem, design);
+  for (std::size_t i = 0; i < at.size(); ++i)
+    o[r.variable_names[i]] =
+        at[i] == BoundSide::none ? json::value(nullptr) : json::value(to_string(at[i]));
+  return o;
+}
+
+json::object design_json(const DesignStudyResult& r, const DesignEvaluation& e,
+                         std::span<const double> x) {
   json::object o;
   json::object design, tolerances, half_widths;
   const DesignProblem& pr = r.result.problem;
@@ -42,6 +63,7 @@ json::object design_json(const DesignStudyResult& r, const DesignEvaluation& e) 
     half_widths[r.tolerance_names[i]] = num(t.half_width);
   }
   o["design"] = design;
+  o["at_bound"] = bounds_json(r, x);
   o["tolerances"] = tolerances;
   o["half_widths"] = half_widths;
   o["objective"] = num(e.objective);
@@ -78,8 +100,8 @@ boost::json::object design_summary_json(const DesignStudyResult& r) {
   json::array vars;
   for (const auto& v : r.variable_names) vars.push_back(json::value(v));
   o["variables"] = vars;
-  o["start"] = design_json(r, r.result.start);
-  o["optimum"] = design_json(r, r.result.optimum);
+  o["start"] = design_json(r, r.result.start, start_design(r.result.problem));
+  o["optimum"] = design_json(r, r.result.optimum, optimum_design(r));
   o["starts"] = static_cast<std::int64_t>(r.result.starts.size());
   o["best_start"] = r.result.best_start;
   json::array runs;
@@ -95,6 +117,7 @@ boost::json::object design_summary_json(const DesignStudyResult& r) {
     so["evaluations"] = s.evaluations;
     so["analyses"] = s.analyses;
     so["result"] = s.result;
+    so["at_bound"] = bounds_json(r, s.final);
     runs.push_back(so);
   }
   o["runs"] = runs;
@@ -137,31 +160,133 @@ boost::json::object design_summary_json(const DesignStudyResult& r) {
   return o;
 }
 
+namespace {
+
+// The unit of a variable's row: its parameter's for a nominal value, none for a relative
+// tolerance.
+std::string variable_unit(const DesignStudyResult& r, const DesignVariable& v) {
+  if (r.kind == DesignKind::allocate) return "-";
+  const std::string& u = r.parameter_units[v.parameter];
+  return u.empty() ? "-" : u;
+}
+
+std::string_view objective_unit(ObjectiveKind k) {
+  return objective_needs_analysis(k) ? "rad/s" : "-";  // change, cost: dimensionless
+}
+
+std::string_view quantity_unit(QuantityKind q) {
+  return q == QuantityKind::damping_ratio ? "-" : "rad/s";
+}
+
+std::string with_bound(const std::string& value, BoundSide b) {
+  return b == BoundSide::none ? value : value + " (at " + std::string(to_string(b)) + " bound)";
+}
+
+// Why a start ended as it did, when that is worth a word.
+std::string start_note(const StartResult& s) {
+  if (s.evaluations <= 1 && s.result != "XTOL_REACHED" && s.result != "FTOL_REACHED")
+    return "after " + std::to_string(s.evaluations) + " evaluation" +
+           (s.evaluations == 1 ? "" : "s");
+  if (s.result == "MAXEVAL_REACHED") return "ran out of evaluations";
+  if (s.result == "MAXTIME_REACHED") return "ran out of time";
+  return "";
+}
+
+std::string plural(std::size_t n, const std::string& one, const std::string& many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
+void print_starts(const DesignStudyResult& r, std::ostream& os) {
+  std::vector<std::vector<std::string>> rows{
+      {"  start", "result", "evaluations", "feasible", "objective", ""}};
+  for (std::size_t k = 0; k < r.result.starts.size(); ++k) {
+    const StartResult& s = r.result.starts[k];
+    std::string note = start_note(s);
+    if (!note.empty() && note.rfind("after", 0) == 0) note = "ended " + note;
+    if (static_cast<int>(k) == r.result.best_start) note = note.empty() ? "best" : "best; " + note;
+    rows.push_back({"  " + std::to_string(k + 1), s.result, std::to_string(s.evaluations),
+                    s.evaluation.feasible ? "yes" : "no",
+                    s.evaluation.feasible ? text(s.evaluation.objective) : "-", note});
+  }
+  os << "\nstarts:\n";
+  print_table(os, rows, {true, false, true, false, true, false});
+}
+
+// The lines of the Monte Carlo check: every speed when there are few, else the worst by their
+// distance in standard errors and how far the others are at most.
+constexpr std::size_t kCheckLines = 12, kCheckWorst = 5;
+
+void print_check(const DesignStudyResult& r, std::ostream& os) {
+  const std::vector<CheckPoint>& pts = r.check.points;
+  os << "\nMonte Carlo check at the optimum (" << r.check.samples << " samples, mode "
+     << r.profile_mode + 1 << ", " << plural(pts.size(), "speed", "speeds") << "):\n";
+  std::vector<std::size_t> shown(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) shown[i] = i;
+  if (pts.size() > kCheckLines) {
+    // The worst: those that disagree first, then by their distance.
+    std::stable_sort(shown.begin(), shown.end(), [&](std::size_t a, std::size_t b) {
+      if (pts[a].agrees != pts[b].agrees) return !pts[a].agrees;
+      return pts[a].std_z > pts[b].std_z;
+    });
+    shown.resize(kCheckWorst);
+    std::sort(shown.begin(), shown.end());
+    os << "  the " << kCheckWorst << " farthest:\n";
+  }
+  for (std::size_t i : shown) {
+    const CheckPoint& p = pts[i];
+    os << "  " << std::right << std::setw(8) << text(p.speed, 5) << std::left
+       << " rad/s: first-order std " << text(p.first_order_std, 5) << ", Monte Carlo "
+       << text(p.std, 5) << " +- " << text(p.std_se, 2) << " (" << text(p.std_z, 2) << " se)"
+       << (p.agrees ? "" : "  DISAGREES") << "\n";
+  }
+  if (shown.size() < pts.size()) {
+    double most = 0.0;
+    std::size_t disagree = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      if (!std::binary_search(shown.begin(), shown.end(), i)) {
+        most = std::max(most, pts[i].std_z);
+        disagree += pts[i].agrees ? 0 : 1;
+      }
+    const std::size_t rest = pts.size() - shown.size();
+    os << "  the other " << plural(rest, "speed", "speeds") << ": within " << text(most, 2) << " se"
+       << (disagree ? ", " + std::to_string(disagree) + " DISAGREE" : "") << "\n";
+  }
+  os << "  " << (r.check.agrees ? "agrees" : "does NOT agree") << " within " << kCheckSigmas
+     << " standard errors at all " << plural(pts.size(), "speed", "speeds") << "\n";
+}
+
+}  // namespace
+
 void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
   const DesignEvaluation& s = r.result.start;
   const DesignEvaluation& o = r.result.optimum;
   os << r.study << " (" << to_string(r.kind) << ", " << r.plugin << "): " << r.algorithm << ", "
-     << r.result.starts.size() << " starts, " << r.result.evaluations << " evaluations ("
-     << r.result.analyses << " analyses) in " << text(r.result.seconds, 3) << " s on "
-     << r.result.threads << " threads\n\n";
-  std::vector<std::vector<std::string>> rows{{"", "start", "optimum"}};
+     << plural(r.result.starts.size(), "start", "starts") << ", " << r.result.evaluations
+     << " evaluations (" << r.result.analyses << " analyses) in " << text(r.result.seconds, 3)
+     << " s on " << plural(static_cast<std::size_t>(r.result.threads), "thread", "threads")
+     << "\n\n";
+  std::vector<std::vector<std::string>> rows{{"", "unit", "start", "optimum"}};
   const DesignProblem& pr = r.result.problem;
-  for (const DesignVariable& v : pr.variables) {
+  const std::vector<BoundSide> at_start = bounds_reached(pr, start_design(pr));
+  const std::vector<BoundSide> at_optimum = bounds_reached(pr, optimum_design(r));
+  for (std::size_t i = 0; i < pr.variables.size(); ++i) {
+    const DesignVariable& v = pr.variables[i];
     const std::string& name = r.parameter_names[v.parameter];
-    if (r.kind == DesignKind::optimise) {
-      rows.push_back({name, text(s.parameters[v.parameter]), text(o.parameters[v.parameter])});
-    } else {
-      rows.push_back({"T(" + name + ") relative",
-                      text(s.tolerances.tolerances[v.tolerance].relative),
-                      text(o.tolerances.tolerances[v.tolerance].relative)});
-    }
+    const bool opt = r.kind == DesignKind::optimise;
+    const double a =
+        opt ? s.parameters[v.parameter] : s.tolerances.tolerances[v.tolerance].relative;
+    const double b =
+        opt ? o.parameters[v.parameter] : o.tolerances.tolerances[v.tolerance].relative;
+    rows.push_back({opt ? name : "T(" + name + ") relative", variable_unit(r, v),
+                    with_bound(text(a), at_start[i]), with_bound(text(b), at_optimum[i])});
   }
-  rows.push_back({"objective: " + std::string(to_string(pr.objective.kind)), text(s.objective),
+  rows.push_back({"objective: " + std::string(to_string(pr.objective.kind)),
+                  std::string(objective_unit(pr.objective.kind)), text(s.objective),
                   text(o.objective)});
   for (std::size_t i = 0; i < o.constraints.size(); ++i) {
     const ConstraintValue& c = o.constraints[i];
     std::string label = std::string(to_string(c.quantity)) + " mode " + std::to_string(c.mode + 1);
-    if (c.quantity != QuantityKind::peak_std_speed) label += " at " + text(c.speed, 4);
+    if (c.quantity != QuantityKind::peak_std_speed) label += " at " + text(c.speed, 4) + " rad/s";
     std::string bound;
     if (c.quantity == QuantityKind::peak_std_speed)
       bound = " outside (" + text(*c.min, 4) + ", " + text(*c.max, 4) + ")";
@@ -176,46 +301,33 @@ void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
       if (!v) return std::string("-");
       return text(v->value) + (v->satisfied ? "" : " (violated)");
     };
-    rows.push_back({label + bound, cell(sc), cell(&c)});
+    rows.push_back({label + bound, std::string(quantity_unit(c.quantity)), cell(sc), cell(&c)});
   }
   auto verdict = [](const DesignEvaluation& e) {
     if (e.feasible) return std::string("yes");
     return e.status == Status::ok ? std::string("no")
                                   : "no (" + std::string(to_string(e.status)) + ")";
   };
-  rows.push_back({"feasible", verdict(s), verdict(o)});
-  std::vector<std::size_t> width(3, 0);
-  for (const auto& row : rows)
-    for (std::size_t j = 0; j < row.size(); ++j) width[j] = std::max(width[j], row[j].size());
-  for (const auto& row : rows) {
-    os << "  " << std::left << std::setw(static_cast<int>(width[0])) << row[0];
-    for (std::size_t j = 1; j < row.size(); ++j)
-      os << "  " << std::right << std::setw(static_cast<int>(width[j])) << row[j];
-    os << "\n";
+  rows.push_back({"feasible", "", verdict(s), verdict(o)});
+  for (auto& row : rows) row[0] = "  " + row[0];
+  print_table(os, rows, {false, false, true, true});
+  std::string bounded;
+  for (std::size_t i = 0; i < pr.variables.size(); ++i) {
+    if (at_optimum[i] == BoundSide::none) continue;
+    const std::string& unit = rows[i + 1][1];
+    const double x = optimum_design(r)[i];
+    bounded += std::string(bounded.empty() ? "" : ", ") + rows[i + 1][0].substr(2) + " = " +
+               text(x) + (unit == "-" ? "" : " " + unit) + " (" +
+               std::string(to_string(at_optimum[i])) + ")";
   }
-  os << std::left;
+  if (!bounded.empty())
+    os << "\n  at a bound of its box: " << bounded
+       << "; there the box, not the objective, stopped the optimiser (within "
+       << text(kBoundTolerance, 1) << " of the box's width)\n";
   if (!s.reason.empty()) os << "\n  start: " << s.reason << "\n";
   if (!o.reason.empty()) os << "\n  optimum: " << o.reason << "\n";
-  if (r.check.run) {
-    os << "\nMonte Carlo check at the optimum (" << r.check.samples << " samples, mode "
-       << r.profile_mode + 1 << "):\n";
-    std::size_t worst = 0;
-    for (std::size_t i = 1; i < r.check.points.size(); ++i)
-      if (r.check.points[i].std_z > r.check.points[worst].std_z) worst = i;
-    for (std::size_t i = 0; i < r.check.points.size(); ++i) {
-      const CheckPoint& p = r.check.points[i];
-      if (r.check.points.size() > 6 && i != 0 && i + 1 != r.check.points.size() && i != worst &&
-          p.agrees)
-        continue;
-      // Right-aligned: the table above leaves the stream left-adjusted.
-      os << "  " << std::right << std::setw(8) << text(p.speed, 5) << std::left
-         << " rad/s: first-order std " << text(p.first_order_std, 5) << ", Monte Carlo "
-         << text(p.std, 5) << " +- " << text(p.std_se, 2) << " (" << text(p.std_z, 2) << " se)"
-         << (p.agrees ? "" : "  DISAGREES") << "\n";
-    }
-    os << "  " << (r.check.agrees ? "agrees" : "does NOT agree") << " within " << kCheckSigmas
-       << " standard errors at all " << r.check.points.size() << " speeds\n";
-  }
+  print_starts(r, os);
+  if (r.check.run) print_check(r, os);
   const bool confirmed = o.feasible && r.check.run && r.check.agrees;
   os << "\noptimum " << (o.feasible ? "feasible" : "NOT feasible") << "; "
      << (confirmed ? "confirmed by Monte Carlo"
@@ -283,22 +395,48 @@ std::string data_block(const std::string& name, const std::vector<std::vector<do
   return s + "EOD\n";
 }
 
+// A profile as two curves: where first order holds (solid), and where it is flagged but has a
+// std (doubtful, drawn dashed through the stretch and joined to its ends); NaN: a gap.
+struct ProfileCurves {
+  std::vector<std::vector<double>> sound, doubtful;
+  std::string statuses;  // of the doubtful stretch: "near_bifurcation"
+  bool any_doubtful = false;
+};
+
+ProfileCurves curves_of(const std::vector<ProfilePoint>& prof) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  ProfileCurves c;
+  auto flagged = [&](std::size_t i) {
+    return prof[i].status != Status::ok && std::isfinite(prof[i].std);
+  };
+  for (std::size_t i = 0; i < prof.size(); ++i) {
+    const ProfilePoint& p = prof[i];
+    const bool ok = p.status == Status::ok;
+    const bool next_to = (i > 0 && flagged(i - 1)) || (i + 1 < prof.size() && flagged(i + 1));
+    c.sound.push_back({p.speed, ok ? p.std : nan});
+    c.doubtful.push_back({p.speed, flagged(i) || (ok && next_to) ? p.std : nan});
+    if (flagged(i)) {
+      c.any_doubtful = true;
+      const std::string st(to_string(p.status));
+      if (c.statuses.find(st) == std::string::npos)
+        c.statuses += (c.statuses.empty() ? "" : ", ") + st;
+    }
+  }
+  return c;
+}
+
 // std of the profile mode against speed before and after, the band shaded, std bounds drawn.
 std::string std_script(const DesignStudyResult& r, const std::filesystem::path& out) {
   std::string s = gnuplot::png_terminal();
-  auto rows = [](const std::vector<ProfilePoint>& prof) {
-    std::vector<std::vector<double>> v;
-    for (const ProfilePoint& p : prof)
-      v.push_back(
-          {p.speed, p.status == Status::ok ? p.std : std::numeric_limits<double>::quiet_NaN()});
-    return v;
-  };
-  s += data_block("start", rows(r.profile_start)) + data_block("optimum", rows(r.profile_optimum));
+  const ProfileCurves start = curves_of(r.profile_start), optimum = curves_of(r.profile_optimum);
+  s += data_block("start", start.sound) + data_block("optimum", optimum.sound) +
+       data_block("start_doubtful", start.doubtful) +
+       data_block("optimum_doubtful", optimum.doubtful);
   s += "reset\nset output " + gnuplot::quote_path(out) + "\n";
   s += "set title " +
        gnuplot::quote_text(r.study + ": first-order std of the damped frequency, mode " +
                            std::to_string(r.profile_mode + 1) +
-                           " (gaps: flagged or no oscillation)") +
+                           " (dashed: flagged, doubtful; gaps: none)") +
        "\n";
   s += "set xlabel 'speed (rad/s)'\nset ylabel 'std (rad/s)'\nset grid\nset key top left\n"
        "set yrange [0:*]\n";
@@ -307,6 +445,13 @@ std::string std_script(const DesignStudyResult& r, const std::filesystem::path& 
     s += "set object " + std::to_string(obj++) + " rect from " + number_text(a) + ", graph 0 to " +
          number_text(b) + ", graph 1 behind fc rgb '#dde8f5' fs solid 1.0 noborder\n";
   std::string extra;
+  for (const auto& [name, title, c, colour] :
+       {std::tuple{"start_doubtful", "start design", &start, gnuplot::colour(0)},
+        std::tuple{"optimum_doubtful", "optimum", &optimum, gnuplot::colour(1)}})
+    if (c->any_doubtful)
+      extra += ", $" + std::string(name) + " using 1:2 with lines lw 2 dt 2 lc rgb '" + colour +
+               "' title " +
+               gnuplot::quote_text(std::string(title) + ": doubtful (" + c->statuses + ")");
   for (const ConstraintSpec& c : r.result.problem.constraints)
     if (c.quantity == QuantityKind::std && c.max)
       extra += ", " + number_text(*c.max) + " with lines dt 2 lc rgb '#aa0000' title " +
@@ -329,8 +474,17 @@ gnuplot::Plot history_plot(const DesignStudyResult& r, const std::filesystem::pa
   }
   for (const auto& [k, pts] : best) {
     const std::string c = gnuplot::colour(static_cast<std::size_t>(k));
-    p.series.push_back(
-        {"start " + std::to_string(k + 1) + ", best feasible", "with lines lw 2", c, pts});
+    const StartResult& sr = r.result.starts[static_cast<std::size_t>(k)];
+    // A start that never found a feasible point has no line: the key still says how it ended.
+    std::string title = "start " + std::to_string(k + 1);
+    const std::string note = start_note(sr);
+    if (!sr.evaluation.feasible)
+      title += ": " + sr.result + (note.empty() ? "" : " " + note) + ", infeasible";
+    else
+      title += ", best feasible" + (note.empty() ? "" : " (" + note + ")");
+    gnuplot::Series line{title, "with lines lw 2", c, pts};
+    line.key_without_data = true;
+    p.series.push_back(std::move(line));
     p.series.push_back({"", "with points pt 7 ps 0.4", c, seen[k]});
   }
   p.log_y = r.result.problem.objective.kind == ObjectiveKind::change;

@@ -74,7 +74,10 @@ DesignStudyResult run_design_study(const Model& model, const DesignStudy& study,
   r.kind = study.problem.kind;
   r.algorithm = study.problem.optimiser.algorithm;
   r.settings = study.source;
-  for (const auto& p : model.parameters().all()) r.parameter_names.push_back(p.name);
+  for (const auto& p : model.parameters().all()) {
+    r.parameter_names.push_back(p.name);
+    r.parameter_units.push_back(p.unit);
+  }
   for (const DesignVariable& v : study.problem.variables)
     r.variable_names.push_back(model.parameters()[v.parameter].name);
   for (const Tolerance& t : study.problem.tolerances.tolerances)

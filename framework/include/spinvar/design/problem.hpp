@@ -3,6 +3,7 @@
 // the objective and constraints over the first-order analysis, and NLopt's options.
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -98,6 +99,15 @@ struct DesignProblem {
 
 // The design vector of the start design (the model's values, the case's relative tolerances).
 std::vector<double> start_design(const DesignProblem& problem);
+
+// The bound of its box a design variable sits at: within kBoundTolerance times the box's width
+// of it (an optimiser ends on a bound or a rounding step short of it). An optimum there is
+// where the box, not the objective, stopped it.
+enum class BoundSide { none, lower, upper };
+inline constexpr double kBoundTolerance = 1e-6;
+std::string_view to_string(BoundSide b);  // "lower", "upper"; "none"
+// Per variable, for a design vector (physical values, as start_design gives).
+std::vector<BoundSide> bounds_reached(const DesignProblem& problem, std::span<const double> design);
 
 // Does `problem` have gradients for every objective and constraint? (peak_std_speed has none.)
 bool has_gradients(const DesignProblem& problem);

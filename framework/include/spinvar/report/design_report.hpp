@@ -1,7 +1,7 @@
 #pragma once
 // Writes a robust-design study out: JSON summary, convergence history, variance contributions,
-// PNG plots (std against speed before and after with the band shaded, history, contribution
-// shares), and the terminal's before/after table.
+// PNG plots (std against speed before and after with the band shaded and the flagged stretch
+// dashed, history, contribution shares), and the terminal's before/after table.
 #include <filesystem>
 #include <ostream>
 #include <vector>
@@ -20,8 +20,9 @@ std::vector<std::filesystem::path> write_design_report(const DesignStudyResult& 
 // The JSON summary (what DIR/<study>.json holds).
 boost::json::object design_summary_json(const DesignStudyResult& r);
 
-// Before/after table of the variables, the objective and the constraints, and the Monte Carlo
-// check's verdict.
+// Before/after table of the variables, the objective and the constraints with their units (a
+// variable at a bound of its box marked), every start's outcome, the Monte Carlo check per
+// speed (the farthest when there are many) and its verdict.
 void print_design_summary(const DesignStudyResult& r, std::ostream& os);
 
 }  // namespace spinvar

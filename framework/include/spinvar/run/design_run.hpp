@@ -38,6 +38,7 @@ struct DesignStudyResult {
   std::string algorithm;
   std::vector<std::string> variable_names;   // one per design variable
   std::vector<std::string> parameter_names;  // the model's
+  std::vector<std::string> parameter_units;  // the model's, "N/m"
   std::vector<std::string> tolerance_names;  // the case's toleranced parameters
   DesignResult result;                       // its problem as run, bands resolved
   int profile_mode = 0;                      // 0-based

@@ -2,7 +2,7 @@
 // they print equals (to the digits printed) the one in the JSON or CSV written from the same
 // run, and every line a user needs is there (each variable, the objective, each constraint
 // with its bound and verdict, feasibility, the Monte Carlo verdict; each point and mode with
-// its reference and each method's cheapest good-enough setting, recomputed from the CSV).
+// its reference, the recommended setting and why not the others, recomputed from the CSV).
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -275,29 +275,27 @@ TEST_CASE("design summary: an optimum at a bound of its box is marked in the tab
   CHECK_THAT(text, Catch::Contains("at a bound of its box: m2 = "));
 }
 
-TEST_CASE("accuracy summary: references and cheapest settings, those of the JSON and the CSV",
-          "[summaries]") {
-  const Scratch s;
-  const fs::path file = s.write("asum.json", R"({
-    "study": "asum", "kind": "accuracy", "plugin": "double_pendulum",
-    "model": ")" + kModelFile.string() + R"(",
-    "case": {"name": "T3", "tolerances": {"L1": {"relative": 0.03}, "L2": {"relative": 0.03}}},
-    "points": [1.0, {"speed": 2.6, "label": "near the critical speed"}],
-    "modes": [1, 2],
-    "methods": [{"monte_carlo": {"samples": [100, 400], "seed": 3}},
-                {"collocation": {"level": [1, 2, 3]}}, "first_order"],
-    "reference": {"tolerance": 1e-6}})");
-  const spinvar::AccuracyStudy study = spinvar::load_accuracy_study(file, kPendulum);
-  spinvar::AccuracyRunOptions ao;
-  ao.threads = 2;
-  const spinvar::AccuracyResult r = spinvar::run_accuracy_study(pendulum_model(), study, ao);
+namespace {
+
+// A CSV row's method as the report groups them: collocation per grid.
+std::string group_of(const std::vector<std::string>& row) {
+  const std::size_t g = row[4].find("grid=");
+  return g == std::string::npos ? row[3] : row[3] + " " + row[4].substr(g);
+}
+
+// The accuracy summary, JSON and CSV written from one run, read back: each point's reference,
+// the recommendation recomputed from the CSV (the least wall time among the settings whose mean
+// and std errors are both within the target share of the reference std) and, per other method,
+// whether any of its settings is within the target.
+void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& dir) {
   spinvar::ReportOptions ro;
   ro.plots = false;
-  spinvar::write_accuracy_report(r, s.dir() / "out", ro);
-  const json::object j = json::parse(read_file(s.dir() / "out" / "asum_accuracy.json")).as_object();
-  const auto csv = read_csv(s.dir() / "out" / "asum_accuracy.csv");
+  spinvar::write_accuracy_report(r, dir, ro);
+  const json::object j = json::parse(read_file(dir / (r.study + ".json"))).as_object();
+  const auto csv = read_csv(dir / (r.study + ".csv"));
   REQUIRE(csv.size() > 1);
   REQUIRE(csv[0][0] == "point");
+  const double target = j.at("target_error").to_number<double>();
   std::ostringstream os;
   spinvar::print_accuracy_summary(r, os);
   const std::string text = os.str();
@@ -305,23 +303,21 @@ TEST_CASE("accuracy summary: references and cheapest settings, those of the JSON
   const std::vector<std::string> lines = lines_of(text);
 
   std::smatch m;
-  REQUIRE(
-      std::regex_match(lines[0], m,
-                       std::regex(R"(asum \(accuracy, double_pendulum, case T3, 2 variables\): )"
-                                  R"((\d+) runs in (\S+) s on (\d+) threads)")));
-  CHECK(std::stoul(m[1]) == csv.size() - 1);
-  CHECK(printed(m[2], j.at("seconds"), 3));
-  CHECK(std::stol(m[3]) == j.at("threads").as_int64());
+  REQUIRE(std::regex_match(lines[0], m,
+                           std::regex(r.study + R"( \(accuracy, (\w+), case (\S+), (\d+) )"
+                                                R"(variables?\): (\d+) runs in (\S+) s on (\d+) )"
+                                                R"(threads)")));
+  CHECK(std::stoul(m[4]) == csv.size() - 1);
+  CHECK(printed(m[5], j.at("seconds"), 3));
+  CHECK(std::stol(m[6]) == j.at("threads").as_int64());
 
   const std::regex head(R"(point (\d+), speed (\S+) rad/s(?: \((.*?)\))?, mode (\d+): reference )"
                         R"(mean (\S+) \+- (\S+), std (\S+) \+- (\S+) rad/s \((\w+), (\d+) )"
                         R"(evaluations\))");
-  // The method's name padded to 28 columns, then its setting and time.
-  const std::regex choice(R"(    (.{28})(?:none of its settings|(.+), (\S+) s))");
+  const std::regex use(
+      R"(  use (.+): (\S+) s, error (\S+) % of the reference std \(target (\S+) %\))");
   std::size_t row = 1;
   const json::array& points = j.at("points").as_array();
-  REQUIRE(points.size() == 2);
-  int blocks = 0;
   for (std::size_t k = 0; k < points.size(); ++k)
     for (const json::value& mv : points[k].at("modes").as_array()) {
       const json::object& mo = mv.as_object();
@@ -341,43 +337,130 @@ TEST_CASE("accuracy summary: references and cheapest settings, those of the JSON
       CHECK(printed(m[8], ref.at("std_error_estimate"), 2));
       CHECK(m[9] == std::string(ref.at("status").as_string()));
       CHECK(std::stol(m[10]) == ref.at("evaluations").as_int64());
-      CHECK(lines[row++] == "  cheapest within 1 % of the reference std:");
 
-      // Recomputed from the CSV: per method, in the order of its rows, the quickest setting
-      // whose std error is within 1 % of the reference std.
-      const double good = 0.01 * ref.at("std").to_number<double>();
-      std::vector<std::string> methods;
-      std::map<std::string, const std::vector<std::string>*> best;
+      // From the CSV: per method, in the order of its rows, whether a setting is within the
+      // target and the quickest that is; over all of them the quickest.
+      const double allowed = target * ref.at("std").to_number<double>();
+      std::vector<std::string> groups;
+      std::map<std::string, const std::vector<std::string>*> cheapest;
+      std::map<std::string, int> settings;
+      const std::vector<std::string>* best = nullptr;
       for (std::size_t i = 1; i < csv.size(); ++i) {
         const auto& c = csv[i];
         if (c[0] != std::to_string(k + 1) || c[2] != std::to_string(mode)) continue;
-        if (std::find(methods.begin(), methods.end(), c[3]) == methods.end())
-          methods.push_back(c[3]);
-        if (!(std::stod(c[6]) <= good)) continue;
-        if (!best.count(c[3]) || std::stod(c[7]) < std::stod((*best[c[3]])[7])) best[c[3]] = &c;
+        const std::string g = group_of(c);
+        if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+        ++settings[g];
+        if (!(std::max(std::stod(c[5]), std::stod(c[6])) <= allowed)) continue;
+        if (!cheapest.count(g) || std::stod(c[7]) < std::stod((*cheapest[g])[7])) cheapest[g] = &c;
+        if (!best || std::stod(c[7]) < std::stod((*best)[7])) best = &c;
       }
-      REQUIRE(methods.size() == 3);
-      const json::array& cheapest = mo.at("cheapest_within_1_percent").as_array();
-      REQUIRE(cheapest.size() == methods.size());
-      for (std::size_t i = 0; i < methods.size(); ++i) {
-        INFO(methods[i] << ": " << lines[row]);
-        REQUIRE(std::regex_match(lines[row++], m, choice));
-        const json::object& ch = cheapest[i].as_object();
-        const std::string name = m[1].str().substr(0, m[1].str().find_last_not_of(' ') + 1);
-        CHECK(name == std::string(ch.at("method").as_string()));
-        const auto it = best.find(methods[i]);
-        CHECK(m[2].matched == (it != best.end()));
-        CHECK(ch.at("setting").is_null() == (it == best.end()));
-        if (it == best.end() || !m[2].matched) continue;
-        CHECK(m[2] == (*it->second)[4]);
-        CHECK(m[2] == std::string(ch.at("setting").as_string()));
-        CHECK(printed(m[3], std::stod((*it->second)[7]), 3));
-        CHECK(printed(m[3], ch.at("seconds"), 3));
+      const json::value& rec = mo.at("recommended");
+      REQUIRE(rec.is_null() == !best);
+      std::string chosen;
+      if (best) {
+        chosen = group_of(*best);
+        CHECK(rec.at("method").as_string() == (*best)[3]);
+        CHECK(rec.at("setting").as_string() == (*best)[4]);
+        CHECK(rec.at("seconds").to_number<double>() == std::stod((*best)[7]));
+        INFO(lines[row]);
+        REQUIRE(std::regex_match(lines[row++], m, use));
+        const std::string label = std::string(rec.at("label").as_string());
+        CHECK(m[1] == label + ((*best)[4] == "-" ? "" : " " + (*best)[4]));
+        CHECK(printed(m[2], std::stod((*best)[7]), 3));
+        const double share = std::max(std::stod((*best)[5]), std::stod((*best)[6])) /
+                             ref.at("std").to_number<double>();
+        CHECK(printed(m[3], 100 * share, 2));
+        CHECK(printed(m[4], 100 * target, 2));
+      } else {
+        CHECK(lines[row++].rfind("  no method reaches the target", 0) == 0);
       }
-      ++blocks;
+      const json::array& methods = mo.at("methods").as_array();
+      REQUIRE(methods.size() == groups.size());
+      for (std::size_t i = 0; i < groups.size(); ++i) {
+        const json::object& v = methods[i].as_object();
+        const std::string reason(v.at("reason").as_string());
+        const auto it = cheapest.find(groups[i]);
+        INFO(groups[i] << ": " << reason);
+        CHECK(v.at("cheapest_within_target").is_null() == (it == cheapest.end()));
+        if (it != cheapest.end())
+          CHECK(v.at("cheapest_within_target").at("setting").as_string() == (*it->second)[4]);
+        if (groups[i] == chosen) {
+          CHECK(reason == "recommended");
+          continue;
+        }
+        if (it != cheapest.end())
+          CHECK(reason.rfind("within the target", 0) == 0);
+        else if (settings[groups[i]] == 1)
+          CHECK(reason.rfind("over the target", 0) == 0);
+        else
+          CHECK(reason.rfind(
+                    "none of its " + std::to_string(settings[groups[i]]) + " settings reaches it",
+                    0) == 0);
+        // The terminal's line: the method's name padded to 28 columns, then the reason.
+        REQUIRE(row < lines.size());
+        const std::string label(v.at("label").as_string());
+        CHECK(lines[row++] == "    " + label +
+                                  std::string(28 - std::min<std::size_t>(28, label.size()), ' ') +
+                                  reason);
+      }
     }
-  CHECK(blocks == 4);
   CHECK(row == lines.size());
-  // Collocation at level 3 is within 1 % at the smooth point: the summary names a setting.
-  CHECK_THAT(text, Catch::Contains("level="));
+}
+
+const spinvar::AccuracyResult run_accuracy(const spinvar::AccuracyStudy& study,
+                                           const spinvar::Model& model) {
+  spinvar::AccuracyRunOptions ao;
+  ao.threads = 2;
+  return spinvar::run_accuracy_study(model, study, ao);
+}
+
+}  // namespace
+
+TEST_CASE("accuracy summary: references and the recommendation, those of the JSON and the CSV",
+          "[summaries]") {
+  const Scratch s;
+  const fs::path file = s.write("asum.json", R"({
+    "study": "asum", "kind": "accuracy", "plugin": "double_pendulum",
+    "model": ")" + kModelFile.string() + R"(",
+    "case": {"name": "T3", "tolerances": {"L1": {"relative": 0.03}, "L2": {"relative": 0.03}}},
+    "points": [1.0, {"speed": 2.6, "label": "near the critical speed"}],
+    "modes": [1, 2],
+    "methods": [{"monte_carlo": {"samples": [100, 400], "seed": 3}},
+                {"collocation": {"level": [1, 2, 3]}}, "first_order"],
+    "reference": {"tolerance": 1e-6}})");
+  const spinvar::AccuracyStudy study = spinvar::load_accuracy_study(file, kPendulum);
+  check_accuracy_outputs(run_accuracy(study, pendulum_model()), s.dir() / "out");
+  // A target so tight that nothing reaches it: the summary says so.
+  json::object tight = json::parse(read_file(file)).as_object();
+  tight["target_error"] = 1e-12;
+  const fs::path tf = s.write("asum_tight.json", json::serialize(tight));
+  const spinvar::AccuracyStudy ts = spinvar::load_accuracy_study(tf, kPendulum);
+  const spinvar::AccuracyResult tr = run_accuracy(ts, pendulum_model());
+  check_accuracy_outputs(tr, s.dir() / "tight");
+  std::ostringstream os;
+  spinvar::print_accuracy_summary(tr, os);
+  CHECK_THAT(os.str(),
+             Catch::Contains("no method reaches the target (1e-10 % of the reference std)"));
+}
+
+// [slow]: the shipped settings include Monte Carlo at 100000 samples (about 30 s on 2 cores).
+TEST_CASE("the shipped accuracy studies recommend the cheapest setting within the target",
+          "[summaries][slow]") {
+  const spinvar::PluginRegistry reg({std::string(SPINVAR_BINARY_DIR) + "/plugins"});
+  for (const char* name : {"double_pendulum_accuracy", "governor_accuracy"}) {
+    INFO(name);
+    std::shared_ptr<const spinvar::Model> model;
+    const spinvar::ParametersOf of = [&](const std::string& plugin,
+                                         const spinvar::OptionValues& options) {
+      model = std::make_shared<const spinvar::Model>(reg.load(plugin), options);
+      return model->parameters();
+    };
+    const fs::path file = fs::path(SPINVAR_SOURCE_DIR) / "studies" / (std::string(name) + ".json");
+    const spinvar::AccuracyStudy study = spinvar::load_accuracy_study(file, of);
+    REQUIRE(model);
+    CHECK(study.target_error == 0.01);
+    const Scratch s;
+    check_accuracy_outputs(run_accuracy(study, *model), s.dir());
+  }
 }

@@ -141,6 +141,9 @@ TEST_CASE("accuracy study files: read in full, bad ones refused naming file and 
     d.erase("methods");
     const AccuracyStudy b = load_accuracy_study(s.write_json("d.json", d), kPendulum);
     CHECK(b.settings.size() >= 15);  // the default sweep of settings
+    CHECK(b.target_error == 0.01);   // 1 % when the study does not say
+    d["target_error"] = 0.05;
+    CHECK(load_accuracy_study(s.write_json("t.json", d), kPendulum).target_error == 0.05);
   }
   struct Bad {
     const char* key;
@@ -167,6 +170,11 @@ TEST_CASE("accuracy study files: read in full, bad ones refused naming file and 
        "takes no options"},
       {"reference", R"({"tol": 1e-6})", "reference.tol", "unknown key"},
       {"reference", R"({"tolerance": 0.5})", "reference.tolerance", "from 1e-13 to 0.01"},
+      {"target_error", "0", "target_error", "above 0 and below 1 (0.01: 1 %), got 0"},
+      {"target_error", "1", "target_error", "above 0 and below 1"},
+      {"target_error", "-0.01", "target_error", "above 0 and below 1"},
+      {"target_error", R"("1 %")", "target_error", "expected a number"},
+      {"target_eror", "0.01", "target_eror", "did you mean 'target_error'"},
       {"modes", "[0]", "modes[0]", "positive integer"},
       {"speeds", "[1]", "speeds", "unknown key"},
       {"case", R"({"name": "x", "tolerances": {"L3": {"relative": 0.1}}})", "case.tolerances.L3",
@@ -210,7 +218,7 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
   INFO(read_text(s.dir() / "stdout"));
   REQUIRE(WIFEXITED(raw));
   REQUIRE(WEXITSTATUS(raw) == 0);
-  const std::string csv = read_text(out / "dp_acc_accuracy.csv");
+  const std::string csv = read_text(out / "dp_acc.csv");
   std::istringstream lines(csv);
   std::string line;
   std::getline(lines, line);
@@ -254,7 +262,7 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
   const double_pendulum::Point nominal = double_pendulum::solve(cp, 1.0);
   const double fo_std = 0.01 * std::hypot(nominal.domega(0, double_pendulum::kL1),
                                           nominal.domega(0, double_pendulum::kL2));
-  const json::value j = json::parse(read_text(out / "dp_acc_accuracy.json"));
+  const json::value j = json::parse(read_text(out / "dp_acc.json"));
   {
     const json::object& r1 =
         j.at("points").as_array()[0].at("modes").as_array()[0].at("reference").as_object();
@@ -280,8 +288,8 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
   CHECK(ref.at("how").as_string().find("nested over 2 variables") != std::string::npos);
   CHECK(ref.at("std_error_estimate").to_number<double>() <
         1e-3 * ref.at("std").to_number<double>());
-  CHECK(fs::exists(out / "dp_acc_accuracy_1.png"));
-  CHECK(fs::exists(out / "dp_acc_accuracy_2.png"));
+  CHECK(fs::exists(out / "dp_acc_point1_mode1.png"));
+  CHECK(fs::exists(out / "dp_acc_point2_mode1.png"));
 
   // A bad file: exit status 2 (bad input), a message naming file and field, no output.
   json::object bad = small_study();
@@ -297,7 +305,7 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
   const std::string msg = read_text(s.dir() / "bad");
   CHECK(msg.find(bf.string() + ": methods[0].collocation.grid: expected 'tensor' or 'smolyak'") !=
         std::string::npos);
-  CHECK(!fs::exists(out / "bad_acc_accuracy.csv"));
+  CHECK(!fs::exists(out / "bad_acc.csv"));
 }
 
 TEST_CASE("the shipped accuracy studies read and fit their models", "[accuracy]") {

@@ -1,5 +1,6 @@
 #include "spinvar/report/accuracy_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -19,15 +20,14 @@ namespace {
 namespace json = boost::json;
 namespace fs = std::filesystem;
 
-// Within this share of the reference std a setting counts as accurate (the summary's choice).
-constexpr double kGoodEnough = 0.01;
-
 std::string text(double x, int digits = 3) {
   if (!std::isfinite(x)) return "-";
   std::ostringstream os;
   os << std::setprecision(digits) << x;
   return os.str();
 }
+
+std::string percent(double share) { return text(100 * share, 2) + " %"; }
 
 const AccuracyReference& reference_of(const AccuracyResult& r, std::size_t point, int mode) {
   for (const AccuracyReference& ref : r.references)
@@ -43,36 +43,104 @@ std::string series_of(const AccuracyRow& row) {
   return s;
 }
 
-// The cheapest setting of each method (by wall time) whose std is within kGoodEnough of the
-// reference's, at a point and mode; "" when none is.
-struct Choice {
-  std::string method, setting;
-  double seconds = 0, std_error = 0;
-};
-std::vector<Choice> choices(const AccuracyResult& r, std::size_t point, int mode) {
-  const AccuracyReference& ref = reference_of(r, point, mode);
-  std::map<std::string, Choice> best;
-  std::vector<std::string> order;
-  for (const AccuracyRow& row : r.rows) {
-    if (row.point != point || row.mode != mode) continue;
-    const std::string key = series_of(row);
-    if (std::find(order.begin(), order.end(), key) == order.end()) order.push_back(key);
-    if (!(row.std_error <= kGoodEnough * ref.std)) continue;
-    auto it = best.find(key);
-    if (it == best.end() || row.seconds < it->second.seconds)
-      best[key] = {key, row.setting, row.seconds, row.std_error};
-  }
-  std::vector<Choice> out;
-  for (const std::string& k : order) {
-    auto it = best.find(k);
-    out.push_back(it != best.end() ? it->second : Choice{k, "", std::nan(""), std::nan("")});
-  }
+// A point's label in the plots: its setting without what the curve's name or nothing says
+// (the grid, the seed); "" without options.
+std::string short_setting(const std::string& setting) {
+  std::istringstream in(setting);
+  std::string out;
+  for (std::string word; in >> word;)
+    if (word != "-" && word.rfind("grid=", 0) != 0 && word.rfind("seed=", 0) != 0)
+      out += (out.empty() ? "" : " ") + word;
   return out;
 }
 
-gnuplot::Plot point_plot(const AccuracyResult& r, std::size_t k, const fs::path& file) {
+// The larger of a row's errors (mean and std) as a share of the reference std; NaN where the
+// method gave none.
+double error_share(const AccuracyRow& row, const AccuracyReference& ref) {
+  const double scale = ref.std > 0 ? ref.std : 1.0;
+  if (!std::isfinite(row.mean_error) || !std::isfinite(row.std_error))
+    return std::numeric_limits<double>::quiet_NaN();
+  return std::max(row.mean_error, row.std_error) / scale;
+}
+
+// One method (collocation per grid) at a point and mode: its cheapest setting (by wall time)
+// within the target, and its most accurate one.
+struct MethodVerdict {
+  std::string method;
+  const AccuracyRow* cheapest = nullptr;  // within the target; null when none is
+  const AccuracyRow* closest = nullptr;   // the smallest error; null when none has one
+  std::size_t settings = 0;
+};
+struct Recommendation {
+  std::vector<MethodVerdict> methods;  // in the order of the rows
+  std::size_t chosen = 0;              // the fastest cheapest; == methods.size() when none
+  bool found() const { return chosen < methods.size(); }
+  const MethodVerdict& best() const { return methods[chosen]; }
+};
+
+Recommendation recommend(const AccuracyResult& r, std::size_t point, int mode) {
+  const AccuracyReference& ref = reference_of(r, point, mode);
+  Recommendation rec;
+  for (const AccuracyRow& row : r.rows) {
+    if (row.point != point || row.mode != mode) continue;
+    const std::string key = series_of(row);
+    auto it = std::find_if(rec.methods.begin(), rec.methods.end(),
+                           [&](const MethodVerdict& v) { return v.method == key; });
+    if (it == rec.methods.end()) {
+      rec.methods.push_back(MethodVerdict{key});
+      it = std::prev(rec.methods.end());
+    }
+    ++it->settings;
+    const double e = error_share(row, ref);
+    if (std::isfinite(e) && (!it->closest || e < error_share(*it->closest, ref)))
+      it->closest = &row;
+    if (e <= r.target_error && (!it->cheapest || row.seconds < it->cheapest->seconds))
+      it->cheapest = &row;
+  }
+  rec.chosen = rec.methods.size();
+  for (std::size_t i = 0; i < rec.methods.size(); ++i)
+    if (rec.methods[i].cheapest &&
+        (!rec.found() || rec.methods[i].cheapest->seconds < rec.best().cheapest->seconds))
+      rec.chosen = i;
+  return rec;
+}
+
+// "collocation (tensor) level=2", "first order": a method and its setting.
+std::string named(const MethodVerdict& v, const AccuracyRow& row) {
+  return v.method + (row.setting == "-" ? "" : " " + row.setting);
+}
+
+// Why a method is not the recommendation.
+std::string reason(const Recommendation& rec, const MethodVerdict& v, const AccuracyReference& ref,
+                   double target) {
+  if (v.cheapest) {
+    const double ratio = v.cheapest->seconds / rec.best().cheapest->seconds;
+    const std::string at = v.cheapest->setting == "-" ? "" : " at " + v.cheapest->setting;
+    std::ostringstream times;
+    times << std::fixed << std::setprecision(ratio < 10 ? 1 : 0) << ratio;
+    return "within the target" + at + ", but " + text(v.cheapest->seconds, 3) + " s (" +
+           times.str() + " times as long)";
+  }
+  const std::string closest =
+      v.closest ? percent(error_share(*v.closest, ref)) : std::string("no result");
+  if (v.settings == 1) return "over the target (" + closest + " against " + percent(target) + ")";
+  return "none of its " + std::to_string(v.settings) + " settings reaches it (the closest: " +
+         (v.closest ? v.closest->setting + ", " : std::string()) + closest + ")";
+}
+
+// The ranges of an accuracy plot: whole decades around every point and the target, so that
+// the powers-of-ten ticks end the axes and nothing sits on the frame.
+std::pair<double, double> decades(const std::vector<double>& values) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : values)
+    if (std::isfinite(v) && v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
+  if (!(lo <= hi)) return {0.1, 10.0};
+  return {std::pow(10.0, std::floor(std::log10(lo) - 0.1)),
+          std::pow(10.0, std::ceil(std::log10(hi) + 0.1))};
+}
+
+gnuplot::Plot point_plot(const AccuracyResult& r, std::size_t k, int mode, const fs::path& file) {
   const AccuracyPoint& pt = r.points[k];
-  const int mode = r.modes.front();
   const AccuracyReference& ref = reference_of(r, k, mode);
   std::string title =
       r.study + ": mode " + std::to_string(mode) + " at " + text(pt.speed, 6) + " rad/s";
@@ -80,8 +148,10 @@ gnuplot::Plot point_plot(const AccuracyResult& r, std::size_t k, const fs::path&
   gnuplot::Plot p(file, title, "error / reference std (-)");
   p.xlabel = "wall time (s)";
   p.log_x = p.log_y = true;
-  p.note = "solid: error of the std; dashed: error of the mean; reference std " + text(ref.std, 4) +
-           " rad/s +- " + text(ref.std_error, 2);
+  p.note =
+      "solid: error of the std, labelled with the setting; dashed: error of the mean; "
+      "reference std " +
+      text(ref.std, 4) + " rad/s +- " + text(ref.std_error, 2);
   std::vector<std::string> order;
   std::map<std::string, std::vector<const AccuracyRow*>> rows;
   for (const AccuracyRow& row : r.rows) {
@@ -91,19 +161,36 @@ gnuplot::Plot point_plot(const AccuracyResult& r, std::size_t k, const fs::path&
     rows[key].push_back(&row);
   }
   const double scale = ref.std > 0 ? ref.std : 1.0;
+  std::vector<double> xs, ys{r.target_error};
   for (std::size_t i = 0; i < order.size(); ++i) {
     std::vector<const AccuracyRow*> v = rows[order[i]];
     std::sort(v.begin(), v.end(),
               [](const AccuracyRow* a, const AccuracyRow* b) { return a->seconds < b->seconds; });
     std::vector<std::pair<double, double>> s, m;
+    std::vector<std::string> labels;
     for (const AccuracyRow* row : v) {
       s.push_back({row->seconds, row->std_error / scale});
       m.push_back({row->seconds, row->mean_error / scale});
+      labels.push_back(short_setting(row->setting));
+      xs.push_back(row->seconds);
+      ys.push_back(row->std_error / scale);
+      ys.push_back(row->mean_error / scale);
     }
     const std::string c = gnuplot::colour(i);
     p.series.push_back({order[i], "with linespoints pt 7 ps 1.1 lw 2", c, s});
     p.series.push_back({"", "with linespoints pt 6 ps 0.9 lw 1 dt 2", c, m});
+    gnuplot::Series names{"", "with labels left offset char 0.6, char 0.5 font \",9\"", c, s};
+    names.labels = labels;
+    if (std::any_of(labels.begin(), labels.end(), [](const auto& l) { return !l.empty(); }))
+      p.series.push_back(std::move(names));
   }
+  p.levels.push_back({r.target_error,
+                      "target: " + percent(r.target_error) + " of the reference std", "dt 3 lw 2",
+                      "#000000"});
+  p.x_range = decades(xs);
+  // A label reaches about a decade to the right of its point.
+  p.x_range->second *= 10;
+  p.y_range = decades(ys);
   return p;
 }
 
@@ -131,7 +218,7 @@ json::object accuracy_summary_json(const AccuracyResult& r) {
   o["latent_variables"] = r.latent;
   o["threads"] = r.threads;
   o["seconds"] = json_number(r.seconds);
-  o["good_enough"] = kGoodEnough;
+  o["target_error"] = r.target_error;
   json::array points;
   for (std::size_t k = 0; k < r.points.size(); ++k) {
     json::object po;
@@ -154,16 +241,35 @@ json::object accuracy_summary_json(const AccuracyResult& r) {
       ro["evaluations"] = ref.evaluations;
       ro["seconds"] = json_number(ref.seconds);
       mo["reference"] = ro;
-      json::array best;
-      for (const Choice& c : choices(r, k, mode)) {
+      const Recommendation rec = recommend(r, k, mode);
+      auto setting = [&](const AccuracyRow* row) {
         json::object b;
-        b["method"] = c.method;
-        b["setting"] = c.setting.empty() ? json::value(nullptr) : json::value(c.setting);
-        b["seconds"] = json_number(c.seconds);
-        b["std_error"] = json_number(c.std_error);
-        best.push_back(b);
+        b["method"] = row->method;
+        b["setting"] = row->setting;
+        b["seconds"] = json_number(row->seconds);
+        b["mean_error"] = json_number(row->mean_error);
+        b["std_error"] = json_number(row->std_error);
+        b["error_share"] = json_number(error_share(*row, ref));
+        return b;
+      };
+      if (rec.found()) {
+        json::object b = setting(rec.best().cheapest);
+        b["label"] = rec.best().method;
+        mo["recommended"] = b;
+      } else {
+        mo["recommended"] = nullptr;
       }
-      mo["cheapest_within_1_percent"] = best;
+      json::array methods;
+      for (const MethodVerdict& v : rec.methods) {
+        json::object b;
+        b["label"] = v.method;
+        b["cheapest_within_target"] = v.cheapest ? json::value(setting(v.cheapest)) : nullptr;
+        b["closest"] = v.closest ? json::value(setting(v.closest)) : nullptr;
+        b["reason"] =
+            rec.found() && &v == &rec.best() ? "recommended" : reason(rec, v, ref, r.target_error);
+        methods.push_back(b);
+      }
+      mo["methods"] = methods;
       modes.push_back(mo);
     }
     po["modes"] = modes;
@@ -182,16 +288,18 @@ std::vector<fs::path> write_accuracy_report(const AccuracyResult& r, const fs::p
   if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
   const DirectoryLock lock(dir);
   Staging staging;
-  staging.stage_text(dir / (r.study + "_accuracy.csv"), accuracy_csv(r));
-  staging.stage_text(dir / (r.study + "_accuracy.json"), json_text(accuracy_summary_json(r)));
+  staging.stage_text(dir / (r.study + ".csv"), accuracy_csv(r));
+  staging.stage_text(dir / (r.study + ".json"), json_text(accuracy_summary_json(r)));
   std::vector<fs::path> written = staging.commit();
   if (!options.plots) return written;
   std::vector<gnuplot::Plot> plots;
   std::vector<fs::path> finals;
-  for (std::size_t k = 0; k < r.points.size(); ++k) {
-    finals.push_back(dir / (r.study + "_accuracy_" + std::to_string(k + 1) + ".png"));
-    plots.push_back(point_plot(r, k, finals.back()));
-  }
+  for (std::size_t k = 0; k < r.points.size(); ++k)
+    for (int mode : r.modes) {
+      finals.push_back(dir / (r.study + "_point" + std::to_string(k + 1) + "_mode" +
+                              std::to_string(mode) + ".png"));
+      plots.push_back(point_plot(r, k, mode, finals.back()));
+    }
   commit_plots([&](Staging& s) { gnuplot::stage_plots(s, plots, options.gnuplot); }, finals,
                options, written);
   return written;
@@ -209,12 +317,20 @@ void print_accuracy_summary(const AccuracyResult& r, std::ostream& os) {
          << ": reference mean " << text(ref.mean, 8) << " +- " << text(ref.mean_error, 2)
          << ", std " << text(ref.std, 6) << " +- " << text(ref.std_error, 2) << " rad/s ("
          << to_string(ref.status) << ", " << ref.evaluations << " evaluations)\n";
-      os << "  cheapest within 1 % of the reference std:\n";
-      for (const Choice& c : choices(r, k, mode))
-        os << "    " << std::left << std::setw(28) << c.method
-           << (c.setting.empty() ? std::string("none of its settings")
-                                 : c.setting + ", " + text(c.seconds, 3) + " s")
-           << "\n";
+      const Recommendation rec = recommend(r, k, mode);
+      if (rec.found()) {
+        const AccuracyRow& row = *rec.best().cheapest;
+        os << "  use " << named(rec.best(), row) << ": " << text(row.seconds, 3) << " s, error "
+           << percent(error_share(row, ref)) << " of the reference std (target "
+           << percent(r.target_error) << ")\n";
+      } else {
+        os << "  no method reaches the target (" << percent(r.target_error)
+           << " of the reference std)\n";
+      }
+      for (const MethodVerdict& v : rec.methods)
+        if (!rec.found() || &v != &rec.best())
+          os << "    " << std::left << std::setw(28) << v.method
+             << reason(rec, v, ref, r.target_error) << "\n";
     }
   os << std::left;
 }

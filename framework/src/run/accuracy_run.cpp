@@ -272,6 +272,7 @@ AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study
   for (int m : study.modes) res.modes.push_back(m + 1);
   res.variables = study.tolerances.tolerances.size();
   res.latent = LatentSpace(study.tolerances).dim();
+  res.target_error = study.target_error;
   res.threads = threads;
   res.settings = study.source;
   auto say = [&](const std::string& s) {

@@ -196,7 +196,7 @@ AccuracyStudy load_accuracy_study(const StudyDocument& document,
   const json::object& doc = s.source;
   r.check_keys(doc, "",
                {"study", "description", "kind", "plugin", "model", "set", "case", "points", "modes",
-                "methods", "reference"});
+                "methods", "reference", "target_error"});
   for (std::string_view key : {"study", "kind", "plugin", "case", "points"})
     r.required(doc, "", key);
   const std::string kind = r.string(doc.at("kind"), "kind");
@@ -216,6 +216,12 @@ AccuracyStudy load_accuracy_study(const StudyDocument& document,
     s.settings = default_accuracy_settings();
   }
   if (const json::value* v = doc.if_contains("reference")) s.reference = read_reference(r, *v);
+  if (const json::value* v = doc.if_contains("target_error")) {
+    s.target_error = r.number(*v, "target_error");
+    if (!(s.target_error > 0 && s.target_error < 1))
+      r.expected("target_error", "a share of the reference std above 0 and below 1 (0.01: 1 %)",
+                 *v);
+  }
   return s;
 }
 

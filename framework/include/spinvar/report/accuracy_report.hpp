@@ -1,9 +1,10 @@
 #pragma once
-// Writes an accuracy study out: DIR/<study>_accuracy.csv (one row per point, mode and method
-// setting), DIR/<study>_accuracy.json (how each reference was made and how accurate it is, and
-// per point the cheapest setting of each method within 1 % of the reference standard
-// deviation), then a log-log PNG per point of the error against wall time, per method
-// (DIR/<study>_accuracy_<point>.png), and the terminal table.
+// Writes an accuracy study out: DIR/<study>.csv (one row per point, mode and method setting),
+// DIR/<study>.json (how each reference was made and how accurate it is, and per point and mode
+// the recommendation: the cheapest setting within the study's target error, and per method its
+// cheapest setting within the target or why it has none), then a log-log PNG per point and mode
+// of the error against wall time, per method, its points labelled with their settings and the
+// target drawn (DIR/<study>_point<k>_mode<m>.png), and the terminal table.
 #include <filesystem>
 #include <ostream>
 #include <string>
@@ -25,8 +26,8 @@ std::vector<std::filesystem::path> write_accuracy_report(const AccuracyResult& r
                                                          const std::filesystem::path& dir,
                                                          const ReportOptions& options = {});
 
-// Per point and mode: the reference and its accuracy, then each method's cheapest setting
-// within 1 % of the reference std and its time.
+// Per point and mode: the reference and its accuracy, the recommended method and setting (the
+// cheapest within the target error) and, per other method, why it is not the one.
 void print_accuracy_summary(const AccuracyResult& r, std::ostream& os);
 
 }  // namespace spinvar

@@ -50,6 +50,7 @@ struct AccuracyResult {
   std::size_t variables = 0, latent = 0;
   std::vector<AccuracyReference> references;  // point-major, then mode
   std::vector<AccuracyRow> rows;              // point-major, then setting, then mode
+  double target_error = 0.01;                 // the study's: a share of the reference std
   int threads = 1;
   double seconds = 0.0;
   boost::json::object settings;  // the study as read

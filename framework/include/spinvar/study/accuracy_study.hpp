@@ -38,6 +38,9 @@ struct AccuracyStudy : StudyHeader {
   std::vector<AccuracyPoint> points;  // in the file's order
   std::vector<AccuracySetting> settings;
   ReferenceOptions reference;
+  // A setting is within the target when its mean's and its std's errors are both at most this
+  // share of the reference std ("target_error", in (0, 1)).
+  double target_error = 0.01;
 };
 
 // The settings measured when a study gives no "methods": Monte Carlo at 100, 1000, 10000 and

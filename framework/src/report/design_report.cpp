@@ -436,7 +436,7 @@ std::string std_script(const DesignStudyResult& r, const std::filesystem::path& 
   s += "set title " +
        gnuplot::quote_text(r.study + ": first-order std of the damped frequency, mode " +
                            std::to_string(r.profile_mode + 1) +
-                           " (dashed: flagged, doubtful; gaps: none)") +
+                           " (dashed: doubtful, first order flagged; gaps: no std)") +
        "\n";
   s += "set xlabel 'speed (rad/s)'\nset ylabel 'std (rad/s)'\nset grid\nset key top left\n"
        "set yrange [0:*]\n";

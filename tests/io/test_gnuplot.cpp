@@ -132,3 +132,15 @@ TEST_CASE("gnuplot: failures throw and the staging leaves nothing", "[gnuplot]")
   gnuplot::stage_plots(empty, {}, "spinvar-no-such-gnuplot");  // nothing to draw: not run
   CHECK(empty.size() == 0);
 }
+
+TEST_CASE("gnuplot: error bars as a third column", "[gnuplot]") {
+  gnuplot::Plot p("x.png", "t", "y");
+  gnuplot::Series s{"mc", "with yerrorbars pt 7", gnuplot::colour(0),
+                    {{1, 2}, {2, std::nan("")}, {3, 4}}};
+  s.errors = {0.5, 0.25, std::nan("")};  // a point without a bar draws it with none
+  p.series.push_back(s);
+  std::size_t block = 0;
+  const std::string text = gnuplot::plot_script(p, "/tmp/out.png", block);
+  CHECK(text.find("$d0 << EOD\n1 2 0.5\n\n3 4 0\nEOD\n") != std::string::npos);
+  CHECK(text.find("$d0 using 1:2:3 with yerrorbars pt 7 lc rgb") != std::string::npos);
+}

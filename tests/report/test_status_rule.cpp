@@ -15,6 +15,7 @@
 
 #include "spinvar/report/report.hpp"
 #include "spinvar/run/sweep.hpp"
+#include "support/drawn_plots.hpp"
 #include "support/governor_rule.hpp"
 #include "support/scratch.hpp"
 #include "support/support.hpp"
@@ -160,41 +161,30 @@ TEST_CASE("status rule: the double pendulum below its bifurcation is near_bifurc
 }
 
 TEST_CASE("status rule: the std plot draws the doubtful stretch", "[status_rule]") {
-  // gnuplot behind a wrapper that keeps the script it was given.
   const Scratch dir;
-  const std::filesystem::path log = dir.dir() / "script.gp";
-  const std::filesystem::path wrapper =
-      dir.write("gnuplot.sh", "#!/bin/sh\ntee -a '" + log.string() + "' | gnuplot \"$@\"\n");
-  std::filesystem::permissions(wrapper, std::filesystem::perms::owner_all);
   const StudyResult r = run_study(governor_model(), governor_study());
-  ReportOptions options;
-  options.gnuplot = wrapper.string();
-  write_report(r, dir.dir() / "out", options);
-  std::ifstream in(log);
-  std::stringstream script;
-  script << in.rdbuf();
-  const std::string text = script.str();
-  REQUIRE(!text.empty());
-  // The doubtful series' block: its points are the flagged rows and their trusted neighbours
-  // (rows in speed order), so the curve has no gap where the peak is.
-  REQUIRE(text.find("title \"T, first order, doubtful\"") != std::string::npos);
-  std::vector<double> want;
+  const std::vector<DrawnPlot> plots = drawn_plots(r, dir);
+  const DrawnPlot* p = find_plot(plots, "std of mode 1");
+  REQUIRE(p);
+  const DrawnSeries* d = find_series(*p, "T, first order, doubtful");
+  REQUIRE(d);
+  // Its points are the flagged rows and their trusted neighbours (rows in speed order), so the
+  // curve has no gap where the peak is; the trusted curve has the others.
+  std::vector<double> want, trusted;
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     auto flagged = [&](std::size_t k) { return k < r.rows.size() && doubtful(r.rows[k].status); };
     if (flagged(i) || flagged(i + 1) || (i > 0 && flagged(i - 1))) want.push_back(r.rows[i].speed);
+    if (!flagged(i)) trusted.push_back(r.rows[i].speed);
   }
   REQUIRE(want.size() >= 3);
-  std::regex block("\\$d\\d+ << EOD\\n([^E]*)EOD");
-  bool found = false;
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), block);
-       it != std::sregex_iterator(); ++it) {
-    std::istringstream lines((*it)[1].str());
-    std::vector<double> speeds;
-    for (std::string line; std::getline(lines, line);)
-      if (!line.empty()) speeds.push_back(std::stod(line.substr(0, line.find(' '))));
-    found = found || speeds == want;
-  }
-  CHECK(found);
+  std::vector<double> got;
+  for (const auto& row : d->rows) got.push_back(row.at(0));
+  CHECK(got == want);
+  const DrawnSeries* t = find_series(*p, "T, first order");
+  REQUIRE(t);
+  got.clear();
+  for (const auto& row : t->rows) got.push_back(row.at(0));
+  CHECK(got == trusted);
 }
 
 }  // namespace spinvar::test

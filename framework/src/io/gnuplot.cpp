@@ -114,6 +114,7 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
       continue;
     }
     const bool labelled = !ser.labels.empty();
+    const bool bars = !labelled && !ser.errors.empty();
     const std::string name = "$d" + std::to_string(block++);
     s << name << " << EOD\n";
     // A blank line breaks a gnuplot line, so unusable points become gaps rather than zeros
@@ -124,6 +125,10 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
       if (std::isfinite(x) && std::isfinite(y)) {
         s << number_text(x) << ' ' << number_text(y);
         if (labelled) s << ' ' << quote_text(i < ser.labels.size() ? ser.labels[i] : "");
+        if (bars) {
+          const double e = i < ser.errors.size() ? ser.errors[i] : 0.0;
+          s << ' ' << number_text(std::isfinite(e) ? e : 0.0);
+        }
         s << '\n';
         gap = false;
       } else if (!gap) {
@@ -133,7 +138,7 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
     }
     s << "EOD\n";
     // Labels take a text colour; lines and points a line colour.
-    clauses.push_back(name + (labelled ? " using 1:2:3 " : " using 1:2 ") + ser.style +
+    clauses.push_back(name + (labelled || bars ? " using 1:2:3 " : " using 1:2 ") + ser.style +
                       (labelled ? " noenhanced tc rgb \"" : " lc rgb \"") + ser.colour + "\" " +
                       key(ser.title));
   }

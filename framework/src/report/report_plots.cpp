@@ -22,6 +22,18 @@ std::string method_style(std::string_view method) {
   return "with linespoints lw 1 dt 3 pt 6 ps 0.8";
 }
 
+// A sampling method's points with their +-2 standard error bars (from the rows' `se`), where
+// its style draws points and some row has an error.
+void add_error_bars(Series& s, const std::vector<const MomentRow*>& rows, double MomentRow::*se) {
+  const std::string points = "with points";
+  if (s.style.rfind(points, 0) != 0) return;
+  if (std::none_of(rows.begin(), rows.end(), [&](const MomentRow* r) { return r->*se > 0; }))
+    return;
+  s.style = "with yerrorbars" + s.style.substr(points.size());
+  for (const MomentRow* r : rows) s.errors.push_back(2.0 * (r->*se));
+  if (!s.title.empty()) s.title += " (+-2 s.e.)";
+}
+
 double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   std::size_t k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
@@ -107,11 +119,13 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
         bool titled = false;
         for (int mode : l.modes) {
           Series s{"", method_style(method), colour(c), {}};
-          for (const MomentRow* row : select(r, l.cases[c], method, mode))
+          const std::vector<const MomentRow*> rows = select(r, l.cases[c], method, mode);
+          for (const MomentRow* row : rows)
             s.points.emplace_back(row->speed, usable(row->status) ? row->mean : nan_v);
           if (!s.has_data()) continue;
           if (!titled) s.title = l.cases[c] + ", " + method_label(method);
           titled = true;
+          add_error_bars(s, rows, &MomentRow::mean_se);
           p.series.push_back(std::move(s));
         }
       }
@@ -139,6 +153,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
           flagged(i) || (usable(row.status) && (flagged(i + 1) || (i > 0 && flagged(i - 1))));
       d.points.emplace_back(row.speed, joins ? row.std : nan_v);
     }
+    add_error_bars(s, rows, &MomentRow::std_se);
     std::vector<Series> out{std::move(s)};
     if (std::any_of(rows.begin(), rows.end(),
                     [](const MomentRow* x) { return doubtful(x->status); }))
@@ -186,6 +201,16 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
       nominal_damped = nominal_damped || (std::isfinite(z) && z != 0.0);
   if (damped || nominal_damped) {
     Plot p{path("_damping"), r.study + ": damping ratio vs speed", "damping ratio (-)"};
+    // Past critical damping with room to spare, so that zeta = 1 is not the frame.
+    p.levels.push_back({1.0, "critical damping", "dt 2 lw 1.5", "#555555"});
+    double top = 1.0, bottom = 0.0;
+    auto see = [&](double z) {
+      if (std::isfinite(z)) top = std::max(top, z), bottom = std::min(bottom, z);
+    };
+    for (const NominalRow* n : nominal)
+      for (double z : n->damping_ratios) see(z);
+    for (const MomentRow& row : r.rows) see(row.damping_ratio);
+    p.y_range = std::pair{bottom < 0 ? 1.1 * bottom : 0.0, 1.1 * top};
     if (nominal_damped) {
       for (std::size_t k = 0; k < r.modes.size(); ++k) {
         Series s{"nominal, mode " + std::to_string(r.modes[k]), "with lines lw 2", colour(k), {}};

@@ -43,6 +43,9 @@ struct Series {
   std::vector<std::pair<double, double>> points;  // (x, y); a non-finite y or x is a gap
   // Per point, a text drawn beside it (the style then "with labels ..."); empty: none.
   std::vector<std::string> labels = {};
+  // Per point, the half height of an error bar (the style then "with yerrorbars ..."; not with
+  // labels); empty: none. A non-finite one draws the point without a bar.
+  std::vector<double> errors = {};
   // Kept in the key without data (gnuplot's keyentry), so that the key can say what has none.
   bool key_without_data = false;
   bool has_data() const;  // some point is finite

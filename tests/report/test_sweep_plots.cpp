@@ -1,0 +1,88 @@
+// What the sweep report's figures draw, read from the gnuplot scripts: Monte Carlo points with
+// error bars of two of their standard errors, and the damping ratio's frame past critical
+// damping with zeta = 1 drawn.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "spinvar/run/sweep.hpp"
+#include "support/drawn_plots.hpp"
+#include "support/support.hpp"
+
+namespace spinvar::test {
+namespace {
+
+// The governor with k at 6 % from 0 to 20 rad/s: first order and 400 Monte Carlo samples.
+StudyResult governor_run() {
+  const Model& model = governor_model();
+  Study s = inline_study("governor", model);
+  for (int i = 0; i <= 10; ++i) s.speeds.push_back(2.0 * i);
+  s.modes = {0};
+  ToleranceCase c;
+  c.name = "T";
+  Tolerance t;
+  t.parameter = model.parameters().index("k");
+  t.relative = 0.06;
+  t.half_width = 0.06 * model.parameters().nominal()[t.parameter];
+  c.tolerances = {t};
+  s.cases = {c};
+  s.methods = {method_spec("first_order"), method_spec("monte_carlo", SamplingOptions{400, 3})};
+  return run_study(model, s);
+}
+
+}  // namespace
+
+TEST_CASE("sweep plots: Monte Carlo with +-2 standard error bars", "[sweep_plots]") {
+  const Scratch dir;
+  const StudyResult r = governor_run();
+  const std::vector<DrawnPlot> plots = drawn_plots(r, dir);
+  struct Want {
+    const char* plot;
+    double MomentRow::*value;
+    double MomentRow::*se;
+  };
+  for (const Want& w : {Want{"std of mode 1", &MomentRow::std, &MomentRow::std_se},
+                        Want{"mean damped frequency", &MomentRow::mean, &MomentRow::mean_se}}) {
+    INFO(w.plot);
+    const DrawnPlot* p = find_plot(plots, w.plot);
+    REQUIRE(p);
+    const DrawnSeries* s = find_series(*p, "T, Monte Carlo (+-2 s.e.)");
+    REQUIRE(s);
+    CHECK(s->clause.find("with yerrorbars") != std::string::npos);
+    CHECK(s->clause.find("using 1:2:3") != std::string::npos);
+    std::vector<const MomentRow*> mc;
+    for (const MomentRow& row : r.rows)
+      if (row.method == "monte_carlo") mc.push_back(&row);
+    REQUIRE(s->rows.size() == mc.size());
+    for (std::size_t i = 0; i < mc.size(); ++i) {
+      REQUIRE(s->rows[i].size() == 3);
+      CHECK(s->rows[i][0] == mc[i]->speed);
+      CHECK(s->rows[i][1] == (*mc[i]).*w.value);
+      CHECK(s->rows[i][2] == 2.0 * ((*mc[i]).*w.se));
+      CHECK((*mc[i]).*w.se > 0);
+    }
+    // First order has no error bars.
+    const DrawnSeries* fo = find_series(*p, "T, first order");
+    if (fo) CHECK(fo->clause.find("yerrorbars") == std::string::npos);
+  }
+}
+
+TEST_CASE("sweep plots: the damping ratio's frame passes critical damping", "[sweep_plots]") {
+  const Scratch dir;
+  const StudyResult r = governor_run();
+  const std::vector<DrawnPlot> plots = drawn_plots(r, dir);
+  const DrawnPlot* p = find_plot(plots, "damping ratio vs speed");
+  REQUIRE(p);
+  // The nominal damping ratio peaks at 0.98 (the model card); the frame goes 10 % past the
+  // larger of it and 1, and zeta = 1 is a line in the key.
+  double top = 1.0;
+  for (const NominalRow& n : r.nominal)
+    for (double z : n.damping_ratios) top = std::max(top, z);
+  CHECK(top == 1.0);
+  CHECK(p->script.find("set yrange [0:1.1]") != std::string::npos);
+  CHECK(p->script.find("1 with lines dt 2 lw 1.5 lc rgb \"#555555\" title \"critical damping\"") !=
+        std::string::npos);
+}
+
+}  // namespace spinvar::test

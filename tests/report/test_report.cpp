@@ -412,7 +412,9 @@ TEST_CASE("report: paper ratio only when the study gives the paper's timings", "
   CHECK(!json::parse(slurp(dir.path / "dp_test.json")).as_object().contains("paper_ratio"));
   std::ostringstream none;
   print_summary(r, none);
-  CHECK(none.str().find("paper ratio\n") != std::string::npos);
+  CHECK(none.str().find("ratio: wall time over first_order's, over the whole study\n") !=
+        std::string::npos);
+  CHECK(none.str().find("paper") == std::string::npos);
   r.plugin = "something_else";
   r.paper = PaperTiming{"Table 4", 2.188, 2525.0, 1154.0};
   write_report(r, dir.path, {.plots = false});
@@ -422,8 +424,12 @@ TEST_CASE("report: paper ratio only when the study gives the paper's timings", "
   CHECK(listing(dir.path).size() == 3);
   std::ostringstream table;
   print_summary(r, table);
-  CHECK(table.str().find("paper ratio (Table 4)") != std::string::npos);
-  CHECK(table.str().find("1154 (2.188 s vs 2525 s)") != std::string::npos);
+  CHECK(table.str().find("; the paper's Table 4: monte_carlo 1154 times first_order (2.188 s vs "
+                         "2525 s, CPU time per example)\n") != std::string::npos);
+  // One timing table, its ratio said in one line.
+  const std::string text = table.str();
+  CHECK(text.find("\ntiming\n") != std::string::npos);
+  CHECK(text.find("timing", text.find("\ntiming\n") + 8) == std::string::npos);
 }
 
 TEST_CASE("report: PNG plots are written and nothing else remains", "[report]") {
@@ -568,14 +574,14 @@ TEST_CASE("report: summary table lists every case method and mode and the timing
   INFO(s);
   for (const auto& c : r.cases) CHECK(s.find(c) != std::string::npos);
   CHECK(s.find("monte_carlo") != std::string::npos);
-  CHECK(s.find("ratio to first_order") != std::string::npos);
-  CHECK(s.find("997 (3.297 s vs 3286 s)") != std::string::npos);
+  CHECK(s.find("ratio: wall time over first_order's") != std::string::npos);
+  CHECK(s.find("monte_carlo 997 times first_order (3.297 s vs 3286 s") != std::string::npos);
   // The timing line for Monte Carlo: 2.0 s, 4x first order.
   std::istringstream lines(s);
   bool found = false;
   for (std::string line; std::getline(lines, line);)
-    if (line.rfind("monte_carlo ", 0) == 0 && line.find(" 4 ") != std::string::npos &&
-        line.find(" 2 ") != std::string::npos)
+    if (line.rfind("monte_carlo ", 0) == 0 && line.size() > 2 &&
+        line.compare(line.size() - 2, 2, " 4") == 0 && line.find(" 2 ") != std::string::npos)
       found = true;
   CHECK(found);
 }

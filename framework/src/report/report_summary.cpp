@@ -60,6 +60,52 @@ void print_validity_warning(const StudyResult& r, std::ostream& os) {
      << " (columns nonlinearity, bifurcation_margin, damping_margin of the CSV)\n";
 }
 
+// One timing table: per case and method with the shared steps each needs, CPU time over all
+// threads (like with like), where the run kept case timings; else per method over the study,
+// wall time. One line says what the ratio is, and the paper's, when the study gives it.
+void print_timing(const StudyResult& r, std::ostream& os) {
+  if (r.timings.empty() && r.case_timings.empty()) return;
+  const std::string base(baseline_method);
+  std::vector<std::vector<std::string>> t;
+  std::string ratio_is;
+  if (!r.case_timings.empty()) {
+    t = {{"case", "method", "wall s", "CPU s", "evaluations", "ratio"}};
+    for (const CaseTiming& c : r.case_timings) {
+      const CaseTiming* b = nullptr;
+      for (const CaseTiming& x : r.case_timings)
+        if (x.case_name == c.case_name && x.method == base) b = &x;
+      std::string ratio = "-";
+      if (c.method == base)
+        ratio = "1";
+      else if (b && b->cpu_seconds > 0)
+        ratio = table_number(c.cpu_seconds / b->cpu_seconds);
+      t.push_back({c.case_name, c.method, table_number(c.wall_seconds), table_number(c.cpu_seconds),
+                   std::to_string(c.evaluations), ratio});
+    }
+    ratio_is = "CPU time over " + base + "'s for the same case, each with the steps it needs (" +
+               std::to_string(r.threads) + (r.threads == 1 ? " thread)" : " threads)");
+  } else {
+    t = {{"method", "seconds", "evaluations", "ratio"}};
+    for (const auto& m : r.timings) {
+      const auto ratio = ratio_to_baseline(r, m);
+      t.push_back({m.method, table_number(m.seconds), std::to_string(m.evaluations),
+                   m.method == base ? "1" : (ratio ? table_number(*ratio) : "-")});
+    }
+    ratio_is = "wall time over " + base + "'s, over the whole study";
+  }
+  os << "\ntiming\n";
+  std::vector<bool> right(t[0].size(), true);
+  right[0] = false;
+  if (!r.case_timings.empty()) right[1] = false;
+  print_table(os, t, right);
+  os << "ratio: " << ratio_is;
+  if (const auto& paper = r.paper)
+    os << "; the paper's " << paper->table << ": monte_carlo " << table_number(paper->ratio)
+       << " times " << base << " (" << table_number(paper->first_order_seconds) << " s vs "
+       << table_number(paper->monte_carlo_seconds) << " s, CPU time per example)";
+  os << "\n";
+}
+
 }  // namespace
 
 void print_summary(const StudyResult& r, std::ostream& os) {
@@ -84,47 +130,7 @@ void print_summary(const StudyResult& r, std::ostream& os) {
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }
   print_validity_warning(r, os);
-  if (!r.timings.empty()) {
-    const auto& paper = r.paper;
-    const std::string base(baseline_method);
-    std::vector<std::vector<std::string>> t = {
-        {"method", "seconds", "evaluations", "ratio to " + base,
-         paper ? "paper ratio (" + paper->table + ")" : "paper ratio"}};
-    for (const auto& m : r.timings) {
-      auto ratio = ratio_to_baseline(r, m);
-      std::string paper_text = "-";
-      if (paper && m.method == "monte_carlo")
-        paper_text = table_number(paper->ratio) + " (" + table_number(paper->first_order_seconds) +
-                     " s vs " + table_number(paper->monte_carlo_seconds) + " s)";
-      t.push_back({m.method, table_number(m.seconds), std::to_string(m.evaluations),
-                   m.method == base ? "1" : (ratio ? table_number(*ratio) : "-"), paper_text});
-    }
-    os << "\ntiming (wall time over the study)\n";
-    print_table(os, t, {false, true, true, true, true});
-  }
-  if (!r.case_timings.empty()) {
-    // Like with like: per case, each method with the shared steps it needs, CPU time over all
-    // threads; the paper's ratio is CPU time per example.
-    const auto& paper = r.paper;
-    const std::string base(baseline_method);
-    std::vector<std::vector<std::string>> t = {{"case", "method", "wall s", "CPU s", "evaluations",
-                                                "CPU ratio to " + base, "paper (CPU)"}};
-    for (const CaseTiming& c : r.case_timings) {
-      const CaseTiming* b = nullptr;
-      for (const CaseTiming& x : r.case_timings)
-        if (x.case_name == c.case_name && x.method == base) b = &x;
-      std::string ratio = "-";
-      if (c.method == base)
-        ratio = "1";
-      else if (b && b->cpu_seconds > 0)
-        ratio = table_number(c.cpu_seconds / b->cpu_seconds);
-      t.push_back({c.case_name, c.method, table_number(c.wall_seconds), table_number(c.cpu_seconds),
-                   std::to_string(c.evaluations), ratio,
-                   paper && c.method == "monte_carlo" ? table_number(paper->ratio) : "-"});
-    }
-    os << "\ntiming per case (" << r.threads << (r.threads == 1 ? " thread" : " threads") << ")\n";
-    print_table(os, t, {false, false, true, true, true, true, true});
-  }
+  print_timing(r, os);
 }
 
 }  // namespace spinvar

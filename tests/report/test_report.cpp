@@ -258,13 +258,13 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
   CHECK(text.substr(0, text.find('\n')) ==
         "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
         "overdamped_fraction,failed_fraction,tracking_failed_fraction,nonlinearity,"
-        "bifurcation_margin,damping_margin,residual,stiffness_condition");
+        "bifurcation_margin,damping_margin,residual,stiffness_condition,relative_std");
   auto rows = parse_csv(text);
   REQUIRE(rows.size() == r.rows.size() + 1);
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const auto& f = rows[i + 1];
     const MomentRow& m = r.rows[i];
-    REQUIRE(f.size() == 20);
+    REQUIRE(f.size() == 21);
     CHECK(f[0] == m.case_name);
     CHECK(same(to_double(f[1]), m.speed));
     CHECK(std::stoi(f[2]) == m.mode);
@@ -292,6 +292,11 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
       else
         CHECK(same(to_double(f[12 + k]), optional[k]));
     }
+    // The spread as a share of the value, where the mean is a nonzero number.
+    if (std::isfinite(m.mean) && m.mean != 0 && std::isfinite(m.std))
+      CHECK(same(to_double(f[20]), m.std / std::abs(m.mean)));
+    else
+      CHECK(f[20].empty());
   }
   CHECK(std::signbit(to_double(rows[3][10])));
   // The case names with a comma and with quotes are quoted as RFC 4180 says.

@@ -3,10 +3,14 @@
 // damping with zeta = 1 drawn.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <numbers>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/run/sweep.hpp"
+#include "support/cli.hpp"
 #include "support/drawn_plots.hpp"
 #include "support/support.hpp"
 
@@ -14,7 +18,7 @@ namespace spinvar::test {
 namespace {
 
 // The governor with k at 6 % from 0 to 20 rad/s: first order and 400 Monte Carlo samples.
-StudyResult governor_run() {
+StudyResult governor_run(FrequencyUnit units = FrequencyUnit::rad_per_s) {
   const Model& model = governor_model();
   Study s = inline_study("governor", model);
   for (int i = 0; i <= 10; ++i) s.speeds.push_back(2.0 * i);
@@ -28,6 +32,7 @@ StudyResult governor_run() {
   c.tolerances = {t};
   s.cases = {c};
   s.methods = {method_spec("first_order"), method_spec("monte_carlo", SamplingOptions{400, 3})};
+  s.units = units;
   return run_study(model, s);
 }
 
@@ -83,6 +88,73 @@ TEST_CASE("sweep plots: the damping ratio's frame passes critical damping", "[sw
   CHECK(p->script.find("set yrange [0:1.1]") != std::string::npos);
   CHECK(p->script.find("1 with lines dt 2 lw 1.5 lc rgb \"#555555\" title \"critical damping\"") !=
         std::string::npos);
+}
+
+TEST_CASE("sweep plots and summary in rpm and Hz; the files in rad/s", "[sweep_plots]") {
+  const StudyResult base = governor_run();
+  for (const auto& [unit, name, per] :
+       {std::tuple{FrequencyUnit::rpm, "rpm", 60 / (2 * std::numbers::pi)},
+        std::tuple{FrequencyUnit::hertz, "Hz", 1 / (2 * std::numbers::pi)}}) {
+    INFO(name);
+    const Scratch dir;
+    const StudyResult r = governor_run(unit);
+    const std::vector<DrawnPlot> plots = drawn_plots(r, dir);
+    const DrawnPlot* p = find_plot(plots, "std of mode 1");
+    REQUIRE(p);
+    CHECK(p->script.find(std::string("set xlabel \"speed (") + name + ")\"") != std::string::npos);
+    CHECK(p->script.find(std::string("set ylabel \"std of damped frequency (") + name + ")\"") !=
+          std::string::npos);
+    const DrawnSeries* fo = find_series(*p, "T, first order");
+    REQUIRE(fo);
+    std::size_t k = 0;
+    for (const MomentRow& row : base.rows) {
+      if (row.method != "first_order" ||
+          !(row.status == Status::ok || row.status == Status::partial))
+        continue;
+      REQUIRE(k < fo->rows.size());
+      CHECK(std::abs(fo->rows[k][0] - per * row.speed) <= 1e-12 * per * row.speed);
+      CHECK(std::abs(fo->rows[k][1] - per * row.std) <= 1e-12 * per * row.std);
+      ++k;
+    }
+    CHECK(k == fo->rows.size());
+    // The summary's largest std and its speed, converted.
+    std::ostringstream os;
+    print_summary(r, os);
+    const std::string text = os.str();
+    INFO(text);
+    CHECK(text.find(std::string("damped frequencies (") + name + "; speed in " + name) !=
+          std::string::npos);
+    double top = 0, at = 0;
+    for (const MomentRow& row : base.rows)
+      if (row.method == "first_order" && row.std > top) top = row.std, at = row.speed;
+    CHECK(text.find(table_number(per * top)) != std::string::npos);
+    CHECK(text.find(table_number(per * at)) != std::string::npos);
+    // The CSV keeps rad/s.
+    const auto csv = read_csv(dir.dir() / "out" / "inline.csv");
+    REQUIRE(csv.size() == 1 + r.rows.size());
+    for (std::size_t i = 0; i < r.rows.size(); ++i)
+      CHECK(std::stod(csv[i + 1][1]) == r.rows[i].speed);
+  }
+}
+
+TEST_CASE("the CSV's relative_std is std over |mean|", "[sweep_plots]") {
+  const Scratch dir;
+  const StudyResult r = governor_run();
+  write_report(r, dir.dir(), {.plots = false});
+  const auto csv = read_csv(dir.dir() / "inline.csv");
+  REQUIRE(csv.size() == 1 + r.rows.size());
+  const auto& header = csv[0];
+  const auto col = std::find(header.begin(), header.end(), "relative_std") - header.begin();
+  REQUIRE(col < static_cast<long>(header.size()));
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    const MomentRow& row = r.rows[i];
+    const std::string& cell = csv[i + 1][static_cast<std::size_t>(col)];
+    if (!(std::isfinite(row.mean) && row.mean != 0 && std::isfinite(row.std))) {
+      CHECK(cell.empty());
+      continue;
+    }
+    CHECK(std::abs(std::stod(cell) - row.std / std::abs(row.mean)) <= 1e-15 * std::stod(cell));
+  }
 }
 
 }  // namespace spinvar::test

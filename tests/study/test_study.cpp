@@ -858,3 +858,23 @@ TEST_CASE("load_model_file reads a model on its own", "[study]") {
       [&] { load_model_file(s.dir() / "none.json", "double_pendulum", pendulum_parameters()); },
       s.dir() / "none.json", "", "not found");
 }
+
+TEST_CASE("units: rad/s by default, Hz and rpm as asked, anything else refused", "[study]") {
+  Scratch s;
+  s.write("model.json", valid_model_text);
+  CHECK(load(s.write_json("a.json", valid_study())).units == FrequencyUnit::rad_per_s);
+  for (const auto& [text, unit] :
+       {std::pair{"rad/s", FrequencyUnit::rad_per_s}, std::pair{"Hz", FrequencyUnit::hertz},
+        std::pair{"rpm", FrequencyUnit::rpm}}) {
+    json::object st = valid_study();
+    st["units"] = text;
+    CHECK(load(s.write_json("b.json", st)).units == unit);
+  }
+  json::object st = valid_study();
+  st["units"] = "hz";
+  require_study_error(st, "units", "did you mean 'Hz'?");
+  st["units"] = 60;
+  require_study_error(st, "units", "expected a string");
+  st["units"] = "rev/min";
+  require_study_error(st, "units", "expected one of \"rad/s\", \"Hz\", \"rpm\"");
+}

@@ -1,5 +1,6 @@
 // The study's CSV files: the moments in long form and the nominal path.
 #include <cmath>
+#include <limits>
 
 #include "report/report_detail.hpp"
 #include "spinvar/io/csv.hpp"
@@ -7,12 +8,23 @@
 
 namespace spinvar::detail {
 
+namespace {
+
+// std over |mean|: the spread as a share of the value; NaN where the mean is 0 or missing.
+double relative_std(const MomentRow& row) {
+  return std::isfinite(row.mean) && row.mean != 0.0 && std::isfinite(row.std)
+             ? row.std / std::abs(row.mean)
+             : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
 std::string moments_csv(const StudyResult& r) {
   std::string out =
       "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
       "overdamped_fraction,failed_fraction,tracking_failed_fraction,nonlinearity,bifurcation_"
       "margin,damping_margin,"
-      "residual,stiffness_condition\n";
+      "residual,stiffness_condition,relative_std\n";
   // NaN in the columns after status: not applicable to the row's method, an empty field.
   auto optional = [](double x) { return std::isnan(x) ? std::string() : number_text(x); };
   for (const auto& row : r.rows) {
@@ -25,7 +37,7 @@ std::string moments_csv(const StudyResult& r) {
            optional(row.failed_fraction) + ',' + optional(row.tracking_failed_fraction) + ',' +
            optional(row.nonlinearity) + ',' + optional(row.bifurcation_margin) + ',' +
            optional(row.damping_margin) + ',' + optional(row.residual) + ',' +
-           optional(row.stiffness_condition) + '\n';
+           optional(row.stiffness_condition) + ',' + optional(relative_std(row)) + '\n';
   }
   return out;
 }

@@ -23,14 +23,15 @@ std::string method_style(std::string_view method) {
 }
 
 // A sampling method's points with their +-2 standard error bars (from the rows' `se`), where
-// its style draws points and some row has an error.
-void add_error_bars(Series& s, const std::vector<const MomentRow*>& rows, double MomentRow::*se) {
+// its style draws points and some row has an error; `unit` per rad/s, as the points.
+void add_error_bars(Series& s, const std::vector<const MomentRow*>& rows, double MomentRow::*se,
+                    double unit) {
   const std::string points = "with points";
   if (s.style.rfind(points, 0) != 0) return;
   if (std::none_of(rows.begin(), rows.end(), [&](const MomentRow* r) { return r->*se > 0; }))
     return;
   s.style = "with yerrorbars" + s.style.substr(points.size());
-  for (const MomentRow* r : rows) s.errors.push_back(2.0 * (r->*se));
+  for (const MomentRow* r : rows) s.errors.push_back(2.0 * unit * (r->*se));
   if (!s.title.empty()) s.title += " (+-2 s.e.)";
 }
 
@@ -45,7 +46,7 @@ double percentile(std::vector<double> v, double q) {
 // there, and (b) the 90th percentile of every plotted std, so a few spiking speeds (<10%) are
 // cut off while a curve that is honestly larger everywhere is still shown whole. It applies
 // only when something exceeds it, and the plot says so.
-void clip_std(Plot& p, const std::vector<bool>& is_first_order) {
+void clip_std(Plot& p, const std::vector<bool>& is_first_order, const std::string& unit) {
   std::vector<double> all;
   double others = 0.0, fo_max = 0.0;
   for (std::size_t i = 0; i < p.series.size(); ++i)
@@ -61,8 +62,8 @@ void clip_std(Plot& p, const std::vector<bool>& is_first_order) {
   if (!(cap > 0.0) || top <= cap) return;
   p.y_max = cap;
   std::ostringstream note;
-  note << std::setprecision(3) << "y range clipped at " << cap << " rad/s; "
-       << (fo_max >= top ? "first order" : "the largest std") << " reaches " << top << " rad/s";
+  note << std::setprecision(3) << "y range clipped at " << cap << " " << unit << "; "
+       << (fo_max >= top ? "first order" : "the largest std") << " reaches " << top << " " << unit;
   p.note = note.str();
 }
 
@@ -70,6 +71,9 @@ void clip_std(Plot& p, const std::vector<bool>& is_first_order) {
 
 std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::path& dir) {
   std::vector<Plot> plots;
+  // Shown in the study's unit (the files hold rad/s).
+  const double f = per_rad_per_s(r.units);
+  const std::string unit(to_string(r.units));
   auto path = [&](const std::string& suffix) { return dir / (r.study + suffix + ".png"); };
   std::vector<const NominalRow*> nominal;
   for (const auto& n : r.nominal) nominal.push_back(&n);
@@ -85,7 +89,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
       for (const NominalRow* n : nominal) {
         bool ok =
             (n->status == Status::ok || n->status == Status::unstable) && k < n->outputs.size();
-        s.points.emplace_back(n->speed, ok ? n->outputs[k] : nan_v);
+        s.points.emplace_back(f * n->speed, ok ? n->outputs[k] : nan_v);
       }
       p.series.push_back(std::move(s));
     }
@@ -95,14 +99,14 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
   // 2. Nominal damped frequencies (Fig. 3; Im lambda, 0 for an overdamped mode).
   {
     Plot p{path("_frequencies"), r.study + ": nominal damped frequencies vs speed",
-           "damped frequency (rad/s)"};
+           "damped frequency (" + unit + ")"};
     p.y_from_zero = true;
     for (std::size_t k = 0; k < r.modes.size(); ++k) {
       Series s{"mode " + std::to_string(r.modes[k]), "with lines lw 2", colour(k), {}};
       for (const NominalRow* n : nominal) {
         bool ok = k < n->frequencies.size() && k < n->mode_status.size() &&
                   (n->mode_status[k] == Status::ok || n->mode_status[k] == Status::overdamped);
-        s.points.emplace_back(n->speed, ok ? n->frequencies[k] : nan_v);
+        s.points.emplace_back(f * n->speed, ok ? f * n->frequencies[k] : nan_v);
       }
       p.series.push_back(std::move(s));
     }
@@ -112,7 +116,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
   // 3. Means (Fig. 4): colour per case, style per method; one key entry per case and method.
   {
     Plot p{path("_mean"), r.study + ": mean damped frequency vs speed",
-           "mean damped frequency (rad/s)"};
+           "mean damped frequency (" + unit + ")"};
     p.y_from_zero = true;
     for (std::size_t c = 0; c < l.cases.size(); ++c)
       for (const auto& method : l.methods) {
@@ -121,11 +125,11 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
           Series s{"", method_style(method), colour(c), {}};
           const std::vector<const MomentRow*> rows = select(r, l.cases[c], method, mode);
           for (const MomentRow* row : rows)
-            s.points.emplace_back(row->speed, usable(row->status) ? row->mean : nan_v);
+            s.points.emplace_back(f * row->speed, usable(row->status) ? f * row->mean : nan_v);
           if (!s.has_data()) continue;
           if (!titled) s.title = l.cases[c] + ", " + method_label(method);
           titled = true;
-          add_error_bars(s, rows, &MomentRow::mean_se);
+          add_error_bars(s, rows, &MomentRow::mean_se, f);
           p.series.push_back(std::move(s));
         }
       }
@@ -148,12 +152,12 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
     auto flagged = [&](std::size_t i) { return i < rows.size() && doubtful(rows[i]->status); };
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const MomentRow& row = *rows[i];
-      s.points.emplace_back(row.speed, usable(row.status) ? row.std : nan_v);
+      s.points.emplace_back(f * row.speed, usable(row.status) ? f * row.std : nan_v);
       const bool joins =
           flagged(i) || (usable(row.status) && (flagged(i + 1) || (i > 0 && flagged(i - 1))));
-      d.points.emplace_back(row.speed, joins ? row.std : nan_v);
+      d.points.emplace_back(f * row.speed, joins ? f * row.std : nan_v);
     }
-    add_error_bars(s, rows, &MomentRow::std_se);
+    add_error_bars(s, rows, &MomentRow::std_se, f);
     std::vector<Series> out{std::move(s)};
     if (std::any_of(rows.begin(), rows.end(),
                     [](const MomentRow* x) { return doubtful(x->status); }))
@@ -164,7 +168,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
     const std::string m = std::to_string(mode);
     auto make = [&](const std::string& suffix, const std::string& title,
                     const std::optional<std::string>& other) {
-      Plot p{path(suffix), title, "std of damped frequency (rad/s)"};
+      Plot p{path(suffix), title, "std of damped frequency (" + unit + ")"};
       p.y_from_zero = true;
       std::vector<bool> is_fo;
       for (std::size_t c = 0; c < l.cases.size(); ++c) {
@@ -177,7 +181,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
         if (fo) add(base, true);
         if (other) add(*other, false);
       }
-      clip_std(p, is_fo);
+      clip_std(p, is_fo, unit);
       plots.push_back(std::move(p));
     };
     if (others.empty()) {
@@ -217,7 +221,7 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
         for (const NominalRow* n : nominal) {
           bool ok = k < n->damping_ratios.size() && k < n->mode_status.size() &&
                     (n->mode_status[k] == Status::ok || n->mode_status[k] == Status::overdamped);
-          s.points.emplace_back(n->speed, ok ? n->damping_ratios[k] : nan_v);
+          s.points.emplace_back(f * n->speed, ok ? n->damping_ratios[k] : nan_v);
         }
         p.series.push_back(std::move(s));
       }
@@ -230,13 +234,14 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
                    colour(c),
                    {}};
           for (const MomentRow* row : select(r, l.cases[c], l.methods.front(), l.modes[k]))
-            s.points.emplace_back(row->speed, usable(row->status) ? row->damping_ratio : nan_v);
+            s.points.emplace_back(f * row->speed, usable(row->status) ? row->damping_ratio : nan_v);
           p.series.push_back(std::move(s));
         }
     }
     plots.push_back(std::move(p));
   }
 
+  for (Plot& p : plots) p.xlabel = "speed (" + unit + ")";
   std::erase_if(plots, [](const Plot& p) { return !p.has_data(); });
   return plots;
 }

@@ -54,8 +54,9 @@ void print_validity_warning(const StudyResult& r, std::ostream& os) {
   os << "; the status column: nonlinearity above " << table_number(kNonlinearityLimit)
      << ", or zero frequency or critical damping within " << table_number(kMarginLimit)
      << " std); worst: case " << worst->case_name << ", mode " << worst->mode << ", speed "
-     << table_number(worst->speed) << " rad/s, nonlinearity " << table_number(worst->nonlinearity)
-     << ", bifurcation margin " << margin_text(worst->bifurcation_margin) << ", damping margin "
+     << table_number(per_rad_per_s(r.units) * worst->speed) << " " << to_string(r.units)
+     << ", nonlinearity " << table_number(worst->nonlinearity) << ", bifurcation margin "
+     << margin_text(worst->bifurcation_margin) << ", damping margin "
      << margin_text(worst->damping_margin)
      << " (columns nonlinearity, bifurcation_margin, damping_margin of the CSV)\n";
 }
@@ -116,16 +117,19 @@ void print_summary(const StudyResult& r, std::ostream& os) {
   if (!stats.empty()) {
     std::vector<std::vector<std::string>> t = {{"case", "method", "mode", "max std", "at speed",
                                                 "mean std", "points", "evaluations", "seconds"}};
+    // In the study's unit (the files hold rad/s).
+    const double f = per_rad_per_s(r.units);
+    const std::string unit(to_string(r.units));
     for (const auto& s : stats)
       t.push_back({s.case_name, s.method, std::to_string(s.mode),
-                   table_number(s.max_std) + (s.max_flagged ? " *" : ""),
-                   table_number(s.speed_at_max), table_number(s.mean_std),
+                   table_number(f * s.max_std) + (s.max_flagged ? " *" : ""),
+                   table_number(f * s.speed_at_max), table_number(f * s.mean_std),
                    std::to_string(s.used) + "/" + std::to_string(s.points),
                    std::to_string(s.evaluations), table_number(s.seconds)});
     const bool starred =
         std::any_of(stats.begin(), stats.end(), [](const auto& s) { return s.max_flagged; });
-    os << "\nstandard deviation of the damped frequencies (rad/s; speed in rad/s; points "
-          "used/total"
+    os << "\nstandard deviation of the damped frequencies (" << unit << "; speed in " << unit
+       << "; points used/total"
        << (starred ? "; * the largest is at a point where first order is doubtful" : "") << ")\n";
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }

@@ -166,6 +166,7 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
   r.threads = threads;
   r.settings = study.source;
   r.paper = study.paper;
+  r.units = study.units;
   return r;
 }
 

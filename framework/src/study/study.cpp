@@ -129,7 +129,7 @@ Study load_study(const StudyDocument& document, const ParametersOf& parameters_o
 
   r.check_keys(doc, "",
                {"study", "description", "plugin", "model", "set", "speeds", "modes", "cases",
-                "methods", "paper"});
+                "methods", "paper", "units"});
   // All required fields up front, so one run reports the first missing one in schema order.
   for (std::string_view key : {"study", "plugin", "speeds", "modes", "cases", "methods"})
     r.required(doc, "", key);
@@ -140,6 +140,14 @@ Study load_study(const StudyDocument& document, const ParametersOf& parameters_o
   s.cases = read_cases(r, doc.at("cases"), params, s.parameters);
   s.methods = read_methods(r, doc.at("methods"));
   if (const json::value* p = doc.if_contains("paper")) s.paper = read_paper(r, *p);
+  if (const json::value* u = doc.if_contains("units")) {
+    const std::string text = r.string(*u, "units");
+    const auto unit = frequency_unit(text);
+    if (!unit)
+      r.fail("units", "expected one of \"rad/s\", \"Hz\", \"rpm\", got " + in_quotes(text) +
+                          suggestion(text, {"rad/s", "Hz", "rpm"}));
+    s.units = *unit;
+  }
   return s;
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "spinvar/common/status.hpp"
+#include "spinvar/io/units.hpp"
 
 namespace spinvar {
 
@@ -110,6 +111,7 @@ struct StudyResult {
   double seconds = 0.0;
   boost::json::object settings;      // the validated study as it ran
   std::optional<PaperTiming> paper;  // from the study, for the timing table and the JSON
+  FrequencyUnit units = FrequencyUnit::rad_per_s;  // of the plots and the summary (files: rad/s)
 };
 
 }  // namespace spinvar

@@ -27,6 +27,8 @@ struct Study : StudyHeader {
   std::vector<ToleranceCase> cases;
   std::vector<MethodSpec> methods;   // "methods", each read by its entry of methods()
   std::optional<PaperTiming> paper;  // optional "paper": the reference timings to compare with
+  // Optional "units": what the plots and the terminal show speeds and frequencies in.
+  FrequencyUnit units = FrequencyUnit::rad_per_s;
 };
 
 // Reads and validates a study. Throws InputError naming the file, the JSON path and the

@@ -442,3 +442,27 @@ TEST_CASE("cli: a run above --max-memory is refused before any work", "[cli_run]
   CHECK_FALSE(fs::exists(out));
   CHECK(r.err.find("first order") == std::string::npos);  // no progress line: no work done
 }
+
+TEST_CASE("cli: counts of one are singular", "[cli_run]") {
+  const Scratch s;
+  s.write("double_pendulum.json", read_file(kModelFile));
+  json::object st = valid_study();
+  st["speeds"] = json::object{{"values", json::array{2.5}}};
+  st["modes"] = json::array{1};
+  st["methods"] = json::array{"first_order"};
+  const fs::path study = s.write("study.json", json::serialize(st));
+  const fs::path out = s.dir() / "out";
+  const Run r =
+      run_spinvar({"run", study.string(), "--out", out.string(), "--threads", "1", "--no-plots"});
+  INFO(r.out << r.err);
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.err, Catch::Contains("spinvar: first order: sensitivities at 1 speed\n"));
+  CHECK_THAT(r.out, Catch::Contains("study small (plugin double_pendulum, 1 thread, "));
+  const Run big = run_spinvar(
+      {"run", study.string(), "--out", out.string(), "--threads", "1", "--max-memory", "1e-5"});
+  CHECK(big.status == 2);
+  CHECK_THAT(big.err, Catch::Contains("(1 speed x 1 mode x 1 case x 1 method, 1 thread)\n"));
+  // The checks of a one-link chain: one coordinate, one degree of freedom.
+  const Run chain = run_spinvar({"check", "rotating_chain", "--option", "links=1"});
+  CHECK_THAT(chain.out, Catch::Contains("1 coordinate, 1 degree of freedom"));
+}

@@ -470,7 +470,7 @@ TEST_CASE("design study files: bad options name the field", "[optimise]") {
   fails(o, "constraints[0].search", "could never hold");
   o = base;
   o["objective"].as_object()["mode"] = 2;
-  fails(o, "objective.mode", "has 1 modes");
+  fails(o, "objective.mode", "has 1 mode, got mode 2");
   o = base;
   o["constraints"] = json::parse(R"([{"quantity": "peak_std_speed", "mode": 1,
       "search": {"from": 4, "to": 30, "count": 27}, "outside": [8, 12], "margin": 3}])");

@@ -6,6 +6,7 @@
 #include "spinvar/analysis/equilibrium.hpp"
 #include "spinvar/analysis/gradient_check.hpp"
 #include "spinvar/analysis/tracking.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/kernel/assembly.hpp"
 #include "spinvar/kernel/reduction.hpp"
 #include "spinvar/kernel/tangent.hpp"
@@ -27,7 +28,7 @@ CheckItem parameters_item(const Model& model) {
     if (!why.empty()) bad += (bad.empty() ? "" : "; ") + p.name + ": " + why;
   }
   it.passed = bad.empty();
-  it.detail = it.passed ? std::to_string(model.parameters().size()) + " parameters" : bad;
+  it.detail = it.passed ? counted(model.parameters().size(), "parameter") : bad;
   return it;
 }
 
@@ -55,8 +56,8 @@ ModelCheck check_model(const Model& model, std::span<const double> p, double spe
     (void)analyse_topology(m);
     q = check_assembly(model, p);
     assembly.passed = true;
-    assembly.detail = std::to_string(model.coordinates()) + " coordinates, " +
-                      std::to_string(model.dof()) + " degrees of freedom";
+    assembly.detail = counted(model.coordinates(), "coordinate") + ", " +
+                      counted(model.dof(), "degree") + " of freedom";
   } catch (const std::exception& e) {
     assembly.detail = e.what();
   }

@@ -4,6 +4,7 @@
 
 #include "cli/command.hpp"
 #include "spinvar/common/errors.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/kernel/assembly.hpp"
 #include "spinvar/report/accuracy_report.hpp"
 #include "spinvar/report/design_report.hpp"
@@ -96,7 +97,7 @@ int run(const std::vector<std::string>& args) {
                                            vm.count("resume"));
   if (ro.progress && checkpoint.resumed())
     ro.progress("resuming from " + checkpoint.file().string() + " (" +
-                std::to_string(checkpoint.finished_count()) + " method runs finished)");
+                counted(checkpoint.finished_count(), "method run") + " finished)");
   else if (ro.progress && vm.count("resume"))
     ro.progress("no checkpoint " + checkpoint.file().string() + ": starting from the beginning");
   ro.checkpoint = &checkpoint;

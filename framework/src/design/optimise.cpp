@@ -17,6 +17,7 @@
 #include "common/parallel.hpp"
 #include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/uncertainty/sampling.hpp"
 
 namespace spinvar {
@@ -63,7 +64,7 @@ struct StartRun {
       return cached;
     if (stop && stop->load(std::memory_order_relaxed))
       throw Interrupted("stopped in start " + std::to_string(start + 1) + " after " +
-                        std::to_string(evaluations) + " evaluations");
+                        counted(evaluations, "evaluation"));
     cached =
         evaluate_scaled(*model, ws, *problem, std::span<const double>(u, n), grad, objective_scale);
     analyses += cached.analyses;
@@ -178,7 +179,7 @@ DesignResult optimise_design(const Model& model, DesignProblem pr,
     last_report = Clock::now();
     std::ostringstream os;
     os << pr.optimiser.algorithm << ": " << finished.load() << "/" << starts << " starts done, "
-       << total.load() << " evaluations";
+       << counted(total.load(), "evaluation");
     options.progress(os.str());
   };
 

@@ -17,6 +17,13 @@ std::string table_number(double x) {
   return s.str();
 }
 
+std::string counted(std::size_t n, std::string_view singular, std::string_view plural) {
+  std::string s = std::to_string(n) + " ";
+  if (n == 1) return s.append(singular);
+  if (plural.empty()) return s.append(singular).append("s");
+  return s.append(plural);
+}
+
 void print_table(std::ostream& os, const std::vector<std::vector<std::string>>& rows,
                  const std::vector<bool>& right) {
   if (rows.empty()) return;

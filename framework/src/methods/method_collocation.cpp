@@ -5,6 +5,7 @@
 
 #include "io/json_reader.hpp"
 #include "methods/method_detail.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/uncertainty/collocation.hpp"
 
 namespace spinvar {
@@ -42,8 +43,8 @@ MethodOutput run_collocation(const MethodContext& x, const ToleranceCase& c,
   } catch (const std::invalid_argument& e) {
     throw InputError("", "methods: collocation, case " + c.name, e.what());
   }
-  x.say("collocation, case " + c.name + ": " + std::to_string(grid.size()) + " nodes over " +
-        std::to_string(space.dim()) + " variables");
+  x.say("collocation, case " + c.name + ": " + counted(grid.size(), "node") + " over " +
+        counted(space.dim(), "variable"));
   const std::atomic<bool>* stop = x.sampling ? x.sampling->stop : nullptr;
   const auto points =
       grid_moments(x.model, x.parameters, x.speeds, x.modes, x.equilibrium, space, grid, stop);

@@ -12,6 +12,7 @@
 #include "spinvar/io/json_writer.hpp"
 #include "spinvar/io/number_text.hpp"
 #include "spinvar/io/staging.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/methods/method.hpp"
 
 namespace spinvar {
@@ -307,8 +308,8 @@ std::vector<fs::path> write_accuracy_report(const AccuracyResult& r, const fs::p
 
 void print_accuracy_summary(const AccuracyResult& r, std::ostream& os) {
   os << r.study << " (accuracy, " << r.plugin << ", case " << r.case_name << ", " << r.variables
-     << (r.variables == 1 ? " variable): " : " variables): ") << r.rows.size() << " runs in "
-     << text(r.seconds, 3) << " s on " << r.threads << " threads\n";
+     << (r.variables == 1 ? " variable): " : " variables): ") << counted(r.rows.size(), "run")
+     << " in " << text(r.seconds, 3) << " s on " << counted(r.threads, "thread") << "\n";
   for (std::size_t k = 0; k < r.points.size(); ++k)
     for (int mode : r.modes) {
       const AccuracyReference& ref = reference_of(r, k, mode);
@@ -316,7 +317,7 @@ void print_accuracy_summary(const AccuracyResult& r, std::ostream& os) {
          << (r.points[k].label.empty() ? "" : " (" + r.points[k].label + ")") << ", mode " << mode
          << ": reference mean " << text(ref.mean, 8) << " +- " << text(ref.mean_error, 2)
          << ", std " << text(ref.std, 6) << " +- " << text(ref.std_error, 2) << " rad/s ("
-         << to_string(ref.status) << ", " << ref.evaluations << " evaluations)\n";
+         << to_string(ref.status) << ", " << counted(ref.evaluations, "evaluation") << ")\n";
       const Recommendation rec = recommend(r, k, mode);
       if (rec.found()) {
         const AccuracyRow& row = *rec.best().cheapest;

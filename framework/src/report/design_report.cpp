@@ -185,15 +185,10 @@ std::string with_bound(const std::string& value, BoundSide b) {
 // Why a start ended as it did, when that is worth a word.
 std::string start_note(const StartResult& s) {
   if (s.evaluations <= 1 && s.result != "XTOL_REACHED" && s.result != "FTOL_REACHED")
-    return "after " + std::to_string(s.evaluations) + " evaluation" +
-           (s.evaluations == 1 ? "" : "s");
+    return "after " + counted(static_cast<std::size_t>(s.evaluations), "evaluation");
   if (s.result == "MAXEVAL_REACHED") return "ran out of evaluations";
   if (s.result == "MAXTIME_REACHED") return "ran out of time";
   return "";
-}
-
-std::string plural(std::size_t n, const std::string& one, const std::string& many) {
-  return std::to_string(n) + " " + (n == 1 ? one : many);
 }
 
 void print_starts(const DesignStudyResult& r, std::ostream& os) {
@@ -218,8 +213,8 @@ constexpr std::size_t kCheckLines = 12, kCheckWorst = 5;
 
 void print_check(const DesignStudyResult& r, std::ostream& os) {
   const std::vector<CheckPoint>& pts = r.check.points;
-  os << "\nMonte Carlo check at the optimum (" << r.check.samples << " samples, mode "
-     << r.profile_mode + 1 << ", " << plural(pts.size(), "speed", "speeds") << "):\n";
+  os << "\nMonte Carlo check at the optimum (" << counted(r.check.samples, "sample") << ", mode "
+     << r.profile_mode + 1 << ", " << counted(pts.size(), "speed") << "):\n";
   std::vector<std::size_t> shown(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) shown[i] = i;
   if (pts.size() > kCheckLines) {
@@ -248,11 +243,12 @@ void print_check(const DesignStudyResult& r, std::ostream& os) {
         disagree += pts[i].agrees ? 0 : 1;
       }
     const std::size_t rest = pts.size() - shown.size();
-    os << "  the other " << plural(rest, "speed", "speeds") << ": within " << text(most, 2) << " se"
+    os << "  the other " << counted(rest, "speed") << ": within " << text(most, 2) << " se"
        << (disagree ? ", " + std::to_string(disagree) + " DISAGREE" : "") << "\n";
   }
   os << "  " << (r.check.agrees ? "agrees" : "does NOT agree") << " within " << kCheckSigmas
-     << " standard errors at all " << plural(pts.size(), "speed", "speeds") << "\n";
+     << " standard errors at " << (pts.size() == 1 ? "its " : "all ")
+     << counted(pts.size(), "speed") << "\n";
 }
 
 }  // namespace
@@ -261,10 +257,10 @@ void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
   const DesignEvaluation& s = r.result.start;
   const DesignEvaluation& o = r.result.optimum;
   os << r.study << " (" << to_string(r.kind) << ", " << r.plugin << "): " << r.algorithm << ", "
-     << plural(r.result.starts.size(), "start", "starts") << ", " << r.result.evaluations
-     << " evaluations (" << r.result.analyses << " analyses) in " << text(r.result.seconds, 3)
-     << " s on " << plural(static_cast<std::size_t>(r.result.threads), "thread", "threads")
-     << "\n\n";
+     << counted(r.result.starts.size(), "start") << ", "
+     << counted(r.result.evaluations, "evaluation") << " ("
+     << counted(r.result.analyses, "analysis", "analyses") << ") in " << text(r.result.seconds, 3)
+     << " s on " << counted(static_cast<std::size_t>(r.result.threads), "thread") << "\n\n";
   std::vector<std::vector<std::string>> rows{{"", "unit", "start", "optimum"}};
   const DesignProblem& pr = r.result.problem;
   const std::vector<BoundSide> at_start = bounds_reached(pr, start_design(pr));

@@ -14,6 +14,7 @@
 #include "common/parallel.hpp"
 #include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/kernel/workspace.hpp"
 #include "spinvar/run/sweep.hpp"
 #include "spinvar/uncertainty/collocation.hpp"
@@ -217,7 +218,7 @@ std::vector<AccuracyReference> accuracy_reference(
     fine = on_grid(f, smolyak_grid(space.kinds(), level));
     coarse = on_grid(f, smolyak_grid(space.kinds(), std::max(1, level - 1)));
     how = "Smolyak sparse grid of Gauss rules, level " + std::to_string(level) + " over " +
-          std::to_string(d) + " variables; error: the change from level " +
+          counted(d, "variable") + "; error: the change from level " +
           std::to_string(std::max(1, level - 1));
   }
   evaluations += fine.evaluations + coarse.evaluations;
@@ -293,7 +294,7 @@ AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study
     for (AccuracyReference& r : refs) r.point = k;
     say("point " + std::to_string(k + 1) + "/" + std::to_string(study.points.size()) + " (speed " +
         sci(speed) + " rad/s): reference in " + sci(refs[0].seconds) + " s, " +
-        std::to_string(refs[0].evaluations) + " evaluations");
+        counted(refs[0].evaluations, "evaluation"));
     for (const AccuracySetting& s : study.settings) {
       Study st;
       st.file = study.file;

@@ -13,6 +13,7 @@
 #include "common/parallel.hpp"
 #include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/methods/method_context.hpp"
 
 namespace spinvar {
@@ -50,8 +51,8 @@ MethodNeeds check(const Model& model, const Study& study, const RunOptions& opt)
   for (std::size_t i = 0; i < study.modes.size(); ++i) {
     if (study.modes[i] < 0 || static_cast<std::size_t>(study.modes[i]) >= dof)
       throw InputError(file, "modes[" + std::to_string(i) + "]",
-                       "model '" + model.name() + "' has " + std::to_string(dof) +
-                           " modes, got mode " + std::to_string(study.modes[i] + 1));
+                       "model '" + model.name() + "' has " + counted(dof, "mode") + ", got mode " +
+                           std::to_string(study.modes[i] + 1));
   }
   for (std::size_t k = 0; k < study.methods.size(); ++k) {
     const Method* m = study.methods[k].method;
@@ -73,16 +74,15 @@ void check_memory(const Model& model, const Study& study, const RunOptions& opt,
   const std::size_t limit = opt.memory_limit > 0 ? opt.memory_limit : default_memory_limit();
   constexpr double MiB = 1024.0 * 1024.0;
   if (need > limit)
-    throw InputError(study.file.string(), "",
-                     "expected a run within the memory limit of " +
-                         std::to_string(static_cast<long long>(std::ceil(limit / MiB))) +
-                         " MiB, got an estimate of " +
-                         std::to_string(static_cast<long long>(std::ceil(need / MiB))) + " MiB (" +
-                         std::to_string(study.speeds.size()) + " speeds x " +
-                         std::to_string(study.modes.size()) + " modes x " +
-                         std::to_string(study.cases.size()) + " cases x " +
-                         std::to_string(study.methods.size()) + " methods, " +
-                         std::to_string(threads) + " threads)");
+    throw InputError(
+        study.file.string(), "",
+        "expected a run within the memory limit of " +
+            std::to_string(static_cast<long long>(std::ceil(limit / MiB))) +
+            " MiB, got an estimate of " +
+            std::to_string(static_cast<long long>(std::ceil(need / MiB))) + " MiB (" +
+            counted(study.speeds.size(), "speed") + " x " + counted(study.modes.size(), "mode") +
+            " x " + counted(study.cases.size(), "case") + " x " +
+            counted(study.methods.size(), "method") + ", " + counted(threads, "thread") + ")");
 }
 
 // The nominal CSV's rows: equilibrium outputs and each reported mode at each speed.
@@ -296,11 +296,11 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   r.nominal = nominal_rows(model, study, path);
   StepCost sens_cost, refs_cost;
   if (needs.sensitivities) {
-    say("first order: sensitivities at " + std::to_string(ns) + " speeds");
+    say("first order: sensitivities at " + counted(ns, "speed"));
     sens_cost = add_sensitivities(model, study, path);
   }
   if (needs.closed_form) {
-    say("analytic: closed form at " + std::to_string(ns) + " speeds");
+    say("analytic: closed form at " + counted(ns, "speed"));
     refs_cost = add_references(model, study, path);
   }
 

@@ -5,6 +5,7 @@
 #include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/io/number_text.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/uncertainty/collocation.hpp"
 #include "study/study_detail.hpp"
 
@@ -233,7 +234,7 @@ void check_accuracy_study(const AccuracyStudy& study, const Model& model) {
     if (static_cast<std::size_t>(study.modes[i]) >= dof)
       throw InputError(file, "modes[" + std::to_string(i) + "]",
                        "mode " + std::to_string(study.modes[i] + 1) + " does not exist: " +
-                           model.name() + " has " + std::to_string(dof) + " degrees of freedom");
+                           model.name() + " has " + counted(dof, "degree") + " of freedom");
   const LatentSpace space(study.tolerances);
   for (const AccuracySetting& s : study.settings) {
     if (s.spec.name() == "collocation") {

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "spinvar/common/errors.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "study/study_detail.hpp"
 
 namespace spinvar {
@@ -370,8 +371,8 @@ void check_design_study(const DesignStudy& s, const Model& model) {
   auto check = [&](int mode, const std::string& path) {
     if (mode >= dof)
       throw InputError(s.file.string(), path,
-                       "model '" + model.name() + "' has " + std::to_string(dof) +
-                           " modes, got mode " + std::to_string(mode + 1));
+                       "model '" + model.name() + "' has " + counted(dof, "mode") + ", got mode " +
+                           std::to_string(mode + 1));
   };
   const ObjectiveKind k = s.problem.objective.kind;
   if (k == ObjectiveKind::max_std || k == ObjectiveKind::mean_std || k == ObjectiveKind::std)

@@ -10,6 +10,7 @@
 
 #include "common/parallel.hpp"
 #include "spinvar/common/contract.hpp"
+#include "spinvar/io/text_table.hpp"
 #include "spinvar/kernel/workspace.hpp"
 #include "spinvar/uncertainty/quadrature.hpp"
 
@@ -38,7 +39,7 @@ Grid collocation_grid(const LatentSpace& space, const CollocationOptions& o) {
     std::snprintf(count, sizeof count, "%.3g", n);
     throw std::invalid_argument(
         std::string("collocation level ") + std::to_string(o.level) + " on a " +
-        (tensor ? "tensor" : "smolyak") + " grid over " + std::to_string(d) + " variables needs " +
+        (tensor ? "tensor" : "smolyak") + " grid over " + counted(d, "variable") + " needs " +
         count + " nodes, more than the " +
         std::to_string(static_cast<long>(max_collocation_nodes)) + " allowed: lower the level" +
         (tensor ? " or use \"grid\": \"smolyak\"" : ""));

@@ -9,6 +9,7 @@
 #include "common/splitmix.hpp"
 #include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
+#include "spinvar/io/text_table.hpp"
 
 namespace spinvar {
 
@@ -51,7 +52,7 @@ MonteCarloResult monte_carlo(const Model& model, std::span<const double> nominal
       speeds, modes, eq, state, control);
   if (!whole)
     throw Interrupted("stopped in Monte Carlo after " + std::to_string(state.samples) + " of " +
-                      std::to_string(opt.samples) + " samples");
+                      counted(opt.samples, "sample"));
   MonteCarloResult r;
   r.samples = opt.samples;
   r.points.assign(speeds.size(), std::vector<MonteCarloPoint>(modes.size()));

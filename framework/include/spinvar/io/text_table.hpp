@@ -1,7 +1,9 @@
 #pragma once
-// Plain-text tables for the terminal.
+// Plain text for the terminal: tables, their numbers and counts.
+#include <cstddef>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace spinvar {
@@ -14,5 +16,9 @@ void print_table(std::ostream& os, const std::vector<std::vector<std::string>>& 
 // Four significant digits, but no exponent for large values such as 3286 or 12345; "-" for NaN
 // and infinity.
 std::string table_number(double x);
+
+// "1 mode", "3 modes": a count with its noun in the number it takes; `plural` for nouns that
+// do not take an s ("1 analysis", "2 analyses").
+std::string counted(std::size_t n, std::string_view singular, std::string_view plural = {});
 
 }  // namespace spinvar

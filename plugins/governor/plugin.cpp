@@ -96,7 +96,6 @@ class Plugin final : public ModelPlugin {
                                  .lower = 0.0,
                                  .upper = 1e3,
                                  .design = false});
-    for (const char* o : {"phi1", "phi2", "collar"}) b.output(o);
     // The first arm's angle: the closed form's coordinate, so reduced matrices compare directly.
     b.independent_coordinate("pendulum1");
 
@@ -139,10 +138,6 @@ class Plugin final : public ModelPlugin {
     m.forces.push_back(spring);
   }
 
-  void outputs(const ParameterValues&, std::span<const double> q,
-               std::span<double> out) const override {
-    for (std::size_t i = 0; i < 3; ++i) out[i] = q[i];
-  }
   // The paper's Table 3: arms horizontal, collar where the links then put it.
   void initial_coordinates(const ParameterValues& p, std::span<double> q) const override {
     const double a = p["link_offset"], L = p["link_length"], h = p["hinge_height"];

@@ -23,8 +23,21 @@ TEST_CASE("cli: describe lists the parameters with units", "[cli_describe]") {
       }
   }
   CHECK(seen.size() == expected.size());
-  CHECK_THAT(r.out, Catch::Contains("theta1"));
-  CHECK_THAT(r.out, Catch::Contains("theta2"));
+  // The coordinates by their joints' bodies, with units; the outputs are other angles (each
+  // arm's from the shaft), listed apart.
+  CHECK_THAT(r.out, Catch::Contains("\ncoordinates: arm1 (rad), arm2 (rad)\noutputs (computed by "
+                                    "the plugin from the coordinates): theta1 theta2\n"));
+  // The governor's outputs are its coordinates: one list, one name each.
+  const Run g = run_spinvar({"describe", "governor"});
+  REQUIRE(g.status == 0);
+  CHECK_THAT(g.out, Catch::Contains("\ncoordinates (the outputs): pendulum1 (rad), pendulum2 "
+                                    "(rad), collar (m)\nclosed-form reference: yes\n"));
+  const Run m = run_spinvar({"modal", "governor", "--speed", "12", "--json"});
+  REQUIRE(m.status == 0);
+  const json::value modal = json::parse(m.out);
+  std::vector<std::string> names;
+  for (const auto& kv : modal.at("equilibrium").as_object()) names.emplace_back(kv.key());
+  CHECK(names == std::vector<std::string>{"pendulum1", "pendulum2", "collar"});
 
   const Run bad = run_spinvar({"describe", "no_such_plugin"});
   CHECK(bad.status != 0);

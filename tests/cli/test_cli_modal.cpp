@@ -175,7 +175,7 @@ TEST_CASE("cli: modal prints only what each status allows", "[cli_modal]") {
   const Run ne = run_spinvar({"modal", "governor", "--speed", "5", "--set", "link_length=0.01"});
   CHECK(ne.status == 3);
   CHECK_THAT(ne.out, Catch::Contains("no equilibrium found: no modes"));
-  CHECK_THAT(ne.out, !Catch::Contains("phi1 ="));
+  CHECK_THAT(ne.out, !Catch::Contains("pendulum1 ="));
   const Run nej =
       run_spinvar({"modal", "governor", "--speed", "5", "--set", "link_length=0.01", "--json"});
   const json::object n = json::parse(nej.out).as_object();

@@ -68,10 +68,23 @@ TEST_CASE("cli: modal --json agrees with the closed form", "[cli_modal]") {
 TEST_CASE("cli: modal text output", "[cli_modal]") {
   const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5"});
   REQUIRE(r.status == 0);
-  CHECK_THAT(r.out, Catch::Contains("theta1 ="));
-  CHECK_THAT(r.out, Catch::Contains("theta2 ="));
-  CHECK_THAT(r.out, Catch::Contains("mode 1"));
-  CHECK_THAT(r.out, Catch::Contains("mode 2"));
+  // Seven significant digits and a unit on every value the model knows the unit of: the joint
+  // angles in rad; the outputs (absolute angles) are the plugin's own.
+  CHECK_THAT(r.out, Catch::Contains("equilibrium (stable): arm1 = 1.246321 rad, arm2 = "
+                                    "0.08335554 rad\noutputs: theta1 = 1.246321, theta2 = "
+                                    "1.329676\n"));
+  CHECK_THAT(r.out, Catch::Contains("mode 1 [ok]: lambda = 0 + 4.782246i 1/s, damped frequency "
+                                    "4.782246 rad/s, natural frequency 4.782246 rad/s, damping "
+                                    "ratio 0\n"));
+  CHECK_THAT(r.out, Catch::Contains("mode 2 [ok]: lambda = 0 + 13.81799i 1/s, damped frequency "
+                                    "13.81799 rad/s, natural frequency 13.81799 rad/s, damping "
+                                    "ratio 0\n"));
+  // The digits written above are the closed form's, rounded.
+  const dp::Point cf = dp::solve(dp::Params{}, 5.0);
+  CHECK(std::abs(cf.theta1 - 1.246321) < 5e-7);
+  CHECK(std::abs(cf.theta2 - 1.329676) < 5e-7);
+  CHECK(std::abs(cf.omega(0) - 4.782246) < 5e-7);
+  CHECK(std::abs(cf.omega(1) - 13.81799) < 5e-5);
   // Sensitivities per unit of each variable, said so.
   CHECK_THAT(r.out, Catch::Contains("d frequency / d variable: m1 "));
   CHECK_THAT(r.out, Catch::Contains(" rad/s per kg, m2 "));
@@ -95,7 +108,46 @@ TEST_CASE("cli: modal text output", "[cli_modal]") {
   }
   // The usage line lists every option the command takes.
   const Run h = run_spinvar({"modal", "--help"});
-  CHECK_THAT(h.out, Catch::Contains("[--option NAME=N]...") && Catch::Contains("--set"));
+  CHECK_THAT(h.out, Catch::Contains("[--option NAME=N]...") && Catch::Contains("--set") &&
+                        Catch::Contains("[--digits N]"));
+}
+
+TEST_CASE("cli: modal --digits, and rounding noise shown as 0", "[cli_modal]") {
+  const Run three = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--digits", "3"});
+  REQUIRE(three.status == 0);
+  CHECK_THAT(three.out, Catch::Contains("arm1 = 1.25 rad, arm2 = 0.0834 rad\n"));
+  CHECK_THAT(three.out, Catch::Contains("damped frequency 4.78 rad/s"));
+  // 17 digits give the double back, bit for bit.
+  const Run all = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--digits", "17"});
+  const Run j = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--json"});
+  REQUIRE(all.status == 0);
+  REQUIRE(j.status == 0);
+  const std::string from = "mode 1 [ok]: lambda = 0 + ";
+  const std::size_t at = all.out.find(from);
+  REQUIRE(at != std::string::npos);
+  const double printed = std::stod(all.out.substr(at + from.size()));
+  CHECK(printed == num(json::parse(j.out).at("modes").as_array()[0].at("frequency")));
+  for (const std::string bad : {"0", "18", "-3"}) {
+    INFO("--digits " << bad);
+    const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5", "--digits", bad});
+    CHECK(r.status == 2);
+    CHECK(r.out.empty());
+    CHECK(r.err == "spinvar: error: --digits: expected an integer from 1 to 17, got " + bad + "\n");
+  }
+  // The governor's frequency at 10 rad/s does not depend on the hinge height (the whole
+  // mechanism moves with it): its sensitivity is rounding noise, 1e-15 beside the others.
+  const Run g = run_spinvar({"modal", "governor", "--speed", "10"});
+  REQUIRE(g.status == 0);
+  CHECK_THAT(g.out, Catch::Contains("collar_mass 1.356335 rad/s per kg, hinge_height 0 rad/s per "
+                                    "m\n"));
+  CHECK_THAT(g.out, Catch::Contains("equilibrium (stable): pendulum1 = 0.7326338 rad, pendulum2 = "
+                                    "0.7326338 rad, collar = 0.04533378 m\n"));
+  CHECK_THAT(g.out, Catch::Contains("mode 1 [ok]: lambda = -5.841563 + 1.889714i 1/s, damped "
+                                    "frequency 1.889714 rad/s, natural frequency 6.139616 rad/s, "
+                                    "damping ratio 0.9514542\n"));
+  // The natural frequency is |lambda| and the damping ratio -Re(lambda) / |lambda|.
+  CHECK(std::abs(std::hypot(5.841563, 1.889714) - 6.139616) < 1e-6);
+  CHECK(std::abs(5.841563 / 6.139616 - 0.9514542) < 1e-6);
 }
 
 TEST_CASE("cli: modal rejects bad parameters and speeds", "[cli_modal]") {

@@ -70,6 +70,9 @@ file(GLOB SPINVAR_CLI_SOURCES CONFIGURE_DEPENDS framework/src/cli/*.cpp)
 add_executable(spinvar ${SPINVAR_CLI_SOURCES})
 target_link_libraries(spinvar PRIVATE spinvar_core Boost::program_options)
 target_include_directories(spinvar PRIVATE ${CMAKE_SOURCE_DIR}/framework/src)
+# What spinvar --version prints beside the plugin API version.
+target_compile_definitions(spinvar PRIVATE SPINVAR_VERSION="${PROJECT_VERSION}"
+                           SPINVAR_BUILD_TYPE="$<CONFIG>")
 set_target_properties(spinvar PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
 # The command with every shipped plugin; a run that needs one plugin builds spinvar and it alone
 # (scripts/paper.sh).

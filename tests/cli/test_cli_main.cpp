@@ -32,6 +32,38 @@ TEST_CASE("cli: --help at the top level and for every command", "[cli_main]") {
   const Run run = run_spinvar({"run", "--help"});
   for (const char* opt : {"--out", "--threads", "--no-plots", "--quiet"})
     CHECK_THAT(run.out, Catch::Contains(opt));
+  // Every kind a study may be, each with what it does.
+  CHECK_THAT(run.out, Catch::Contains("study kinds (the study's \"kind\"; without one, a sweep):\n"
+                                      "  sweep     the frequencies' mean and spread") &&
+                          Catch::Contains("\n  optimise  nominal values") &&
+                          Catch::Contains("\n  allocate  relative tolerances") &&
+                          Catch::Contains("\n  accuracy  each method's error"));
+  // Defaults as written, not as 17 digits.
+  const Run check = run_spinvar({"check", "--help"});
+  CHECK_THAT(check.out,
+             Catch::Contains("--tolerance arg (=1e-06)") && Catch::Contains("--speed arg (=1)"));
+  CHECK_THAT(check.out, !Catch::Contains("9.9999"));
+}
+
+TEST_CASE("cli: --version names the version, the plugin API version and the build type",
+          "[cli_main]") {
+  // The version as the top CMakeLists.txt declares it, the build type as this build's cache has
+  // it.
+  auto after = [](const std::string& text, const std::string& key, const std::string& end) {
+    const std::size_t at = text.find(key);
+    REQUIRE(at != std::string::npos);
+    const std::size_t from = at + key.size();
+    return text.substr(from, text.find_first_of(end, from) - from);
+  };
+  const std::string version = after(read_file(fs::path(SPINVAR_SOURCE_DIR) / "CMakeLists.txt"),
+                                    "project(spinvar VERSION ", " )");
+  const std::string build_type = after(read_file(fs::path(SPINVAR_BINARY_DIR) / "CMakeCache.txt"),
+                                       "CMAKE_BUILD_TYPE:STRING=", "\n");
+  const Run r = run_spinvar({"--version"});
+  CHECK(r.status == 0);
+  CHECK(r.err.empty());
+  CHECK(r.out == "spinvar " + version + "\nplugin API version 1\nbuild type " + build_type + "\n");
+  CHECK(run_spinvar({"-V"}).out == r.out);
 }
 
 TEST_CASE("cli: no command, an unknown command and bad options fail", "[cli_main]") {

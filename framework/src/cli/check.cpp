@@ -16,8 +16,8 @@ int check(const std::vector<std::string>& args) {
       "autodiff sensitivities agree with central differences of the whole pipeline");
   opts.add_options()("help,h", "show this help")("plugin", po::value<std::string>()->required(),
                                                  "plugin name")(
-      "speed", po::value<double>()->default_value(1.0), "driving speed, rad/s")(
-      "tolerance", po::value<double>()->default_value(1e-6), "largest relative error accepted");
+      "speed", number_value(1.0), "driving speed, rad/s")("tolerance", number_value(1e-6),
+                                                          "largest relative error accepted");
   add_model_options(opts);
   const std::optional<po::variables_map> parsed = parse_command(args, opts, "plugin");
   if (!parsed) return 0;  // --help

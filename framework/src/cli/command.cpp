@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "spinvar/common/errors.hpp"
+#include "spinvar/io/number_text.hpp"
 #include "spinvar/kernel/assembly.hpp"
 #include "spinvar/study/model_file.hpp"
 
@@ -28,15 +29,20 @@ po::variables_map parse(const std::vector<std::string>& args, const po::options_
 
 std::optional<po::variables_map> parse_command(const std::vector<std::string>& args,
                                                const po::options_description& opts,
-                                               const char* positional) {
+                                               const char* positional,
+                                               const std::string& epilogue) {
   po::positional_options_description pos;
   if (positional) pos.add(positional, 1);
   po::variables_map vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << opts;
+    std::cout << opts << epilogue;
     return std::nullopt;
   }
   return vm;
+}
+
+po::typed_value<double>* number_value(double default_value) {
+  return po::value<double>()->default_value(default_value, number_text(default_value));
 }
 
 boost::json::value number(double x) {

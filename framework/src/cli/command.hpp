@@ -29,10 +29,15 @@ struct Usage : std::runtime_error {
 };
 
 // A command's arguments, with one positional argument named `positional` (none if null); with
-// --help, the options printed and nothing returned (the command then exits 0).
+// --help, the options printed, then `epilogue`, and nothing returned (the command then exits 0).
 std::optional<po::variables_map> parse_command(const std::vector<std::string>& args,
                                                const po::options_description& opts,
-                                               const char* positional);
+                                               const char* positional,
+                                               const std::string& epilogue = {});
+
+// A double option with a default, printed in --help as written ("1e-06", not the 17 digits
+// program_options gives a double).
+po::typed_value<double>* number_value(double default_value);
 
 // A JSON number, or null for a value that is not finite.
 boost::json::value number(double x);

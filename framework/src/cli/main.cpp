@@ -5,6 +5,7 @@
 
 #include "cli/command.hpp"
 #include "spinvar/common/errors.hpp"
+#include "spinvar/model/model.hpp"
 
 using namespace spinvar;
 
@@ -21,8 +22,9 @@ constexpr const char* kUsage =
     "  check PLUGIN [--speed W] checks for plugin authors: parameters, assembly, mass matrix,\n"
     "                          equilibrium, sensitivities against central differences\n"
     "\n"
-    "'spinvar <command> --help' describes a command. Plugins are searched in\n"
-    "$SPINVAR_PLUGIN_PATH (':'-separated), then in the plugins/ folder beside this program.\n";
+    "'spinvar <command> --help' describes a command, 'spinvar --version' the build. Plugins\n"
+    "are searched in $SPINVAR_PLUGIN_PATH (':'-separated), then in the plugins/ folder beside\n"
+    "this program.\n";
 
 }  // namespace
 
@@ -34,6 +36,12 @@ int main(int argc, char** argv) {
   }
   if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     std::cout << kUsage;
+    return 0;
+  }
+  if (args[0] == "--version" || args[0] == "-V") {
+    // The plugin API version is what a plugin must be built against to load.
+    std::cout << "spinvar " << SPINVAR_VERSION << "\nplugin API version " << kPluginApiVersion
+              << "\nbuild type " << SPINVAR_BUILD_TYPE << "\n";
     return 0;
   }
   const std::string cmd = args[0];

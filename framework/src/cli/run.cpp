@@ -1,6 +1,8 @@
 // spinvar run: runs a study of any kind: sweep, accuracy or design.
+#include <iomanip>
 #include <iostream>
 #include <optional>
+#include <sstream>
 
 #include "cli/command.hpp"
 #include "spinvar/common/errors.hpp"
@@ -15,6 +17,7 @@
 #include "spinvar/study/accuracy_study.hpp"
 #include "spinvar/study/design_study.hpp"
 #include "spinvar/study/study.hpp"
+#include "spinvar/study/study_header.hpp"
 
 namespace spinvar::cli {
 
@@ -31,7 +34,11 @@ int run(const std::vector<std::string>& args) {
       "max-memory", po::value<double>(),
       "refuse a run estimated above this many MiB "
       "(default: half the physical memory)");
-  const std::optional<po::variables_map> parsed = parse_command(args, opts, "study");
+  std::ostringstream kinds;
+  kinds << "\nstudy kinds (the study's \"kind\"; without one, a sweep):\n";
+  for (const StudyKind& k : study_kinds())
+    kinds << "  " << std::left << std::setw(10) << k.name << k.summary << "\n";
+  const std::optional<po::variables_map> parsed = parse_command(args, opts, "study", kinds.str());
   if (!parsed) return 0;  // --help
   const po::variables_map& vm = *parsed;
   const int threads = vm["threads"].as<int>();

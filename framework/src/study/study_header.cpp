@@ -6,8 +6,18 @@
 
 namespace spinvar {
 
+const std::vector<StudyKind>& study_kinds() {
+  static const std::vector<StudyKind> kinds = {
+      {"sweep", "the frequencies' mean and spread over a range of speeds, by each method"},
+      {"optimise", "nominal values that minimise an objective within constraints"},
+      {"allocate", "relative tolerances at the lowest cost within constraints"},
+      {"accuracy", "each method's error against its run time at a few speeds"}};
+  return kinds;
+}
+
 StudyDocument read_study_document(const std::filesystem::path& file) {
-  static const std::vector<std::string> kinds = {"sweep", "optimise", "allocate", "accuracy"};
+  std::vector<std::string> kinds;
+  for (const StudyKind& k : study_kinds()) kinds.emplace_back(k.name);
   const detail::Reader r(file.string());
   StudyDocument d;
   d.file = file;

@@ -4,6 +4,7 @@
 #include <boost/json.hpp>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "spinvar/model/model.hpp"
@@ -16,6 +17,13 @@ struct StudyDocument {
   boost::json::object source;  // the study as read
   std::string kind;            // "sweep" (no "kind"), "optimise", "allocate" or "accuracy"
 };
+
+// A value of a study's "kind" and what such a study does, for the reader's messages and help.
+struct StudyKind {
+  std::string_view name, summary;
+};
+// Every kind, the default ("sweep", a study without "kind") first.
+const std::vector<StudyKind>& study_kinds();
 
 // Parses a study file and reads its "kind". Throws InputError for a file that is not a JSON
 // object or an unknown kind.

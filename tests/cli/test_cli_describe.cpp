@@ -43,4 +43,9 @@ TEST_CASE("cli: describe lists the parameters with units", "[cli_describe]") {
   CHECK(bad.status != 0);
   CHECK_THAT(bad.err, Catch::Contains("no_such_plugin"));
   CHECK_THAT(bad.err, Catch::Contains("plugins"));  // the folder searched
+  const Run typo = run_spinvar({"describe", "governer"});
+  CHECK(typo.status == 2);
+  CHECK_THAT(typo.err, Catch::StartsWith("spinvar: error: unknown plugin 'governer' (found: "
+                                         "double_pendulum, governor, rotating_chain; searched ") &&
+                           Catch::EndsWith("/plugins) (did you mean 'governor'?)\n"));
 }

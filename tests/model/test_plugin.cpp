@@ -184,6 +184,10 @@ TEST_CASE("plugin: an unknown plugin names itself and the folders searched", "[p
   CHECK_THAT(msg, Catch::Contains(kPluginDir.string()));
   CHECK_THAT(msg, Catch::Contains(b.dir().string()));
   CHECK_THAT(msg, Catch::Contains("double_pendulum"));  // what was found instead
+  CHECK_THAT(msg, !Catch::Contains("did you mean"));    // nothing close to it
+  // A misspelt name: the close one suggested.
+  CHECK_THAT(input_error_of([&] { (void)reg.load("double_pendulm"); }),
+             Catch::EndsWith(") (did you mean 'double_pendulum'?)"));
 
   // With nothing on the path at all.
   const PluginRegistry none(std::vector<fs::path>{});

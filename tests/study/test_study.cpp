@@ -359,6 +359,24 @@ TEST_CASE("missing required fields are reported", "[study]") {
       require_study_error(study, "", std::string("missing field '") + key + "'");
     }
   }
+  SECTION("the missing list of methods names the methods") {
+    json::object study = valid_study();
+    study.erase("methods");
+    require_study_error(study, "",
+                        "missing field 'methods' (a list of methods, each one of: first_order, "
+                        "analytic, monte_carlo, quasi_monte_carlo, latin_hypercube, collocation, "
+                        "second_order)");
+    study["methods"] = json::array{};
+    require_study_error(study, "methods",
+                        "expected a non-empty array, got [] (a list of methods, each one of: "
+                        "first_order, analytic, monte_carlo, quasi_monte_carlo, latin_hypercube, "
+                        "collocation, second_order)");
+  }
+  SECTION("a misspelt method is suggested") {
+    json::object study = valid_study();
+    study["methods"] = json::array{"first_order", "monte_carla"};
+    require_study_error(study, "methods[1]", "did you mean 'monte_carlo'?");
+  }
   SECTION("case name") {
     json::object study = valid_study();
     case_at(study, 1).erase("name");

@@ -63,10 +63,13 @@ class Reader {
     }
   }
 
-  const json::value& required(const json::object& o, const std::string& path,
-                              std::string_view key) const {
+  // `what`, if given, says what the field holds: "a list of methods, each one of: ...".
+  const json::value& required(const json::object& o, const std::string& path, std::string_view key,
+                              std::string_view what = {}) const {
     const json::value* v = o.if_contains(key);
-    if (!v) fail(path, "missing field '" + std::string(key) + "'");
+    if (!v)
+      fail(path, "missing field '" + std::string(key) + "'" +
+                     (what.empty() ? "" : " (" + std::string(what) + ")"));
     return *v;
   }
 

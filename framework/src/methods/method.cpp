@@ -36,9 +36,14 @@ const Method* find_method(std::string_view name) {
   return nullptr;
 }
 
+std::vector<std::string> method_names() {
+  std::vector<std::string> names;
+  for (const Method* m : methods()) names.emplace_back(m->name);
+  return names;
+}
+
 std::string unknown_method_message(std::string_view name) {
-  std::vector<std::string> known;
-  for (const Method* m : methods()) known.emplace_back(m->name);
+  const std::vector<std::string> known = method_names();
   return "unknown method " + detail::in_quotes(name) +
          " (expected one of: " + detail::join_list(known) + ")" + detail::suggestion(name, known);
 }

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <set>
 
+#include "io/json_reader.hpp"
 #include "spinvar/common/errors.hpp"
 
 namespace spinvar {
@@ -123,11 +124,12 @@ std::shared_ptr<const ModelPlugin> PluginRegistry::load(const std::string& name)
           "plugin file is named '" + name + "' but the plugin calls itself '" + p->name() + "'");
     return p;
   }
-  std::string known;
-  for (const auto& e : list()) known += (known.empty() ? "" : ", ") + e.name;
+  std::vector<std::string> known;
+  for (const auto& e : list()) known.push_back(e.name);
   throw InputError("", "",
-                   "unknown plugin '" + name + "' (found: " + (known.empty() ? "none" : known) +
-                       "; searched " + folders(search_) + ")");
+                   "unknown plugin '" + name +
+                       "' (found: " + (known.empty() ? "none" : detail::join_list(known)) +
+                       "; searched " + folders(search_) + ")" + detail::suggestion(name, known));
 }
 
 }  // namespace spinvar

@@ -49,6 +49,11 @@ MethodSpec read_method_options(const Reader& r, const Method& method, const json
   return m;
 }
 
+// What "methods" holds, for the messages of a missing or empty list.
+std::string methods_field() {
+  return "a list of methods, each one of: " + join_list(method_names());
+}
+
 std::vector<MethodSpec> read_methods(const Reader& r, const json::value& v) {
   const std::string path = "methods";
   auto method_of = [&](const std::string& name, const std::string& p) -> const Method& {
@@ -56,7 +61,8 @@ std::vector<MethodSpec> read_methods(const Reader& r, const json::value& v) {
     r.fail(p, unknown_method_message(name));
   };
 
-  const json::array& a = r.nonempty_array(v, path);
+  const json::array& a = r.array(v, path);
+  if (a.empty()) r.fail(path, "expected a non-empty array, got [] (" + methods_field() + ")");
   std::vector<MethodSpec> methods;
   std::vector<std::size_t> first_at;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -132,7 +138,7 @@ Study load_study(const StudyDocument& document, const ParametersOf& parameters_o
                 "methods", "paper", "units"});
   // All required fields up front, so one run reports the first missing one in schema order.
   for (std::string_view key : {"study", "plugin", "speeds", "modes", "cases", "methods"})
-    r.required(doc, "", key);
+    r.required(doc, "", key, key == "methods" ? methods_field() : "");
 
   const ParameterSet params = read_header(r, s, parameters_of);
   s.speeds = read_speeds(r, doc.at("speeds"), "speeds");

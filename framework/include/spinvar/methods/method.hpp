@@ -79,6 +79,9 @@ struct Method {
 // Every method, in the order they are listed in messages and help.
 const std::vector<const Method*>& methods();
 
+// Their names, in that order.
+std::vector<std::string> method_names();
+
 // The method called `name`, or nullptr.
 const Method* find_method(std::string_view name);
 

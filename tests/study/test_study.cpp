@@ -281,6 +281,89 @@ TEST_CASE("a directory in place of the study file is reported", "[study]") {
   require_input_error([&] { load(file); }, file, "", "directory");
 }
 
+namespace {
+
+// The message after the file name: what was found, where, and the line with a caret under it.
+std::string json_error(const std::string& text) {
+  Scratch s;
+  s.write("model.json", valid_model_text);
+  const fs::path file = s.write("study.json", text);
+  try {
+    load(file);
+  } catch (const InputError& e) {
+    CHECK(e.file() == file.string());
+    CHECK(e.json_path().empty());
+    const std::string what = e.what();
+    REQUIRE(what.rfind(file.string() + ": ", 0) == 0);
+    return what.substr(file.string().size() + 2);
+  }
+  FAIL("no InputError for " << text);
+  return {};
+}
+
+}  // namespace
+
+TEST_CASE("a JSON syntax error says what it found and shows the line", "[study]") {
+  CHECK(json_error("{\n  \"study\": \"x\",\n  \"plugin\": \"double_pendulum\",\n}\n") ==
+        "not valid JSON: a trailing comma before '}' at line 3, column 30 (JSON allows no ',' "
+        "after the last member)\n"
+        "    \"plugin\": \"double_pendulum\",\n"
+        "                               ^");
+  CHECK(json_error(R"({"modes": [1, 2,]})") ==
+        "not valid JSON: a trailing comma before ']' at line 1, column 16 (JSON allows no ',' "
+        "after the last element)\n"
+        "  {\"modes\": [1, 2,]}\n"
+        "                 ^");
+  CHECK(json_error("{\n  \"study\": \"x,\n  \"plugin\": \"double_pendulum\"\n}") ==
+        "not valid JSON: a string is not closed: the one that starts at line 2, column 12 has no "
+        "closing '\"' on its line (a JSON string ends on the line it starts)\n"
+        "    \"study\": \"x,\n"
+        "             ^");
+  CHECK(json_error("{\n  \"study\": \"x\"\n  \"plugin\": \"double_pendulum\"\n}") ==
+        "not valid JSON: missing ',' (or '}') before the string \"plugin\" at line 3, column 3\n"
+        "    \"plugin\": \"double_pendulum\"\n"
+        "    ^");
+  CHECK(json_error(R"({"modes": [1 2]})") ==
+        "not valid JSON: missing ',' (or ']') before '2' at line 1, column 14\n"
+        "  {\"modes\": [1 2]}\n"
+        "               ^");
+  CHECK(json_error(R"({"study" "x"})") ==
+        "not valid JSON: missing ':' after the key 'study', found the string \"x\" at line 1, "
+        "column 10\n"
+        "  {\"study\" \"x\"}\n"
+        "           ^");
+  CHECK(json_error(R"({"study": NaN})") ==
+        "not valid JSON: expected a value (an object, array, string, number, true, false or "
+        "null), found 'NaN' at line 1, column 11\n"
+        "  {\"study\": NaN}\n"
+        "            ^");
+  CHECK(json_error(R"({study: 1})") ==
+        "not valid JSON: expected a key in double quotes, found 'study' at line 1, column 2\n"
+        "  {study: 1}\n"
+        "   ^");
+  CHECK(json_error(R"({"speeds": {"from": 01}})") ==
+        "not valid JSON: not a number, true, false or null at line 1, column 21: found '01'\n"
+        "  {\"speeds\": {\"from\": 01}}\n"
+        "                      ^");
+  CHECK(json_error("{\"study\": \"x\",") ==
+        "not valid JSON: the file ends inside the object that starts at line 1, column 1 "
+        "(missing '}')\n"
+        "  {\"study\": \"x\",\n"
+        "  ^");
+  // A tab is kept under the line, so that the caret stays under the column.
+  CHECK(json_error("{\n\t\"study\": \"a\tb\"}") ==
+        "not valid JSON: a control character (byte 9) inside a string at line 2, column 13 "
+        "(write a tab as \\t)\n"
+        "  \t\"study\": \"a\tb\"}\n"
+        "  \t           ^");
+  // Columns count characters: each é is two bytes of UTF-8 and one column.
+  CHECK(json_error("{\"study\": \"\xC3\xA9\xC3\xA9\", \"x\": 1,}") ==
+        "not valid JSON: a trailing comma before '}' at line 1, column 23 (JSON allows no ',' "
+        "after the last member)\n"
+        "  {\"study\": \"\xC3\xA9\xC3\xA9\", \"x\": 1,}\n"
+        "                        ^");
+}
+
 TEST_CASE("invalid JSON is reported with its line", "[study]") {
   SECTION("missing comma") {
     require_text_error("{\n  \"study\": \"x\"\n  \"plugin\": \"double_pendulum\"\n}", "", "line 3");

@@ -231,18 +231,184 @@ class ScanHandler {
   std::string key_, number_;
 };
 
-std::string line_and_column(const std::string& text, std::size_t offset) {
+// Lines and columns as an editor counts them: a column is a character, not a byte of UTF-8.
+struct Place {
+  std::size_t line = 1, column = 1, line_start = 0;
+};
+
+Place place_of(const std::string& text, std::size_t offset) {
   offset = std::min(offset, text.size());
-  std::size_t line = 1, column = 1;
+  Place p;
   for (std::size_t i = 0; i < offset; ++i) {
     if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
+      ++p.line;
+      p.column = 1;
+      p.line_start = i + 1;
+    } else if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) {
+      ++p.column;
     }
   }
-  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+  return p;
+}
+
+std::string line_and_column(const std::string& text, std::size_t offset) {
+  const Place p = place_of(text, offset);
+  return "line " + std::to_string(p.line) + ", column " + std::to_string(p.column);
+}
+
+// The line of `offset` and a caret under its column, each indented by two spaces; a long line is
+// cut to the stretch around the column.
+std::string caret_under(const std::string& text, std::size_t offset) {
+  offset = std::min(offset, text.size());
+  const Place p = place_of(text, offset);
+  std::size_t end = text.find('\n', p.line_start);
+  if (end == std::string::npos) end = text.size();
+  if (end > p.line_start && text[end - 1] == '\r') --end;
+  constexpr std::size_t before = 60, after = 40;
+  std::size_t from = p.line_start;
+  std::string shown, under;
+  if (offset - from > before) {
+    from = offset - before;
+    while (from < offset && (static_cast<unsigned char>(text[from]) & 0xC0) == 0x80) ++from;
+    shown = under = "...";
+  }
+  const std::size_t to = std::min(end, std::max(offset, from) + after);
+  for (std::size_t i = from; i < to; ++i) {
+    shown += text[i];
+    // Tabs kept, so that the caret lines up however wide the terminal draws them.
+    if (i < offset && (static_cast<unsigned char>(text[i]) & 0xC0) != 0x80)
+      under += text[i] == '\t' ? '\t' : ' ';
+  }
+  if (to < end) shown += "...";
+  return "\n  " + shown + "\n  " + under + "^";
+}
+
+// What stands at `offset`: "'}'", "'NaN'", "the end of the file".
+std::string found_at(const std::string& text, std::size_t offset) {
+  if (offset >= text.size()) return "the end of the file";
+  if (text[offset] == '"') {
+    const std::size_t end = text.find_first_of("\"\n", offset + 1);
+    if (end != std::string::npos && text[end] == '"' && end - offset <= 40)
+      return "the string " + text.substr(offset, end + 1 - offset);
+  }
+  const auto word = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '+' ||
+           c == '.';
+  };
+  std::size_t end = offset;
+  while (end < text.size() && word(text[end])) ++end;
+  if (end == offset) end = offset + 1;
+  return in_quotes(std::string_view(text).substr(offset, end - offset), 20);
+}
+
+// Why Boost.JSON stopped at `stop`, read again from the start: the prefix before it is valid
+// JSON, so a small scanner knows what was expected there (a key, ':', a value, ',' or the end of
+// an object or array) and can name the usual mistakes.
+std::string syntax_problem(const std::string& text, std::size_t stop) {
+  enum Expect { key_or_end, colon, value, comma_or_end, value_after_comma, key_after_comma };
+  struct Open {
+    char bracket;
+    std::size_t at;
+    Expect expect;
+  };
+  std::vector<Open> open;
+  std::size_t last_comma = 0;
+  std::string key;
+  Expect top = value;  // the document's own value
+  auto value_done = [&] {
+    if (open.empty())
+      top = comma_or_end;
+    else
+      open.back().expect = comma_or_end;
+  };
+  std::size_t i = 0;
+  while (i < stop && i < text.size()) {
+    const char c = text[i];
+    if (c == ' ' || c == '\t' || c == '\r' || c == '\n') {
+      ++i;
+      continue;
+    }
+    const Expect e = open.empty() ? top : open.back().expect;
+    if (c == '"') {
+      const std::size_t start = i++;
+      while (i < stop && text[i] != '"') i += text[i] == '\\' ? 2 : 1;
+      if (i >= stop) {
+        // Stopped inside the string: at its line's end (or the file's), at a raw control
+        // character, or at a bad escape.
+        const unsigned char at = stop < text.size() ? static_cast<unsigned char>(text[stop]) : 0;
+        if (stop >= text.size() || at == '\n' || at == '\r')
+          return "a string is not closed: the one that starts at " + line_and_column(text, start) +
+                 " has no closing '\"' on its line (a JSON string ends on the line it starts)" +
+                 caret_under(text, start);
+        if (at < 0x20)
+          return "a control character (byte " + std::to_string(at) + ") inside a string at " +
+                 line_and_column(text, stop) + " (write a tab as \\t)" + caret_under(text, stop);
+        return "an invalid escape in a string at " + line_and_column(text, stop) + ", found " +
+               found_at(text, stop) + " after '\\'" + caret_under(text, stop);
+      }
+      ++i;
+      if (e == key_or_end || e == key_after_comma) {
+        key = text.substr(start + 1, i - start - 2);
+        open.back().expect = colon;
+      } else {
+        value_done();
+      }
+    } else if (c == '{' || c == '[') {
+      open.push_back({c, i, c == '{' ? key_or_end : value});
+      ++i;
+    } else if ((c == '}' || c == ']' || c == ',' || c == ':') && open.empty()) {
+      break;  // not reached: Boost.JSON stops at the end of the document
+    } else if (c == '}' || c == ']') {
+      open.pop_back();
+      value_done();
+      ++i;
+    } else if (c == ',') {
+      last_comma = i;
+      open.back().expect = open.back().bracket == '{' ? key_after_comma : value_after_comma;
+      ++i;
+    } else if (c == ':') {
+      open.back().expect = value;
+      ++i;
+    } else {
+      // A number, true, false or null; one cut short by the stop is what is wrong.
+      const std::size_t start = i;
+      while (i < stop && std::string_view(" \t\r\n,:]}").find(text[i]) == std::string_view::npos)
+        ++i;
+      if (i == stop && stop < text.size() &&
+          std::string_view(" \t\r\n,:]}").find(text[stop]) == std::string_view::npos)
+        return "not a number, true, false or null at " + line_and_column(text, start) + ": found " +
+               found_at(text, start) + caret_under(text, start);
+      value_done();
+    }
+  }
+  const Expect e = open.empty() ? top : open.back().expect;
+  const std::string found = found_at(text, stop);
+  const char c = stop < text.size() ? text[stop] : '\0';
+  const auto here = [&](const std::string& what) {
+    return what + " at " + line_and_column(text, stop) + caret_under(text, stop);
+  };
+  if (stop >= text.size() && !open.empty()) {
+    const Open& o = open.back();
+    const std::string kind = o.bracket == '{' ? "object" : "array";
+    return "the file ends inside the " + kind + " that starts at " + line_and_column(text, o.at) +
+           " (missing '" + (o.bracket == '{' ? "}" : "]") + "')" + caret_under(text, o.at);
+  }
+  if ((c == '}' || c == ']') && (e == key_after_comma || e == value_after_comma))
+    return "a trailing comma before " + found + " at " + line_and_column(text, last_comma) +
+           " (JSON allows no ',' after the last " + (e == key_after_comma ? "member" : "element") +
+           ")" + caret_under(text, last_comma);
+  if (e == colon) return here("missing ':' after the key " + in_quotes(key) + ", found " + found);
+  if (e == comma_or_end && !open.empty())
+    return here(std::string("missing ',' (or '") + (open.back().bracket == '{' ? "}" : "]") +
+                "') before " + found);
+  if ((e == key_or_end || e == key_after_comma) && c != '"')
+    return here("expected a key in double quotes, found " + found);
+  if (e == value || e == value_after_comma)
+    return here(
+        "expected a value (an object, array, string, number, true, false or null), "
+        "found " +
+        found);
+  return here("found " + found);
 }
 
 std::string read_text(const fs::path& file) {
@@ -273,9 +439,7 @@ json::object parse_object_file(const fs::path& file) {
   if (!scan.handler().problem.empty())
     throw InputError(name, scan.handler().problem_path,
                      scan.handler().problem + " at " + line_and_column(text, used));
-  if (ec)
-    throw InputError(name, "",
-                     "not valid JSON: " + ec.message() + " at " + line_and_column(text, used));
+  if (ec) throw InputError(name, "", "not valid JSON: " + syntax_problem(text, used));
   if (used != text.size())
     throw InputError(
         name, "",

@@ -16,6 +16,11 @@ option(SPINVAR_BUILD_TESTS "Build the tests" ON)
 option(SPINVAR_BUILD_BENCHMARKS "Build the benchmark program" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-deprecated-declarations)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 warns inside libstdc++'s std::string at -O2 where nothing overflows (GCC PR 105329,
+  # 105651): noise that would hide a real warning. The sanitizer build checks bounds at run time.
+  add_compile_options(-Wno-stringop-overflow -Wno-array-bounds -Wno-stringop-overread -Wno-restrict)
+endif()
 if(SPINVAR_SANITIZE)
   # -O1 keeps the autodiff kernels fast enough; asserts (Eigen's size checks) stay on in Debug.
   # -g1 (line tables) is all a sanitizer report needs and compiles the kernels a third faster.

@@ -36,7 +36,7 @@ std::vector<double> grid(double to, double step) {
 
 ToleranceCase relative(const Model& model, std::vector<std::string> names, double t) {
   ToleranceCase c;
-  c.name = std::string(1, 'T');  // not = "T": a false -Wstringop-overflow of GCC 12
+  c.name = "T";
   const std::vector<double> p = model.parameters().nominal();
   for (const std::string& n : names) {
     Tolerance tol;

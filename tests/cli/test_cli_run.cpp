@@ -278,7 +278,7 @@ TEST_CASE("cli: run writes the same results with one and with two threads", "[cl
   REQUIRE(!csv1.empty());
   const std::string header =
       read_file(out1 / "small.csv").substr(0, read_file(out1 / "small.csv").find('\n'));
-  CHECK(header.rfind("case,speed,mode,method,mean,std", 0) == 0);
+  CHECK(header.rfind("case,speed,mode,quantity,method,mean,std", 0) == 0);
   CHECK(csv1.size() == 1 + 9 * 2 * 3);  // speeds x modes x methods, one case
   REQUIRE(csv1.size() == csv2.size());
   std::size_t seconds_col = csv1[0].size();

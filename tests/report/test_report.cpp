@@ -248,6 +248,8 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
   r.rows[2].seconds = -0.0;
   r.rows[3].damping_ratio = std::nan("");
   r.rows[4].std = INFINITY;
+  r.rows[1].quantity = Quantity::natural_frequency;
+  r.rows[2].quantity = Quantity::damping_ratio;
 
   auto files = write_report(r, dir.path, {.plots = false});
   CHECK(names_of(files) ==
@@ -256,7 +258,8 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
 
   const std::string text = slurp(dir.path / "dp_test.csv");
   CHECK(text.substr(0, text.find('\n')) ==
-        "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
+        "case,speed,mode,quantity,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,"
+        "status,"
         "overdamped_fraction,failed_fraction,tracking_failed_fraction,nonlinearity,"
         "bifurcation_margin,damping_margin,residual,stiffness_condition,relative_std");
   auto rows = parse_csv(text);
@@ -264,19 +267,20 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const auto& f = rows[i + 1];
     const MomentRow& m = r.rows[i];
-    REQUIRE(f.size() == 21);
+    REQUIRE(f.size() == 22);
     CHECK(f[0] == m.case_name);
     CHECK(same(to_double(f[1]), m.speed));
     CHECK(std::stoi(f[2]) == m.mode);
-    CHECK(f[3] == m.method);
-    CHECK(same(to_double(f[4]), m.mean));
-    CHECK(same(to_double(f[5]), m.std));
-    CHECK(same(to_double(f[6]), m.mean_se));
-    CHECK(same(to_double(f[7]), m.std_se));
-    CHECK(same(to_double(f[8]), m.damping_ratio));
-    CHECK(std::stol(f[9]) == m.evaluations);
-    CHECK(same(to_double(f[10]), m.seconds));
-    CHECK(f[11] == to_string(m.status));
+    CHECK(f[3] == to_string(m.quantity));
+    CHECK(f[4] == m.method);
+    CHECK(same(to_double(f[5]), m.mean));
+    CHECK(same(to_double(f[6]), m.std));
+    CHECK(same(to_double(f[7]), m.mean_se));
+    CHECK(same(to_double(f[8]), m.std_se));
+    CHECK(same(to_double(f[9]), m.damping_ratio));
+    CHECK(std::stol(f[10]) == m.evaluations);
+    CHECK(same(to_double(f[11]), m.seconds));
+    CHECK(f[12] == to_string(m.status));
     // Not applicable (NaN): an empty field; otherwise the number.
     const double optional[] = {m.overdamped_fraction,
                                m.failed_fraction,
@@ -288,17 +292,17 @@ TEST_CASE("report: moments CSV round-trips every double exactly", "[report]") {
                                m.stiffness_condition};
     for (std::size_t k = 0; k < 8; ++k) {
       if (std::isnan(optional[k]))
-        CHECK(f[12 + k].empty());
+        CHECK(f[13 + k].empty());
       else
-        CHECK(same(to_double(f[12 + k]), optional[k]));
+        CHECK(same(to_double(f[13 + k]), optional[k]));
     }
     // The spread as a share of the value, where the mean is a nonzero number.
     if (std::isfinite(m.mean) && m.mean != 0 && std::isfinite(m.std))
-      CHECK(same(to_double(f[20]), m.std / std::abs(m.mean)));
+      CHECK(same(to_double(f[21]), m.std / std::abs(m.mean)));
     else
-      CHECK(f[20].empty());
+      CHECK(f[21].empty());
   }
-  CHECK(std::signbit(to_double(rows[3][10])));
+  CHECK(std::signbit(to_double(rows[3][11])));
   // The case names with a comma and with quotes are quoted as RFC 4180 says.
   CHECK(text.find("\n\"loose, 10%\",") != std::string::npos);
   CHECK(text.find("\n\"medium \"\"5%\"\"\",") != std::string::npos);

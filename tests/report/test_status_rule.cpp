@@ -26,14 +26,6 @@ namespace {
 namespace gv = spinvar::governor;
 namespace dp = spinvar::double_pendulum;
 
-Tolerance relative(const Model& model, const std::string& name, double r) {
-  Tolerance t;
-  t.parameter = model.parameters().index(name);
-  t.relative = r;
-  t.half_width = r * std::fabs(model.parameters().nominal()[t.parameter]);
-  return t;
-}
-
 // The governor with k and c at 5 % and the arms at 3 % (3 sigma, normal) from 8 to 16 rad/s,
 // where the damping ratio climbs to 0.98 and falls again.
 Study governor_study() {
@@ -43,8 +35,9 @@ Study governor_study() {
   s.modes = {0};
   ToleranceCase c;
   c.name = "T";
-  c.tolerances = {relative(model, "k", 0.05), relative(model, "c", 0.05),
-                  relative(model, "arm_length_1", 0.03), relative(model, "arm_length_2", 0.03)};
+  c.tolerances = {relative_tolerance(model, "k", 0.05), relative_tolerance(model, "c", 0.05),
+                  relative_tolerance(model, "arm_length_1", 0.03),
+                  relative_tolerance(model, "arm_length_2", 0.03)};
   s.cases = {c};
   s.methods = {method_spec("first_order")};
   return s;
@@ -135,7 +128,7 @@ TEST_CASE("status rule: the double pendulum below its bifurcation is near_bifurc
   s.modes = {0};
   ToleranceCase c;
   c.name = "T";
-  c.tolerances = {relative(model, "L1", 0.06), relative(model, "L2", 0.06)};
+  c.tolerances = {relative_tolerance(model, "L1", 0.06), relative_tolerance(model, "L2", 0.06)};
   s.cases = {c};
   s.methods = {method_spec("first_order")};
   const StudyResult r = run_study(model, s);

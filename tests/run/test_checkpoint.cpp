@@ -67,6 +67,7 @@ void check_same_numbers(const spinvar::StudyResult& a, const spinvar::StudyResul
     INFO("row " << i << ": " << x.case_name << " " << x.method << " " << x.speed);
     CHECK(x.case_name == y.case_name);
     CHECK(x.method == y.method);
+    CHECK(x.quantity == y.quantity);
     CHECK(std::bit_cast<std::uint64_t>(x.mean) == std::bit_cast<std::uint64_t>(y.mean));
     CHECK(std::bit_cast<std::uint64_t>(x.std) == std::bit_cast<std::uint64_t>(y.std));
     CHECK(std::bit_cast<std::uint64_t>(x.std_se) == std::bit_cast<std::uint64_t>(y.std_se));
@@ -119,6 +120,28 @@ std::string open_refused(const spinvar::Study& study, const fs::path& file,
 }
 
 }  // namespace
+
+TEST_CASE("checkpoint: a study of several quantities resumes to the uninterrupted numbers",
+          "[checkpoint][quantities]") {
+  const Scratch s;
+  json::object o = checkpoint_study("q");
+  o["quantities"] = json::array{"damping_ratio", "frequency", "natural_frequency"};
+  const spinvar::Study study = load(s.write("ck.json", json::serialize(o)));
+  const fs::path file = spinvar::checkpoint_path(s.dir() / "out", study.name);
+  const spinvar::StudyResult whole = run(study, nullptr, false);
+  REQUIRE(whole.rows.size() == 2 * 3 * 2 * 3);  // methods x speeds x modes x quantities
+  {
+    Checkpoint ck = Checkpoint::open(file, study, pendulum_model().plugin(), false);
+    REQUIRE_THROWS_AS(run(study, &ck, true), spinvar::Interrupted);
+  }
+  // Each quantity its own folded moments.
+  const json::object kept = json::parse(read_file(file)).as_object();
+  REQUIRE(kept.at("partial").at("pooled").as_array().size() == 3 * 2 * 3);
+  Checkpoint resumed = Checkpoint::open(file, study, pendulum_model().plugin(), true);
+  REQUIRE(resumed.resumed());
+  REQUIRE(resumed.partial(0, 1) != nullptr);
+  check_same_numbers(run(study, &resumed, false), whole);
+}
 
 TEST_CASE("checkpoint: truncated, flipped or another study's is refused naming the file",
           "[checkpoint]") {

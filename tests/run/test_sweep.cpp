@@ -124,8 +124,8 @@ MethodOutput run_nominal(const MethodContext& x, const ToleranceCase& c, const s
       const auto mi = static_cast<std::size_t>(mode);
       const Status st = mode_status(x.nominal, i, mi);
       const double f = st == Status::ok ? x.nominal.modal[i].modes[mi].frequency : 0.0;
-      out.rows.push_back(
-          {c.name, x.speeds[i], mode + 1, "nominal", f, 0.0, 0.0, 0.0, 0.0, 1, 0.0, st});
+      out.rows.push_back({c.name, x.speeds[i], mode + 1, Quantity::frequency, "nominal", f, 0.0,
+                          0.0, 0.0, 0.0, 1, 0.0, st});
     }
   out.evaluations = 5;
   return out;

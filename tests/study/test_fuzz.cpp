@@ -87,7 +87,8 @@ const std::vector<std::string> kKeys = {
     "optimiser",  "check",        "from",   "to",        "count",      "values",    "relative",
     "absolute",   "min",          "max",    "within",    "mode",       "speed",     "quantity",
     "search",     "outside",      "margin", "algorithm", "starts",     "samples",   "seed",
-    "tolerances", "correlations", "name",   "paper",     "parameters", "weight",    "minimise"};
+    "tolerances", "correlations", "name",   "paper",     "parameters", "weight",    "minimise",
+    "quantities"};
 
 // Structural mutations on the parsed document, then serialised.
 void mutate_value(json::value& v, std::mt19937_64& rng, int depth) {

@@ -1,5 +1,5 @@
-// Compares two methods' rows of a study's long-form CSV: for every (case, speed, mode) of method
-// A, method B's row must exist, both must be `ok`, and each named column must agree to a
+// Compares two methods' rows of a study's long-form CSV: for every (case, speed, mode, quantity) of
+// method A, method B's row must exist, both must be `ok`, and each named column must agree to a
 // relative tolerance. For scripts that cannot do floating-point arithmetic (out_of_tree.cmake).
 //   spinvar_csv_agree FILE METHOD_A METHOD_B TOLERANCE COLUMN...
 #include <cmath>
@@ -49,7 +49,11 @@ int main(int argc, char** argv) {
   const double tol = std::stod(argv[4]);
   std::vector<std::size_t> values;
   for (int i = 5; i < argc; ++i) values.push_back(column(argv[i]));
-  using Key = std::tuple<std::string, std::string, std::string>;
+  // The quantity column: rows of different quantities are different rows.
+  std::size_t c_quantity = header.size();
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (header[i] == "quantity") c_quantity = i;
+  using Key = std::tuple<std::string, std::string, std::string, std::string>;
   std::map<Key, std::vector<std::string>> rows_a, rows_b;
   while (std::getline(in, line)) {
     const std::vector<std::string> row = split(line);
@@ -58,7 +62,8 @@ int main(int argc, char** argv) {
                 << header.size() << "\n";
       return 1;
     }
-    const Key key{row[c_case], row[c_speed], row[c_mode]};
+    const Key key{row[c_case], row[c_speed], row[c_mode],
+                  c_quantity < row.size() ? row[c_quantity] : "frequency"};
     if (row[c_method] == a) rows_a[key] = row;
     if (row[c_method] == b) rows_b[key] = row;
   }
@@ -68,9 +73,10 @@ int main(int argc, char** argv) {
   }
   int bad = 0;
   for (const auto& [key, ra] : rows_a) {
-    const auto [c, speed, mode] = key;
+    const auto [c, speed, mode, quantity] = key;
     const auto it = rows_b.find(key);
-    const std::string where = "case " + c + ", speed " + speed + ", mode " + mode;
+    const std::string where =
+        "case " + c + ", speed " + speed + ", mode " + mode + ", quantity " + quantity;
     if (it == rows_b.end()) {
       std::cerr << where << ": no " << b << " row\n";
       ++bad;

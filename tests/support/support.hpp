@@ -188,6 +188,15 @@ inline Study inline_study(const std::string& plugin, const Model& model) {
   return s;
 }
 
+// A normal tolerance of `r` (relative, 3 sigma) on the parameter `name` at `model`'s nominal value.
+inline Tolerance relative_tolerance(const Model& model, const std::string& name, double r) {
+  Tolerance t;
+  t.parameter = model.parameters().index(name);
+  t.relative = r;
+  t.half_width = r * std::fabs(model.parameters().nominal()[t.parameter]);
+  return t;
+}
+
 // Every variable toleranced in some case of `study`, once each, in order of first appearance.
 inline std::vector<std::size_t> toleranced_variables(const Study& study) {
   std::vector<std::size_t> vars;

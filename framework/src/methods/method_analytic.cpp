@@ -1,5 +1,6 @@
 // The plugin's closed form ("analytic"): its frequencies and their analytic gradients,
-// propagated to first order like the multibody sensitivities.
+// propagated to first order like the multibody sensitivities. A closed form gives the damped
+// frequency alone, so the rows are the frequency's whatever else the study asks for.
 #include <cmath>
 
 #include "methods/method_detail.hpp"
@@ -49,6 +50,7 @@ extern constinit const Method analytic_method{
     .needs = {.closed_form = true},
     .read_options = nullptr,
     .run = run_analytic,
+    .frequency_only = true,
 };
 
 }  // namespace spinvar

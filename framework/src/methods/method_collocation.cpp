@@ -46,8 +46,8 @@ MethodOutput run_collocation(const MethodContext& x, const ToleranceCase& c,
   x.say("collocation, case " + c.name + ": " + counted(grid.size(), "node") + " over " +
         counted(space.dim(), "variable"));
   const std::atomic<bool>* stop = x.sampling ? x.sampling->stop : nullptr;
-  const auto points =
-      grid_moments(x.model, x.parameters, x.speeds, x.modes, x.equilibrium, space, grid, stop);
+  const auto points = grid_moments(x.model, x.parameters, x.speeds, x.modes, x.equilibrium, space,
+                                   grid, stop, {}, x.quantities);
   MethodOutput out;
   if (!points) {
     out.interrupted = true;
@@ -55,15 +55,18 @@ MethodOutput run_collocation(const MethodContext& x, const ToleranceCase& c,
   }
   out.evaluations = static_cast<long>(grid.size() * x.speeds.size());
   for (std::size_t i = 0; i < x.speeds.size(); ++i)
-    for (std::size_t m = 0; m < x.modes.size(); ++m) {
-      const MonteCarloPoint& pt = (*points)[i * x.modes.size() + m];
-      MomentRow row{c.name,     x.speeds[i], x.modes[m] + 1,   "collocation",  pt.mean, pt.std,
-                    pt.mean_se, pt.std_se,   pt.damping_ratio, pt.evaluations, 0.0,     pt.status};
-      // The nodes without a value (weighted nodes, so a share of nodes, not of probability).
-      row.failed_fraction = pt.failed_fraction();
-      row.tracking_failed_fraction = pt.tracking_failed_fraction();
-      out.rows.push_back(std::move(row));
-    }
+    for (std::size_t m = 0; m < x.modes.size(); ++m)
+      for (std::size_t q = 0; q < x.quantities.size(); ++q) {
+        const MonteCarloPoint& pt = (*points)[(i * x.modes.size() + m) * x.quantities.size() + q];
+        MomentRow row{c.name,        x.speeds[i],      x.modes[m] + 1, x.quantities[q],
+                      "collocation", pt.mean,          pt.std,         pt.mean_se,
+                      pt.std_se,     pt.damping_ratio, pt.evaluations, 0.0,
+                      pt.status};
+        // The nodes without a value (weighted nodes, so a share of nodes, not of probability).
+        row.failed_fraction = pt.failed_fraction();
+        row.tracking_failed_fraction = pt.tracking_failed_fraction();
+        out.rows.push_back(std::move(row));
+      }
   return out;
 }
 
@@ -77,7 +80,7 @@ extern constinit const Method collocation_method{
     .read_options = read_collocation,
     .run = run_collocation,
     .memory = [](const std::any&, std::size_t points, std::size_t) -> std::size_t {
-      return 2 * collocation_chunk * points * sizeof(double) + 64 * points;
+      return 3 * collocation_chunk * points * sizeof(double) + 64 * points;
     },
 };
 

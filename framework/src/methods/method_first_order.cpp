@@ -133,6 +133,32 @@ double condition_number(const Eigen::MatrixXd& K) {
   return hi / std::max(lo, hi * std::numeric_limits<double>::epsilon());
 }
 
+// A natural-frequency or damping-ratio row: both are smooth through critical damping (they come
+// from the pair's product and sum), so an overdamped mode has them to first order like any
+// other, and only zero natural frequency (the bifurcation, a kink) makes the row doubtful. The
+// nonlinearity is the damped frequency's alone (two more analyses per point): left empty here.
+MomentRow other_quantity_row(const ToleranceCase& c, double speed, int mode, Quantity q, Status st,
+                             double natural, double zeta, const Eigen::VectorXd& gn,
+                             const Eigen::VectorXd& gz, const Eigen::MatrixXd& cov, double residual,
+                             double cond) {
+  const bool has = std::isfinite(natural) && (st == Status::ok || st == Status::overdamped);
+  const bool is_natural = q == Quantity::natural_frequency;
+  MomentRow row = detail::first_order_row(c, speed, mode, "first_order",
+                                          has ? (is_natural ? natural : zeta) : detail::kNaN,
+                                          is_natural ? gn : gz, cov, has ? Status::ok : st, zeta);
+  row.quantity = q;
+  row.residual = residual;
+  row.stiffness_condition = cond;
+  if (!has || !(row.status == Status::ok || doubtful(row.status))) return row;
+  row.damping_ratio = zeta;
+  row.bifurcation_margin = margin(natural, propagate(gn, cov));
+  row.damping_margin = margin(1.0 - zeta, propagate(gz, cov));
+  // first_order_row's spread rule is the damped frequency's: the rule here is the natural
+  // frequency's margin alone.
+  row.status = first_order_verdict({.natural = row.bifurcation_margin});
+  return row;
+}
+
 MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, const std::any&) {
   const NominalPath& path = x.nominal;
   const Eigen::MatrixXd cov = covariance(c);
@@ -171,40 +197,47 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
       } else if (st == Status::ok) {
         st = sens.status == Status::ok ? Status::failed : sens.status;
       }
-      MomentRow row;
-      if (overdamped && std::isfinite(nominal)) {
-        // The damped frequency is 0 in a neighbourhood of an overdamped design: first order
-        // gives 0 +- 0, and the validity columns say how far critical damping is.
-        row = detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal, g, cov,
-                                      Status::ok, zeta);
-        row.mean = 0.0;
-        row.std = 0.0;
-        row.damping_ratio = zeta;
-        row.status = Status::overdamped;
-      } else {
-        row = detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal, g, cov, st,
-                                      zeta);
-      }
-      row.residual = residual;
-      row.stiffness_condition = cond;
-      if (std::isfinite(nominal)) {
-        row.nonlinearity = nonlinearity(x, ws, pp, c, L, i, mi, nominal, g, gz);
-        row.bifurcation_margin = margin(nominal, propagate(g, cov));
-        row.damping_margin = margin(1.0 - zeta, propagate(gz, cov));
-        // The one rule (moments.hpp) names the row's status where first order is doubtful.
-        if (row.status == Status::ok || doubtful(row.status))
-          row.status = first_order_verdict({.frequency = row.bifurcation_margin,
-                                            .natural = margin(natural, propagate(gn, cov)),
-                                            .damping = row.damping_margin,
-                                            .nonlinearity = row.nonlinearity});
-      }
-      out.rows.push_back(row);
-      if (st == Status::ok) {
-        const std::vector<Contribution> parts = contributions(g, cov);
-        for (std::size_t j = 0; j < parts.size(); ++j)
-          out.contributions.push_back({c.name, x.speeds[i], mode + 1,
-                                       x.model.parameters()[c.tolerances[j].parameter].name,
-                                       parts[j].sensitivity, parts[j].std_part, parts[j].share});
+      for (const Quantity q : x.quantities) {
+        if (q != Quantity::frequency) {
+          out.rows.push_back(other_quantity_row(c, x.speeds[i], mode + 1, q, st, natural, zeta, gn,
+                                                gz, cov, residual, cond));
+          continue;
+        }
+        MomentRow row;
+        if (overdamped && std::isfinite(nominal)) {
+          // The damped frequency is 0 in a neighbourhood of an overdamped design: first order
+          // gives 0 +- 0, and the validity columns say how far critical damping is.
+          row = detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal, g, cov,
+                                        Status::ok, zeta);
+          row.mean = 0.0;
+          row.std = 0.0;
+          row.damping_ratio = zeta;
+          row.status = Status::overdamped;
+        } else {
+          row = detail::first_order_row(c, x.speeds[i], mode + 1, "first_order", nominal, g, cov,
+                                        st, zeta);
+        }
+        row.residual = residual;
+        row.stiffness_condition = cond;
+        if (std::isfinite(nominal)) {
+          row.nonlinearity = nonlinearity(x, ws, pp, c, L, i, mi, nominal, g, gz);
+          row.bifurcation_margin = margin(nominal, propagate(g, cov));
+          row.damping_margin = margin(1.0 - zeta, propagate(gz, cov));
+          // The one rule (moments.hpp) names the row's status where first order is doubtful.
+          if (row.status == Status::ok || doubtful(row.status))
+            row.status = first_order_verdict({.frequency = row.bifurcation_margin,
+                                              .natural = margin(natural, propagate(gn, cov)),
+                                              .damping = row.damping_margin,
+                                              .nonlinearity = row.nonlinearity});
+        }
+        out.rows.push_back(row);
+        if (st == Status::ok) {
+          const std::vector<Contribution> parts = contributions(g, cov);
+          for (std::size_t j = 0; j < parts.size(); ++j)
+            out.contributions.push_back({c.name, x.speeds[i], mode + 1,
+                                         x.model.parameters()[c.tolerances[j].parameter].name,
+                                         parts[j].sensitivity, parts[j].std_part, parts[j].share});
+        }
       }
     }
   }

@@ -31,7 +31,8 @@ inline MethodOutput run_design(const MethodContext& x, const ToleranceCase& c,
                                std::string_view method, const std::string& label,
                                const SampleLayout& layout, bool replicated,
                                const DrawDesign& draw) {
-  const std::size_t points = x.speeds.size() * x.modes.size();
+  const std::size_t nq = x.quantities.size();
+  const std::size_t points = x.speeds.size() * x.modes.size() * nq;
   SamplingCheckpoint* ck = x.sampling;
   SampleReduction state =
       ck && ck->resume ? *ck->resume : SampleReduction::start(points, replicated);
@@ -47,22 +48,25 @@ inline MethodOutput run_design(const MethodContext& x, const ToleranceCase& c,
           " samples");
   };
   MethodOutput out;
-  if (!reduce_samples(x.model, layout, draw, x.speeds, x.modes, x.equilibrium, state, control)) {
+  if (!reduce_samples(x.model, layout, draw, x.speeds, x.modes, x.equilibrium, state, control,
+                      x.quantities)) {
     out.interrupted = true;
     return out;
   }
   out.evaluations = static_cast<long>(total * x.speeds.size());
   for (std::size_t i = 0; i < x.speeds.size(); ++i)
-    for (std::size_t m = 0; m < x.modes.size(); ++m) {
-      const MonteCarloPoint pt = state.point(i * x.modes.size() + m);
-      MomentRow row{c.name, x.speeds[i], x.modes[m] + 1, std::string(method), pt.mean,
-                    pt.std, pt.mean_se,  pt.std_se,      pt.damping_ratio,    pt.evaluations,
-                    0.0,    pt.status};
-      row.overdamped_fraction = pt.overdamped_fraction();
-      row.failed_fraction = pt.failed_fraction();
-      row.tracking_failed_fraction = pt.tracking_failed_fraction();
-      out.rows.push_back(std::move(row));
-    }
+    for (std::size_t m = 0; m < x.modes.size(); ++m)
+      for (std::size_t q = 0; q < nq; ++q) {
+        const MonteCarloPoint pt = state.point((i * x.modes.size() + m) * nq + q);
+        MomentRow row{
+            c.name,         x.speeds[i], x.modes[m] + 1, x.quantities[q], std::string(method),
+            pt.mean,        pt.std,      pt.mean_se,     pt.std_se,       pt.damping_ratio,
+            pt.evaluations, 0.0,         pt.status};
+        row.overdamped_fraction = pt.overdamped_fraction();
+        row.failed_fraction = pt.failed_fraction();
+        row.tracking_failed_fraction = pt.tracking_failed_fraction();
+        out.rows.push_back(std::move(row));
+      }
   return out;
 }
 

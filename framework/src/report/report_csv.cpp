@@ -21,7 +21,8 @@ double relative_std(const MomentRow& row) {
 
 std::string moments_csv(const StudyResult& r) {
   std::string out =
-      "case,speed,mode,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,status,"
+      "case,speed,mode,quantity,method,mean,std,mean_se,std_se,damping_ratio,evaluations,seconds,"
+      "status,"
       "overdamped_fraction,failed_fraction,tracking_failed_fraction,nonlinearity,bifurcation_"
       "margin,damping_margin,"
       "residual,stiffness_condition,relative_std\n";
@@ -29,15 +30,16 @@ std::string moments_csv(const StudyResult& r) {
   auto optional = [](double x) { return std::isnan(x) ? std::string() : number_text(x); };
   for (const auto& row : r.rows) {
     out += csv_field(row.case_name) + ',' + number_text(row.speed) + ',' +
-           std::to_string(row.mode) + ',' + csv_field(row.method) + ',' + number_text(row.mean) +
-           ',' + number_text(row.std) + ',' + number_text(row.mean_se) + ',' +
-           number_text(row.std_se) + ',' + number_text(row.damping_ratio) + ',' +
-           std::to_string(row.evaluations) + ',' + number_text(row.seconds) + ',' +
-           std::string(to_string(row.status)) + ',' + optional(row.overdamped_fraction) + ',' +
-           optional(row.failed_fraction) + ',' + optional(row.tracking_failed_fraction) + ',' +
-           optional(row.nonlinearity) + ',' + optional(row.bifurcation_margin) + ',' +
-           optional(row.damping_margin) + ',' + optional(row.residual) + ',' +
-           optional(row.stiffness_condition) + ',' + optional(relative_std(row)) + '\n';
+           std::to_string(row.mode) + ',' + std::string(to_string(row.quantity)) + ',' +
+           csv_field(row.method) + ',' + number_text(row.mean) + ',' + number_text(row.std) + ',' +
+           number_text(row.mean_se) + ',' + number_text(row.std_se) + ',' +
+           number_text(row.damping_ratio) + ',' + std::to_string(row.evaluations) + ',' +
+           number_text(row.seconds) + ',' + std::string(to_string(row.status)) + ',' +
+           optional(row.overdamped_fraction) + ',' + optional(row.failed_fraction) + ',' +
+           optional(row.tracking_failed_fraction) + ',' + optional(row.nonlinearity) + ',' +
+           optional(row.bifurcation_margin) + ',' + optional(row.damping_margin) + ',' +
+           optional(row.residual) + ',' + optional(row.stiffness_condition) + ',' +
+           optional(relative_std(row)) + '\n';
   }
   return out;
 }

@@ -19,23 +19,27 @@ inline constexpr double nan_v = std::numeric_limits<double>::quiet_NaN();
 // the samples that succeeded). Everything else is a gap, never a zero.
 inline bool usable(Status s) { return s == Status::ok || s == Status::partial; }
 
-// Cases, methods and modes in study order, plus any the rows mention that the lists miss.
+// Cases, methods, modes and quantities in study order, plus any the rows mention that the lists
+// miss.
 struct Layout {
   std::vector<std::string> cases, methods;
   std::vector<int> modes;
+  std::vector<Quantity> quantities;
 };
 Layout layout_of(const StudyResult& r);
 bool has_method(const Layout& l, std::string_view m);
 
-// The rows of one case, method and mode, by speed.
+// The rows of one case, method, mode and quantity, by speed.
 std::vector<const MomentRow*> select(const StudyResult& r, const std::string& c,
-                                     const std::string& method, int mode);
+                                     const std::string& method, int mode,
+                                     Quantity quantity = Quantity::frequency);
 
-// Per case, method and mode: the largest and mean standard deviation over the rows with a
+// Per quantity, case, method and mode: the largest and mean standard deviation over the rows with a
 // finite std that are usable, overdamped or doubtful (report_layout.cpp).
 struct Stats {
   std::string case_name, method;
   int mode = 0;
+  Quantity quantity = Quantity::frequency;
   std::size_t points = 0, used = 0;  // rows, and rows with a finite std that count
   std::size_t flagged = 0;           // of those, doubtful rows (status.hpp)
   bool max_flagged = false;          // the largest std is a doubtful row's

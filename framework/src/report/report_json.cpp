@@ -60,10 +60,13 @@ std::string report_json(const StudyResult& r, const Layout& l, const std::vector
   for (const auto& c : l.cases) cases.push_back(json::string(c));
   for (const auto& m : l.methods) methods.push_back(json::string(m));
   for (int m : l.modes) modes.push_back(m);
+  json::array quantities;
+  for (Quantity q : l.quantities) quantities.push_back(json::string(to_string(q)));
   for (const auto& n : r.output_names) outputs.push_back(json::string(n));
   o["cases"] = std::move(cases);
   o["methods"] = std::move(methods);
   o["modes"] = std::move(modes);
+  o["quantities"] = std::move(quantities);
   o["output_names"] = std::move(outputs);
 
   json::array summary;
@@ -71,6 +74,7 @@ std::string report_json(const StudyResult& r, const Layout& l, const std::vector
     summary.push_back(json::object{{"case", s.case_name},
                                    {"method", s.method},
                                    {"mode", s.mode},
+                                   {"quantity", to_string(s.quantity)},
                                    {"max_std", json_number(s.max_std)},
                                    {"speed_at_max_std", json_number(s.speed_at_max)},
                                    {"mean_std", json_number(s.mean_std)},

@@ -20,10 +20,12 @@ Layout layout_of(const StudyResult& r) {
   for (const auto& c : r.cases) add_unique(l.cases, c);
   for (const auto& m : r.methods) add_unique(l.methods, m);
   for (int m : r.modes) add_unique(l.modes, m);
+  for (Quantity q : r.quantities) add_unique(l.quantities, q);
   for (const auto& row : r.rows) {
     add_unique(l.cases, row.case_name);
     add_unique(l.methods, row.method);
     add_unique(l.modes, row.mode);
+    add_unique(l.quantities, row.quantity);
   }
   return l;
 }
@@ -33,10 +35,11 @@ bool has_method(const Layout& l, std::string_view m) {
 }
 
 std::vector<const MomentRow*> select(const StudyResult& r, const std::string& c,
-                                     const std::string& method, int mode) {
+                                     const std::string& method, int mode, Quantity quantity) {
   std::vector<const MomentRow*> out;
   for (const auto& row : r.rows)
-    if (row.case_name == c && row.method == method && row.mode == mode) out.push_back(&row);
+    if (row.case_name == c && row.method == method && row.mode == mode && row.quantity == quantity)
+      out.push_back(&row);
   std::stable_sort(out.begin(), out.end(),
                    [](const MomentRow* a, const MomentRow* b) { return a->speed < b->speed; });
   return out;
@@ -47,33 +50,34 @@ std::vector<const MomentRow*> select(const StudyResult& r, const std::string& c,
 // rows (a damped frequency of 0 is a value).
 std::vector<Stats> summarise(const StudyResult& r, const Layout& l) {
   std::vector<Stats> out;
-  for (const auto& c : l.cases)
-    for (const auto& method : l.methods)
-      for (int mode : l.modes) {
-        auto rows = select(r, c, method, mode);
-        if (rows.empty()) continue;
-        Stats s{c, method, mode};
-        double sum = 0.0;
-        for (const MomentRow* row : rows) {
-          ++s.points;
-          s.evaluations += row->evaluations;
-          s.seconds += row->seconds;
-          const bool flagged = doubtful(row->status);
-          if (!(usable(row->status) || flagged || row->status == Status::overdamped) ||
-              !std::isfinite(row->std))
-            continue;
-          ++s.used;
-          if (flagged) ++s.flagged;
-          sum += row->std;
-          if (std::isnan(s.max_std) || row->std > s.max_std) {
-            s.max_std = row->std;
-            s.speed_at_max = row->speed;
-            s.max_flagged = flagged;
+  for (Quantity q : l.quantities)
+    for (const auto& c : l.cases)
+      for (const auto& method : l.methods)
+        for (int mode : l.modes) {
+          auto rows = select(r, c, method, mode, q);
+          if (rows.empty()) continue;
+          Stats s{c, method, mode, q};
+          double sum = 0.0;
+          for (const MomentRow* row : rows) {
+            ++s.points;
+            s.evaluations += row->evaluations;
+            s.seconds += row->seconds;
+            const bool flagged = doubtful(row->status);
+            if (!(usable(row->status) || flagged || row->status == Status::overdamped) ||
+                !std::isfinite(row->std))
+              continue;
+            ++s.used;
+            if (flagged) ++s.flagged;
+            sum += row->std;
+            if (std::isnan(s.max_std) || row->std > s.max_std) {
+              s.max_std = row->std;
+              s.speed_at_max = row->speed;
+              s.max_flagged = flagged;
+            }
           }
+          if (s.used > 0) s.mean_std = sum / static_cast<double>(s.used);
+          out.push_back(s);
         }
-        if (s.used > 0) s.mean_std = sum / static_cast<double>(s.used);
-        out.push_back(s);
-      }
   return out;
 }
 

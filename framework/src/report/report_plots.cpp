@@ -114,84 +114,102 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
   }
 
   // 3. Means (Fig. 4): colour per case, style per method; one key entry per case and method.
-  {
-    Plot p{path("_mean"), r.study + ": mean damped frequency vs speed",
-           "mean damped frequency (" + unit + ")"};
-    p.y_from_zero = true;
-    for (std::size_t c = 0; c < l.cases.size(); ++c)
-      for (const auto& method : l.methods) {
-        bool titled = false;
-        for (int mode : l.modes) {
-          Series s{"", method_style(method), colour(c), {}};
-          const std::vector<const MomentRow*> rows = select(r, l.cases[c], method, mode);
-          for (const MomentRow* row : rows)
-            s.points.emplace_back(f * row->speed, usable(row->status) ? f * row->mean : nan_v);
-          if (!s.has_data()) continue;
-          if (!titled) s.title = l.cases[c] + ", " + method_label(method);
-          titled = true;
-          add_error_bars(s, rows, &MomentRow::mean_se, f);
-          p.series.push_back(std::move(s));
-        }
-      }
-    plots.push_back(std::move(p));
-  }
-
-  // 4. Standard deviations (Figs. 5-8): first order against each other method, per mode.
-  std::vector<std::string> others;
-  for (const auto& m : l.methods)
-    if (m != baseline_method) others.push_back(m);
-  const std::string base(baseline_method);
-  const bool fo = has_method(l, base);
-  // A method's std, and where first order is doubtful (the status rule, moments.hpp) the same
-  // curve dotted, joined to its trusted neighbours: no gap where a peak is.
-  auto std_series = [&](const std::string& c, std::size_t ci, const std::string& method, int mode) {
-    Series s{c + ", " + method_label(method), method_style(method), colour(ci), {}};
-    Series d{
-        c + ", " + method_label(method) + ", doubtful", "with lines lw 1 dt 3", colour(ci), {}};
-    const std::vector<const MomentRow*> rows = select(r, c, method, mode);
-    auto flagged = [&](std::size_t i) { return i < rows.size() && doubtful(rows[i]->status); };
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      const MomentRow& row = *rows[i];
-      s.points.emplace_back(f * row.speed, usable(row.status) ? f * row.std : nan_v);
-      const bool joins =
-          flagged(i) || (usable(row.status) && (flagged(i + 1) || (i > 0 && flagged(i - 1))));
-      d.points.emplace_back(f * row.speed, joins ? f * row.std : nan_v);
-    }
-    add_error_bars(s, rows, &MomentRow::std_se, f);
-    std::vector<Series> out{std::move(s)};
-    if (std::any_of(rows.begin(), rows.end(),
-                    [](const MomentRow* x) { return doubtful(x->status); }))
-      out.push_back(std::move(d));
-    return out;
-  };
-  for (int mode : l.modes) {
-    const std::string m = std::to_string(mode);
-    auto make = [&](const std::string& suffix, const std::string& title,
-                    const std::optional<std::string>& other) {
-      Plot p{path(suffix), title, "std of damped frequency (" + unit + ")"};
+  // Per quantity: the damped frequency's files are named as they were before there were others;
+  // the damping ratio has no unit.
+  for (const Quantity q : l.quantities) {
+    const std::string infix = q == Quantity::frequency ? "" : "_" + std::string(to_string(q));
+    const std::string words(quantity_words(q));
+    const bool has_unit = !quantity_unit(q).empty();
+    const double fv = has_unit ? f : 1.0;
+    const std::string vunit = has_unit ? unit : "";
+    const std::string in_unit = has_unit ? " (" + unit + ")" : "";
+    {
+      Plot p{path(infix + "_mean"), r.study + ": mean " + words + " vs speed",
+             "mean " + words + in_unit};
       p.y_from_zero = true;
-      std::vector<bool> is_fo;
-      for (std::size_t c = 0; c < l.cases.size(); ++c) {
-        auto add = [&](const std::string& method, bool first_order) {
-          for (Series& s : std_series(l.cases[c], c, method, mode)) {
+      for (std::size_t c = 0; c < l.cases.size(); ++c)
+        for (const auto& method : l.methods) {
+          bool titled = false;
+          for (int mode : l.modes) {
+            Series s{"", method_style(method), colour(c), {}};
+            const std::vector<const MomentRow*> rows = select(r, l.cases[c], method, mode, q);
+            for (const MomentRow* row : rows)
+              s.points.emplace_back(f * row->speed, usable(row->status) ? fv * row->mean : nan_v);
+            if (!s.has_data()) continue;
+            if (!titled) s.title = l.cases[c] + ", " + method_label(method);
+            titled = true;
+            add_error_bars(s, rows, &MomentRow::mean_se, fv);
             p.series.push_back(std::move(s));
-            is_fo.push_back(first_order);
           }
-        };
-        if (fo) add(base, true);
-        if (other) add(*other, false);
-      }
-      clip_std(p, is_fo, unit);
+        }
       plots.push_back(std::move(p));
+    }
+
+    // 4. Standard deviations (Figs. 5-8): first order against each other method, per mode.
+    std::vector<std::string> others;
+    for (const auto& m : l.methods)
+      if (m != baseline_method) others.push_back(m);
+    const std::string base(baseline_method);
+    const bool fo = has_method(l, base);
+    // A method's std, and where first order is doubtful (the status rule, moments.hpp) the same
+    // curve dotted, joined to its trusted neighbours: no gap where a peak is.
+    auto std_series = [&](const std::string& c, std::size_t ci, const std::string& method,
+                          int mode) {
+      Series s{c + ", " + method_label(method), method_style(method), colour(ci), {}};
+      Series d{
+          c + ", " + method_label(method) + ", doubtful", "with lines lw 1 dt 3", colour(ci), {}};
+      const std::vector<const MomentRow*> rows = select(r, c, method, mode, q);
+      auto flagged = [&](std::size_t i) { return i < rows.size() && doubtful(rows[i]->status); };
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        const MomentRow& row = *rows[i];
+        s.points.emplace_back(f * row.speed, usable(row.status) ? fv * row.std : nan_v);
+        const bool joins =
+            flagged(i) || (usable(row.status) && (flagged(i + 1) || (i > 0 && flagged(i - 1))));
+        d.points.emplace_back(f * row.speed, joins ? fv * row.std : nan_v);
+      }
+      add_error_bars(s, rows, &MomentRow::std_se, fv);
+      std::vector<Series> out{std::move(s)};
+      if (std::any_of(rows.begin(), rows.end(),
+                      [](const MomentRow* x) { return doubtful(x->status); }))
+        out.push_back(std::move(d));
+      return out;
     };
-    if (others.empty()) {
-      make("_std_mode" + m, r.study + ": std of mode " + m + " damped frequency, first order", {});
-    } else {
+    for (int mode : l.modes) {
+      const std::string m = std::to_string(mode);
+      auto make = [&](const std::string& suffix, const std::string& title,
+                      const std::optional<std::string>& other) {
+        Plot p{path(infix + suffix), title, "std of " + words + in_unit};
+        p.y_from_zero = true;
+        std::vector<bool> is_fo;
+        for (std::size_t c = 0; c < l.cases.size(); ++c) {
+          auto add = [&](const std::string& method, bool first_order) {
+            for (Series& s : std_series(l.cases[c], c, method, mode)) {
+              p.series.push_back(std::move(s));
+              is_fo.push_back(first_order);
+            }
+          };
+          if (fo) add(base, true);
+          if (other) add(*other, false);
+        }
+        clip_std(p, is_fo, vunit);
+        plots.push_back(std::move(p));
+      };
+      // A method without rows of this quantity (the closed form has the damped frequency alone)
+      // gets no plot of it.
+      std::vector<std::string> with_rows;
       for (const auto& o : others)
-        make("_std_mode" + m + "_" + o,
-             r.study + ": std of mode " + m + " damped frequency, " +
-                 (fo ? "first order vs " + method_label(o) : method_label(o)),
-             o);
+        if (std::any_of(r.rows.begin(), r.rows.end(),
+                        [&](const MomentRow& row) { return row.method == o && row.quantity == q; }))
+          with_rows.push_back(o);
+      if (with_rows.empty()) {
+        make("_std_mode" + m, r.study + ": std of mode " + m + " " + words + ", first order", {});
+      } else {
+        for (const auto& o : with_rows)
+          make("_std_mode" + m + "_" + o,
+               r.study + ": std of mode " + m + " " + words + ", " +
+                   (fo ? "first order vs " + method_label(o) : method_label(o)),
+               o);
+      }
     }
   }
 
@@ -233,7 +251,8 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
                    k == 0 ? "with lines lw 2 dt 1" : "with lines lw 2 dt 2",
                    colour(c),
                    {}};
-          for (const MomentRow* row : select(r, l.cases[c], l.methods.front(), l.modes[k]))
+          for (const MomentRow* row :
+               select(r, l.cases[c], l.methods.front(), l.modes[k], l.quantities.front()))
             s.points.emplace_back(f * row->speed, usable(row->status) ? row->damping_ratio : nan_v);
           p.series.push_back(std::move(s));
         }

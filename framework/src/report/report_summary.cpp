@@ -1,6 +1,7 @@
 // print_summary: the terminal table of a study's result.
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <ostream>
 
 #include "report/report_detail.hpp"
@@ -113,23 +114,29 @@ void print_summary(const StudyResult& r, std::ostream& os) {
   const Layout l = layout_of(r);
   os << "study " << r.study << " (plugin " << r.plugin << ", " << r.threads
      << (r.threads == 1 ? " thread, " : " threads, ") << table_number(r.seconds) << " s)\n";
-  const auto stats = summarise(r, l);
-  if (!stats.empty()) {
+  const auto all_stats = summarise(r, l);
+  // One table per quantity: their values are not comparable.
+  for (Quantity q : l.quantities) {
+    std::vector<Stats> stats;
+    std::copy_if(all_stats.begin(), all_stats.end(), std::back_inserter(stats),
+                 [&](const Stats& s) { return s.quantity == q; });
+    if (stats.empty()) continue;
     std::vector<std::vector<std::string>> t = {{"case", "method", "mode", "max std", "at speed",
                                                 "mean std", "points", "evaluations", "seconds"}};
-    // In the study's unit (the files hold rad/s).
-    const double f = per_rad_per_s(r.units);
+    // In the study's unit (the files hold rad/s); the damping ratio has none.
+    const bool has_unit = !quantity_unit(q).empty();
+    const double f = per_rad_per_s(r.units), fv = has_unit ? f : 1.0;
     const std::string unit(to_string(r.units));
     for (const auto& s : stats)
       t.push_back({s.case_name, s.method, std::to_string(s.mode),
-                   table_number(f * s.max_std) + (s.max_flagged ? " *" : ""),
-                   table_number(f * s.speed_at_max), table_number(f * s.mean_std),
+                   table_number(fv * s.max_std) + (s.max_flagged ? " *" : ""),
+                   table_number(f * s.speed_at_max), table_number(fv * s.mean_std),
                    std::to_string(s.used) + "/" + std::to_string(s.points),
                    std::to_string(s.evaluations), table_number(s.seconds)});
     const bool starred =
         std::any_of(stats.begin(), stats.end(), [](const auto& s) { return s.max_flagged; });
-    os << "\nstandard deviation of the damped frequencies (" << unit << "; speed in " << unit
-       << "; points used/total"
+    os << "\nstandard deviation of the " << names_of(q).plural << " ("
+       << (has_unit ? unit : "no unit") << "; speed in " << unit << "; points used/total"
        << (starred ? "; * the largest is at a point where first order is doubtful" : "") << ")\n";
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "spinvar/common/errors.hpp"
@@ -22,7 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace json = boost::json;
 
-constexpr std::string_view kFormat = "spinvar checkpoint 4";
+constexpr std::string_view kFormat = "spinvar checkpoint 5";  // 5: rows carry their quantity
 
 // FNV-1a, 64 bits.
 struct Hash {
@@ -167,6 +168,7 @@ json::object output_json(const MethodOutput& out) {
     rows.push_back(json::array{m.case_name,
                                to_hex(m.speed),
                                m.mode,
+                               to_string(m.quantity),
                                m.method,
                                to_hex(m.mean),
                                to_hex(m.std),
@@ -198,28 +200,31 @@ MethodOutput output_from(const Reader& r, const json::object& o, const std::stri
   const json::array& rows = r.array(r.at(o, "rows", path), path + ".rows");
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::string p = path + ".rows[" + std::to_string(i) + "]";
-    const json::array& a = r.array(rows[i], p, 20);
+    const json::array& a = r.array(rows[i], p, 21);
     auto q = [&](std::size_t k) { return p + "[" + std::to_string(k) + "]"; };
+    const std::optional<Quantity> quantity = quantity_named(r.string(a[3], q(3)));
+    if (!quantity) r.fail(q(3), "expected a quantity name (a damaged checkpoint)");
     out.rows.push_back({r.string(a[0], q(0)),
                         r.number(a[1], q(1)),
                         static_cast<int>(r.integer(a[2], q(2))),
-                        r.string(a[3], q(3)),
-                        r.number(a[4], q(4)),
+                        *quantity,
+                        r.string(a[4], q(4)),
                         r.number(a[5], q(5)),
                         r.number(a[6], q(6)),
                         r.number(a[7], q(7)),
                         r.number(a[8], q(8)),
-                        static_cast<long>(r.integer(a[9], q(9))),
-                        r.number(a[10], q(10)),
-                        r.status(a[11], q(11)),
-                        r.number(a[12], q(12)),
+                        r.number(a[9], q(9)),
+                        static_cast<long>(r.integer(a[10], q(10))),
+                        r.number(a[11], q(11)),
+                        r.status(a[12], q(12)),
                         r.number(a[13], q(13)),
                         r.number(a[14], q(14)),
                         r.number(a[15], q(15)),
                         r.number(a[16], q(16)),
                         r.number(a[17], q(17)),
                         r.number(a[18], q(18)),
-                        r.number(a[19], q(19))});
+                        r.number(a[19], q(19)),
+                        r.number(a[20], q(20))});
   }
   const json::array& cs = r.array(r.at(o, "contributions", path), path + ".contributions");
   for (std::size_t i = 0; i < cs.size(); ++i) {
@@ -342,7 +347,7 @@ Checkpoint Checkpoint::open(const fs::path& file, const Study& study, const Mode
           s.stds.size() != s.pooled.size())
         r.fail("partial", "the replicate moments do not match the pooled ones");
     }
-    const std::size_t points = study.speeds.size() * study.modes.size();
+    const std::size_t points = study.speeds.size() * study.modes.size() * study.quantities.size();
     if (s.pooled.size() != points)
       r.fail("partial.pooled", "expected " + std::to_string(points) + " entries, got " +
                                    std::to_string(s.pooled.size()));

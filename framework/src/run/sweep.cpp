@@ -161,6 +161,7 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
   r.plugin = model.name();
   r.output_names = model.output_names();
   for (int m : study.modes) r.modes.push_back(m + 1);
+  r.quantities = study.quantities;
   for (const auto& c : study.cases) r.cases.push_back(c.name);
   for (const auto& m : study.methods) r.methods.emplace_back(m.name());
   r.threads = threads;
@@ -236,7 +237,7 @@ MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const Met
 // time of its case's run and shared steps spread over the case's rows.
 void run_methods(const Study& study, const MethodContext& context,
                  const std::vector<StepCost>& shared, const RunOptions& opt, StudyResult& r) {
-  const std::size_t rows_per_case = context.speeds.size() * context.modes.size();
+  const std::size_t points = context.speeds.size() * context.modes.size();
   for (std::size_t k = 0; k < study.methods.size(); ++k)
     r.timings.push_back({std::string(study.methods[k].name()), shared[k].seconds,
                          shared[k].evaluations, shared[k].cpu});
@@ -249,6 +250,8 @@ void run_methods(const Study& study, const MethodContext& context,
       MethodOutput out =
           run_resumable(study, spec, context, &c - study.cases.data(), k, opt, prior);
       const double own = since(t) + prior.wall, own_cpu = cpu_now() - c0 + prior.cpu;
+      const std::size_t rows_per_case =
+          points * (spec.method->frequency_only ? 1 : context.quantities.size());
       assert(out.rows.size() == rows_per_case);
       r.timings[k].seconds += own;
       r.timings[k].cpu_seconds += own_cpu;
@@ -307,8 +310,9 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
   std::vector<StepCost> shared;
   for (const MethodSpec& spec : study.methods)
     shared.push_back(shared_cost(spec.method->needs, nominal_cost, sens_cost, refs_cost));
-  const MethodContext context{model, study.parameters, study.speeds, study.modes,
-                              path,  opt.equilibrium,  opt.progress};
+  const MethodContext context{
+      model,           study.parameters, study.speeds, study.modes,     path,
+      opt.equilibrium, opt.progress,     nullptr,      study.quantities};
   run_methods(study, context, shared, opt, r);
   r.seconds = since(start);
   return r;

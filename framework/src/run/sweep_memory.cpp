@@ -12,6 +12,7 @@ namespace spinvar {
 std::size_t estimate_memory(const Model& model, const Study& study, int threads) {
   const std::size_t n = model.coordinates();
   const std::size_t ns = study.speeds.size(), nm = study.modes.size();
+  const std::size_t nq = study.quantities.size();  // values per mode
   const std::size_t nc = study.cases.size(), nk = study.methods.size();
   const auto nt = static_cast<std::size_t>(std::max(1, threads));
   std::size_t nv = 0;
@@ -21,7 +22,7 @@ std::size_t estimate_memory(const Model& model, const Study& study, int threads)
   for (const MethodSpec& m : study.methods) {
     sensitivities |= m.method->needs.sensitivities;
     if (m.method->memory)
-      method_state = std::max(method_state, m.method->memory(m.options, ns * nm, nt));
+      method_state = std::max(method_state, m.method->memory(m.options, ns * nm * nq, nt));
   }
   // The nominal path per speed: the equilibrium, M, C, K (and their reduced forms), the modes
   // with left and right complex eigenvectors of the first-order form; sensitivities per variable.
@@ -29,7 +30,7 @@ std::size_t estimate_memory(const Model& model, const Study& study, int threads)
                                 (sensitivities ? 8 * 6 * n * nv + 512 : 0);
   // Result rows, with their strings, and the report text (CSV and JSON, about 300 bytes a row),
   // the first-order contributions (one per variable and row).
-  const std::size_t rows = nc * nk * ns * nm;
+  const std::size_t rows = nc * nk * ns * nm * nq;
   const std::size_t row_bytes = sizeof(MomentRow) + 64 + 300;
   const std::size_t contributions = sensitivities ? ns * nm * nv : 0;  // nv: over all cases
   const std::size_t contribution_bytes = sizeof(ContributionRow) + 64 + 150;

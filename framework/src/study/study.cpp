@@ -134,8 +134,8 @@ Study load_study(const StudyDocument& document, const ParametersOf& parameters_o
   const json::object& doc = s.source;
 
   r.check_keys(doc, "",
-               {"study", "description", "plugin", "model", "set", "speeds", "modes", "cases",
-                "methods", "paper", "units"});
+               {"study", "description", "plugin", "model", "set", "speeds", "modes", "quantities",
+                "cases", "methods", "paper", "units"});
   // All required fields up front, so one run reports the first missing one in schema order.
   for (std::string_view key : {"study", "plugin", "speeds", "modes", "cases", "methods"})
     r.required(doc, "", key, key == "methods" ? methods_field() : "");
@@ -143,8 +143,16 @@ Study load_study(const StudyDocument& document, const ParametersOf& parameters_o
   const ParameterSet params = read_header(r, s, parameters_of);
   s.speeds = read_speeds(r, doc.at("speeds"), "speeds");
   s.modes = read_modes(r, doc.at("modes"));
+  if (const json::value* q = doc.if_contains("quantities")) s.quantities = read_quantities(r, *q);
   s.cases = read_cases(r, doc.at("cases"), params, s.parameters);
   s.methods = read_methods(r, doc.at("methods"));
+  // The closed form gives only the damped frequency: a study asking for none would get no rows.
+  for (std::size_t i = 0; i < s.methods.size(); ++i)
+    if (s.methods[i].method && s.methods[i].method->frequency_only &&
+        quantity_index(s.quantities, Quantity::frequency) == s.quantities.size())
+      r.fail(index_path("methods", i),
+             "method '" + std::string(s.methods[i].name()) +
+                 "' gives only the damped frequency: add \"frequency\" to quantities or drop it");
   if (const json::value* p = doc.if_contains("paper")) s.paper = read_paper(r, *p);
   if (const json::value* u = doc.if_contains("units")) {
     const std::string text = r.string(*u, "units");

@@ -75,6 +75,28 @@ std::vector<int> read_modes(const Reader& r, const json::value& v) {
   return modes;
 }
 
+std::vector<Quantity> read_quantities(const Reader& r, const json::value& v) {
+  const std::string path = "quantities";
+  const json::array& a = r.nonempty_array(v, path);
+  std::vector<std::string> names;
+  for (const QuantityNames& n : quantity_names) names.emplace_back(n.name);
+  std::vector<Quantity> out;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string p = index_path(path, i);
+    const std::string name = r.string(a[i], p);
+    const std::optional<Quantity> q = quantity_named(name);
+    if (!q)
+      r.fail(p, "unknown quantity " + in_quotes(name) + " (expected one of: " + join_list(names) +
+                    ")" + suggestion(name, names));
+    const std::size_t k = quantity_index(out, *q);
+    if (k < out.size())
+      r.fail(p, "quantity " + in_quotes(name) + " is listed twice (first at " +
+                    index_path(path, k) + ")");
+    out.push_back(*q);
+  }
+  return out;
+}
+
 Tolerance read_tolerance(const Reader& r, const json::value& v, const std::string& path,
                          std::size_t index, const Parameter& param, double value) {
   const json::object& o = r.object(v, path);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "io/json_reader.hpp"
+#include "spinvar/analysis/quantity.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/model/parameters.hpp"
 #include "spinvar/model/uncertainty.hpp"
@@ -21,6 +22,8 @@ namespace spinvar::detail {
 std::vector<double> read_speeds(const Reader& r, const json::value& v, const std::string& path);
 // The "modes" array (1-based in the file), as 0-based indices.
 std::vector<int> read_modes(const Reader& r, const json::value& v);
+// The "quantities" array: a non-empty list of quantity names, each at most once.
+std::vector<Quantity> read_quantities(const Reader& r, const json::value& v);
 Tolerance read_tolerance(const Reader& r, const json::value& v, const std::string& path,
                          std::size_t index, const Parameter& param, double value);
 std::vector<Correlation> read_correlations(const Reader& r, const json::value& v,

@@ -51,8 +51,10 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
     const Model& model, std::span<const double> nominal, std::span<const double> speeds,
     std::span<const int> modes, const EquilibriumOptions& eq, const LatentSpace& space,
     const Grid& grid, const std::atomic<bool>* stop,
-    const std::function<void(std::size_t, std::size_t)>& progress) {
+    const std::function<void(std::size_t, std::size_t)>& progress,
+    std::span<const Quantity> quantities) {
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t nq = quantities.size();
   const std::size_t points = speeds.size() * modes.size();
   const std::size_t nodes = grid.size();
   // Weighted sums per point, shifted by the first value seen (in node order) to keep the
@@ -62,8 +64,9 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
     double shift = 0.0, w = 0.0, s1 = 0.0, s2 = 0.0, zeta = 0.0;
     long valid = 0, failed = 0, untracked = 0;
   };
-  std::vector<Sums> sums(points);
-  std::vector<double> f(collocation_chunk * points), z(collocation_chunk * points);
+  std::vector<Sums> sums(points * nq);
+  std::vector<double> f(collocation_chunk * points), z(collocation_chunk * points),
+      wn(collocation_chunk * points);
   std::vector<unsigned char> lost(collocation_chunk * points);
   tbb::enumerable_thread_specific<Workspace> workspaces;
   for (std::size_t first = 0; first < nodes; first += collocation_chunk) {
@@ -71,6 +74,7 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
     const std::size_t count = std::min(collocation_chunk, nodes - first);
     std::fill(f.begin(), f.end(), kNaN);
     std::fill(z.begin(), z.end(), kNaN);
+    std::fill(wn.begin(), wn.end(), kNaN);
     std::fill(lost.begin(), lost.end(), 0);
     detail::parallel_for(std::size_t{0}, count, [&](std::size_t begin, std::size_t end) {
       Workspace& ws = workspaces.local();
@@ -80,32 +84,35 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
         evaluate_sample(model, ws, p, speeds, modes, eq,
                         std::span<double>(f.data() + i * points, points),
                         std::span<double>(z.data() + i * points, points),
-                        std::span<unsigned char>(lost.data() + i * points, points));
+                        std::span<unsigned char>(lost.data() + i * points, points),
+                        std::span<double>(wn.data() + i * points, points));
       }
     });
     for (std::size_t i = 0; i < count; ++i) {
       const double w = grid.weights[first + i];
-      for (std::size_t j = 0; j < points; ++j) {
-        const double x = f[i * points + j];
-        Sums& s = sums[j];
-        if (!std::isfinite(x)) {
-          ++s.failed;
-          if (lost[i * points + j]) ++s.untracked;
-          continue;
+      for (std::size_t j = 0; j < points; ++j)
+        for (std::size_t q = 0; q < nq; ++q) {
+          const std::size_t at = i * points + j;
+          const double x = quantity_value(quantities[q], f[at], z[at], wn[at]);
+          Sums& s = sums[j * nq + q];
+          if (!std::isfinite(x)) {
+            ++s.failed;
+            if (lost[at]) ++s.untracked;
+            continue;
+          }
+          if (!s.shifted) s.shifted = true, s.shift = x;
+          const double dx = x - s.shift;
+          s.w += w;
+          s.s1 += w * dx;
+          s.s2 += w * dx * dx;
+          s.zeta += w * z[at];
+          ++s.valid;
         }
-        if (!s.shifted) s.shifted = true, s.shift = x;
-        const double dx = x - s.shift;
-        s.w += w;
-        s.s1 += w * dx;
-        s.s2 += w * dx * dx;
-        s.zeta += w * z[i * points + j];
-        ++s.valid;
-      }
     }
     if (progress) progress(first + count, nodes);
   }
-  std::vector<MonteCarloPoint> out(points);
-  for (std::size_t j = 0; j < points; ++j) {
+  std::vector<MonteCarloPoint> out(points * nq);
+  for (std::size_t j = 0; j < out.size(); ++j) {
     const Sums& s = sums[j];
     MonteCarloPoint& p = out[j];
     p.evaluations = s.valid;

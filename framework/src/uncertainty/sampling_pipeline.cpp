@@ -214,8 +214,11 @@ std::size_t reduction_memory(std::size_t points, bool replicated, std::size_t th
 bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDesign& draw,
                     std::span<const double> speeds, std::span<const int> modes,
                     const EquilibriumOptions& eq, SampleReduction& state,
-                    const SamplingControl& control) {
-  const std::size_t points = speeds.size() * modes.size();
+                    const SamplingControl& control, std::span<const Quantity> quantities) {
+  const std::size_t nq = quantities.size();
+  const std::size_t values = speeds.size() * modes.size(), points = values * nq;
+  // The natural frequency only where it is asked for.
+  const bool natural = quantity_index(quantities, Quantity::natural_frequency) < nq;
   const std::uint64_t total = layout.blocks();
   const std::size_t samples = layout.samples();
   assert(state.pooled.size() == points && layout.block > 0 && state.blocks <= total);
@@ -265,8 +268,8 @@ bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDe
             const detail::InsideFork inside;
             detail::happens_after(b);
             Workspace& ws = workspaces.local();
-            std::vector<double> p, f(points), z(points);
-            std::vector<unsigned char> lost(points);
+            std::vector<double> p, f(values), z(values), wn(natural ? values : 0);
+            std::vector<unsigned char> lost(values);
             b->moments.assign(points, Moments{});
             for (std::size_t s = b->first; s != b->first + b->size; ++s) {
               if (stopped()) {  // incomplete: abandoned
@@ -276,9 +279,14 @@ bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDe
               draw(s, p);
               std::fill(f.begin(), f.end(), kNaN);
               std::fill(z.begin(), z.end(), kNaN);
+              std::fill(wn.begin(), wn.end(), kNaN);
               std::fill(lost.begin(), lost.end(), 0);
-              evaluate_sample(model, ws, p, speeds, modes, eq, f, z, lost);
-              for (std::size_t j = 0; j < points; ++j) b->moments[j].add(f[j], z[j], lost[j] != 0);
+              evaluate_sample(model, ws, p, speeds, modes, eq, f, z, lost, wn);
+              for (std::size_t j = 0; j < values; ++j)
+                for (std::size_t q = 0; q < nq; ++q)
+                  b->moments[j * nq + q].add(
+                      quantity_value(quantities[q], f[j], z[j], natural ? wn[j] : kNaN), z[j],
+                      lost[j] != 0);
             }
             b->complete = true;
             detail::happens_before(b);
@@ -319,7 +327,8 @@ bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDe
 bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
                      std::span<const double> speeds, std::span<const int> modes,
                      const EquilibriumOptions& eq, std::span<double> frequency,
-                     std::span<double> damping, std::span<unsigned char> untracked) {
+                     std::span<double> damping, std::span<unsigned char> untracked,
+                     std::span<double> natural) {
   try {
     model.check_parameters(p);
   } catch (const std::invalid_argument&) {
@@ -349,6 +358,7 @@ bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> 
       if (st != Status::ok && st != Status::overdamped && st != Status::near_bifurcation) continue;
       frequency[i * nm + m] = mr.modes[mi].frequency;
       damping[i * nm + m] = mr.modes[mi].damping_ratio;
+      if (!natural.empty()) natural[i * nm + m] = mr.modes[mi].natural_frequency;
     }
   }
   return true;

@@ -36,8 +36,9 @@ struct MethodNeeds {
   bool closed_form = false;    // NominalPath::references: the plugin's closed form
 };
 
-// One case's result of a method: rows speed-major then mode (speeds.size() * modes.size()), with
-// every field but `seconds` set (the sweep times the run and spreads the time over the rows).
+// One case's result of a method: rows speed-major, then mode, then quantity (speeds.size() *
+// modes.size() * quantities.size(), one quantity for a frequency_only method), with every field
+// but `seconds` set (the sweep times the run and spreads the time over the rows).
 struct MethodOutput {
   std::vector<MomentRow> rows;
   long evaluations = 0;  // model evaluations of its own, beyond the shared nominal-path steps
@@ -72,8 +73,12 @@ struct Method {
   MethodOutput (*run)(const MethodContext& context, const ToleranceCase& c,
                       const std::any& options) = nullptr;
   // Bytes a run holds at most beyond its rows, for `points` (speeds x modes) values per sample
-  // on `threads` threads (the memory check before a study runs); nullptr: nothing to speak of.
+  // on `threads` threads (the memory check before a study runs; `points` counts each quantity);
+  // nullptr: nothing to speak of.
   std::size_t (*memory)(const std::any& options, std::size_t points, std::size_t threads) = nullptr;
+  // It gives rows for the damped frequency alone, whatever other quantities the study asks for
+  // (the plugins' closed forms have no other).
+  bool frequency_only = false;
 };
 
 // Every method, in the order they are listed in messages and help.

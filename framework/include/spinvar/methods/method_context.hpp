@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "spinvar/analysis/evaluator.hpp"
+#include "spinvar/analysis/quantity.hpp"
 #include "spinvar/methods/method.hpp"
 #include "spinvar/model/model.hpp"
 #include "spinvar/uncertainty/monte_carlo.hpp"
@@ -35,8 +36,9 @@ struct MethodContext {
   std::span<const int> modes;          // 0-based indices into the tracked modes
   const NominalPath& nominal;
   const EquilibriumOptions& equilibrium;
-  std::function<void(const std::string&)> progress;  // a progress line; may be empty
-  SamplingCheckpoint* sampling = nullptr;            // may be null: run to the end
+  std::function<void(const std::string&)> progress;           // a progress line; may be empty
+  SamplingCheckpoint* sampling = nullptr;                     // may be null: run to the end
+  std::span<const Quantity> quantities = default_quantities;  // what each row propagates
 
   void say(const std::string& line) const {
     if (progress) progress(line);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "spinvar/analysis/quantity.hpp"
 #include "spinvar/common/status.hpp"
 #include "spinvar/io/units.hpp"
 
@@ -15,14 +16,15 @@ namespace spinvar {
 // deviation away with a stable equilibrium), it is written as this large finite value.
 inline constexpr double kValidityCap = 1e9;
 
-// One row of the long-form CSV: a moment of one mode at one speed by one method.
+// One row of the long-form CSV: a moment of one quantity of one mode at one speed by one method.
 struct MomentRow {
   std::string case_name;
   double speed = 0.0;
-  int mode = 1;          // 1-based
+  int mode = 1;  // 1-based
+  Quantity quantity = Quantity::frequency;
   std::string method;    // "first_order", "analytic", "monte_carlo"
-  double mean = 0.0;     // rad/s (damped natural frequency)
-  double std = 0.0;      // rad/s
+  double mean = 0.0;     // of the quantity: rad/s for the frequencies, none for the damping ratio
+  double std = 0.0;      // in the quantity's unit
   double mean_se = 0.0;  // Monte Carlo standard error of the mean; 0 otherwise
   double std_se = 0.0;   // Monte Carlo standard error of the standard deviation; 0 otherwise
   double damping_ratio = 0.0;
@@ -99,11 +101,12 @@ struct StudyResult {
   std::string study;
   std::string plugin;
   std::vector<std::string> output_names;
-  std::vector<int> modes;                      // the reported mode numbers, 1-based
-  std::vector<std::string> cases;              // case names in study order
-  std::vector<std::string> methods;            // method names in study order
-  std::vector<NominalRow> nominal;             // one per speed
-  std::vector<MomentRow> rows;                 // case-major, then method, speed, mode
+  std::vector<int> modes;                                 // the reported mode numbers, 1-based
+  std::vector<Quantity> quantities{Quantity::frequency};  // those propagated, in study order
+  std::vector<std::string> cases;                         // case names in study order
+  std::vector<std::string> methods;                       // method names in study order
+  std::vector<NominalRow> nominal;                        // one per speed
+  std::vector<MomentRow> rows;                 // case-major, then method, speed, mode, quantity
   std::vector<ContributionRow> contributions;  // first-order rows that have a variance
   std::vector<MethodTiming> timings;
   std::vector<CaseTiming> case_timings;  // case-major, then method

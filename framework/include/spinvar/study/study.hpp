@@ -10,6 +10,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "spinvar/analysis/quantity.hpp"
 #include "spinvar/methods/method.hpp"
 #include "spinvar/methods/results.hpp"
 #include "spinvar/model/parameters.hpp"
@@ -24,6 +25,7 @@ namespace spinvar {
 struct Study : StudyHeader {
   std::vector<double> speeds;  // rad/s, non-negative, strictly increasing
   std::vector<int> modes;      // 0-based mode indices
+  std::vector<Quantity> quantities{Quantity::frequency};  // "quantities", in the file's order
   std::vector<ToleranceCase> cases;
   std::vector<MethodSpec> methods;   // "methods", each read by its entry of methods()
   std::optional<PaperTiming> paper;  // optional "paper": the reference timings to compare with

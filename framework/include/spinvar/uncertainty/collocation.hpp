@@ -37,7 +37,8 @@ Grid collocation_grid(const LatentSpace& space, const CollocationOptions& option
 // order (bounded memory, the same numbers for any thread count).
 inline constexpr std::size_t collocation_chunk = 1024;
 
-// The weighted moments of each (speed, mode) pair, [speed * modes.size() + mode], over `grid`
+// The weighted moments of each (speed, mode, quantity),
+// [(speed * modes.size() + mode) * quantities.size() + quantity], over `grid`
 // mapped through `space`: mean, standard deviation (the weighted variance, clamped at 0 where
 // a sparse grid's negative weights make it negative), mean damping ratio, `evaluations` the
 // nodes that gave a value and `failures` those that did not. Nodes without a value are left
@@ -49,6 +50,7 @@ std::optional<std::vector<MonteCarloPoint>> grid_moments(
     const Model& model, std::span<const double> nominal, std::span<const double> speeds,
     std::span<const int> modes, const EquilibriumOptions& eq, const LatentSpace& space,
     const Grid& grid, const std::atomic<bool>* stop = nullptr,
-    const std::function<void(std::size_t done, std::size_t total)>& progress = {});
+    const std::function<void(std::size_t done, std::size_t total)>& progress = {},
+    std::span<const Quantity> quantities = default_quantities);
 
 }  // namespace spinvar

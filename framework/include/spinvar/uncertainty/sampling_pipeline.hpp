@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "spinvar/analysis/equilibrium.hpp"
+#include "spinvar/analysis/quantity.hpp"
 #include "spinvar/model/uncertainty.hpp"
 
 namespace spinvar {
@@ -47,11 +48,18 @@ void apply_marginals(std::span<const double> nominal, const ToleranceCase& c,
 // at speed i into [i * modes.size() + m]. An overdamped mode gives frequency 0 and its damping
 // ratio (>= 1); entries without a value (no stable equilibrium, a failed modal analysis, an
 // unstable mode, modes no longer told apart) are left as the caller set them, and where the
-// modes could not be told apart `untracked`, if given, is set to 1.
+// modes could not be told apart `untracked`, if given, is set to 1. `natural`, if given, gets
+// the natural frequency where `frequency` gets a value.
 bool evaluate_sample(const Model& model, Workspace& ws, std::span<const double> p,
                      std::span<const double> speeds, std::span<const int> modes,
                      const EquilibriumOptions& eq, std::span<double> frequency,
-                     std::span<double> damping, std::span<unsigned char> untracked = {});
+                     std::span<double> damping, std::span<unsigned char> untracked = {},
+                     std::span<double> natural = {});
+
+// The value of quantity q from a sample's frequency, damping ratio and natural frequency.
+inline double quantity_value(Quantity q, double frequency, double damping, double natural) {
+  return q == Quantity::frequency ? frequency : q == Quantity::damping_ratio ? damping : natural;
+}
 
 // Running moments of one frequency over samples: the count, the mean and the sums of the 2nd,
 // 3rd and 4th powers of the deviations from it (Welford's update one value at a time; two sets
@@ -86,7 +94,8 @@ struct SampleLayout {
   std::uint64_t blocks() const;
 };
 
-// What the folded blocks hold, one entry per (speed, mode), [speed * modes + mode]: the pooled
+// What the folded blocks hold, one entry per (speed, mode, quantity),
+// [(speed * modes + mode) * quantities + quantity]: the pooled
 // moments, and for a replicated design the moments of the replicate in progress and of the
 // finished replicates' means and standard deviations. A checkpoint stores it; folding resumes
 // from it to exactly the numbers of an uninterrupted run.
@@ -122,12 +131,15 @@ struct SamplingControl {
 
 // Evaluates the samples of `layout` with evaluate_sample along the speeds, in parallel (one
 // workspace per thread; at most a few blocks per thread in flight), folding blocks
-// state.blocks, state.blocks + 1, ... into `state` in index order. Returns true when every
-// block is folded, false when control.stop stopped it (state then holds every finished block).
+// state.blocks, state.blocks + 1, ... into `state` in index order, each quantity of
+// `quantities` its own entry (every entry's damping ratios and overdamped count are the
+// mode's). Returns true when every block is folded, false when control.stop stopped it (state
+// then holds every finished block).
 bool reduce_samples(const Model& model, const SampleLayout& layout, const DrawDesign& draw,
                     std::span<const double> speeds, std::span<const int> modes,
                     const EquilibriumOptions& eq, SampleReduction& state,
-                    const SamplingControl& control = {});
+                    const SamplingControl& control = {},
+                    std::span<const Quantity> quantities = default_quantities);
 
 // Sample statistics of x (NaN entries are failures), accumulated in index order.
 MonteCarloPoint summarise(std::span<const double> x, std::span<const double> damping);

@@ -2,11 +2,13 @@
 // ratio as it does the damped frequency. Each method's rows against the governor's closed form
 // (plugins/governor/closed_form.hpp): first order against its exact derivatives, Monte Carlo
 // against an exact Gauss-Hermite quadrature over k and c, second order against the closed form's
-// own quadratic model; the study field's validation and the CSV's quantity column.
+// own quadratic model; the study field's validation, the CSV's quantity column, and the
+// summary's line on overdamped samples read back against the CSV.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -290,6 +292,65 @@ TEST_CASE("quantities: the CSV's quantity column, and the damped frequency's row
     CHECK(std::bit_cast<std::uint64_t>(a.std_se) == std::bit_cast<std::uint64_t>(b.std_se));
     CHECK(a.status == b.status);
   }
+}
+
+TEST_CASE("quantities: the summary names where samples were overdamped", "[quantities][report]") {
+  // The governor's heavy damping (zeta up to 0.98 nominally) with k and c at 5 % and the arms at
+  // 3 %: samples past critical damping around 12 rad/s, none at 8 rad/s.
+  const Model& model = governor_model();
+  Study s = governor_quantities(
+      {8.0, 11.0, 12.0, 12.5, 13.0, 14.0},
+      {method_spec("first_order"), method_spec("monte_carlo", SamplingOptions{600, 1})});
+  s.cases[0].tolerances.push_back(relative_tolerance(model, "arm_length_1", 0.03));
+  s.cases[0].tolerances.push_back(relative_tolerance(model, "arm_length_2", 0.03));
+  const StudyResult r = run_study(model, s);
+  Scratch dir;
+  write_report(r, dir.dir(), {.plots = false});
+  // From the CSV: the speeds with overdamped samples and the largest share.
+  std::ifstream in(dir.dir() / "inline.csv");
+  std::string line;
+  REQUIRE(std::getline(in, line));
+  std::vector<std::string> header;
+  {
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) header.push_back(c);
+  }
+  const auto col = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  std::vector<double> speeds;
+  double largest = 0, at = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    if (cells[col("method")] != "monte_carlo" || cells[col("quantity")] != "frequency") continue;
+    const double f = std::stod(cells[col("overdamped_fraction")]),
+                 w = std::stod(cells[col("speed")]);
+    if (f > 0) speeds.push_back(w);
+    if (f > largest) largest = f, at = w;
+  }
+  REQUIRE(speeds.size() >= 2);
+  REQUIRE(speeds.front() > 8.0);  // none at 8 rad/s: the line's range is not every speed
+  std::ostringstream os;
+  print_summary(r, os);
+  const std::string text = os.str();
+  INFO(text);
+  const std::regex re(
+      R"(overdamped: case kc, mode 1: samples overdamped at speeds (\S+) to (\S+) rad/s \((\d+) speeds\), largest share (\S+) \(Monte Carlo at (\S+) rad/s)");
+  std::smatch m;
+  REQUIRE(std::regex_search(text, m, re));
+  CHECK(std::stod(m[1]) == speeds.front());
+  CHECK(std::stod(m[2]) == speeds.back());
+  CHECK(std::stoul(m[3]) == speeds.size());
+  CHECK(std::abs(std::stod(m[4]) - largest) <= 5e-4 * largest);  // to the digits printed
+  CHECK(std::stod(m[5]) == at);
+  // One line for the case and mode, and a table per quantity.
+  CHECK(std::count(text.begin(), text.end(), '\n') > 0);
+  CHECK(text.find("overdamped: case kc") == text.rfind("overdamped: case kc"));
+  CHECK_THAT(text, Catch::Contains("standard deviation of the damped frequencies (rad/s;") &&
+                       Catch::Contains("standard deviation of the natural frequencies (rad/s;") &&
+                       Catch::Contains("standard deviation of the damping ratios (no unit;"));
 }
 
 }  // namespace spinvar::test

@@ -108,6 +108,37 @@ void print_timing(const StudyResult& r, std::ostream& os) {
   os << "\n";
 }
 
+// Where sampled designs were overdamped (they count with damped frequency 0, which a mean or a
+// std alone does not show): one line per case and mode, over its methods.
+void print_overdamped(const StudyResult& r, const Layout& l, std::ostream& os) {
+  bool first = true;
+  for (const std::string& c : l.cases)
+    for (int mode : l.modes) {
+      const MomentRow* largest = nullptr;
+      std::vector<double> speeds;
+      for (const MomentRow& row : r.rows) {
+        if (row.case_name != c || row.mode != mode || !(row.overdamped_fraction > 0)) continue;
+        if (std::find(speeds.begin(), speeds.end(), row.speed) == speeds.end())
+          speeds.push_back(row.speed);
+        if (!largest || row.overdamped_fraction > largest->overdamped_fraction) largest = &row;
+      }
+      if (!largest) continue;
+      const auto [lo, hi] = std::minmax_element(speeds.begin(), speeds.end());
+      const double f = per_rad_per_s(r.units);  // speeds in the study's unit
+      const std::string unit(to_string(r.units));
+      os << (first ? "\n" : "") << "overdamped: case " << c << ", mode " << mode
+         << ": samples overdamped at "
+         << (speeds.size() == 1
+                 ? "speed " + table_number(f * *lo)
+                 : "speeds " + table_number(f * *lo) + " to " + table_number(f * *hi))
+         << " " << unit << " (" << counted(speeds.size(), "speed") << "), largest share "
+         << table_number(largest->overdamped_fraction) << " (" << method_label(largest->method)
+         << " at " << table_number(f * largest->speed) << " " << unit
+         << "; they count with damped frequency 0, column overdamped_fraction)\n";
+      first = false;
+    }
+}
+
 }  // namespace
 
 void print_summary(const StudyResult& r, std::ostream& os) {
@@ -140,6 +171,7 @@ void print_summary(const StudyResult& r, std::ostream& os) {
        << (starred ? "; * the largest is at a point where first order is doubtful" : "") << ")\n";
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }
+  print_overdamped(r, l, os);
   print_validity_warning(r, os);
   print_timing(r, os);
 }

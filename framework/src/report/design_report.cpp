@@ -408,9 +408,10 @@ ProfileCurves curves_of(const std::vector<ProfilePoint>& prof) {
   for (std::size_t i = 0; i < prof.size(); ++i) {
     const ProfilePoint& p = prof[i];
     const bool ok = p.status == Status::ok;
-    const bool next_to = (i > 0 && flagged(i - 1)) || (i + 1 < prof.size() && flagged(i + 1));
+    const bool dotted = gnuplot::on_flagged_stretch(
+        i, prof.size(), flagged, [&](std::size_t k) { return prof[k].status == Status::ok; });
     c.sound.push_back({p.speed, ok ? p.std : nan});
-    c.doubtful.push_back({p.speed, flagged(i) || (ok && next_to) ? p.std : nan});
+    c.doubtful.push_back({p.speed, dotted ? p.std : nan});
     if (flagged(i)) {
       c.any_doubtful = true;
       const std::string st(to_string(p.status));

@@ -163,8 +163,8 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
       for (std::size_t i = 0; i < rows.size(); ++i) {
         const MomentRow& row = *rows[i];
         s.points.emplace_back(f * row.speed, usable(row.status) ? fv * row.std : nan_v);
-        const bool joins =
-            flagged(i) || (usable(row.status) && (flagged(i + 1) || (i > 0 && flagged(i - 1))));
+        const bool joins = gnuplot::on_flagged_stretch(
+            i, rows.size(), flagged, [&](std::size_t k) { return usable(rows[k]->status); });
         d.points.emplace_back(f * row.speed, joins ? fv * row.std : nan_v);
       }
       add_error_bars(s, rows, &MomentRow::std_se, fv);

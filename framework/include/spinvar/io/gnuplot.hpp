@@ -51,6 +51,13 @@ struct Series {
   bool has_data() const;  // some point is finite
 };
 
+// Whether point i of n belongs to the dotted part of a curve drawn solid where trusted: it is
+// flagged, or trusted next to a flagged point, so that the two parts join without a gap.
+template <class Flagged, class Trusted>
+bool on_flagged_stretch(std::size_t i, std::size_t n, Flagged flagged, Trusted trusted) {
+  return flagged(i) || (trusted(i) && ((i > 0 && flagged(i - 1)) || (i + 1 < n && flagged(i + 1))));
+}
+
 // A horizontal line across the plot, e.g. a target or a bound.
 struct Level {
   double y = 0.0;

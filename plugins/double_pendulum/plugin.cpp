@@ -49,8 +49,8 @@ class Plugin final : public ModelPlugin {
                                  .lower = 0.0,
                                  .upper = 1e3,
                                  .design = false});
-    b.output("theta1");
-    b.output("theta2");
+    b.output("theta1", "rad");
+    b.output("theta2", "rad");
 
     Mechanism<Value>& m = b.mechanism();
     m.gravity = Vec3<Value>(0.0, -g, 0.0);

@@ -69,7 +69,7 @@ class Plugin final : public ModelPlugin {
                                  .lower = 0.0,
                                  .upper = 1e3,
                                  .design = false});
-    for (std::size_t i = 0; i < n; ++i) b.output(numbered("theta_", i));
+    for (std::size_t i = 0; i < n; ++i) b.output(numbered("theta_", i), "rad");
 
     Mechanism<Value>& m = b.mechanism();
     m.gravity = Vec3<Value>(0.0, -g, 0.0);

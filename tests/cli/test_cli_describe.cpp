@@ -24,9 +24,10 @@ TEST_CASE("cli: describe lists the parameters with units", "[cli_describe]") {
   }
   CHECK(seen.size() == expected.size());
   // The coordinates by their joints' bodies, with units; the outputs are other angles (each
-  // arm's from the shaft), listed apart.
+  // arm's from the shaft), listed apart with the units the plugin gives them.
   CHECK_THAT(r.out, Catch::Contains("\ncoordinates: arm1 (rad), arm2 (rad)\noutputs (computed by "
-                                    "the plugin from the coordinates): theta1 theta2\n"));
+                                    "the plugin from the coordinates): theta1 (rad), theta2 "
+                                    "(rad)\n"));
   // The governor's outputs are its coordinates: one list, one name each.
   const Run g = run_spinvar({"describe", "governor"});
   REQUIRE(g.status == 0);

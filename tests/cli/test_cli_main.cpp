@@ -1,5 +1,6 @@
 // The command line itself: --help at every level, no command, unknown commands and bad
 // options.
+#include "spinvar/model/model.hpp"
 #include "support/cli.hpp"
 
 // ---------------------------------------------------------------------------------------------
@@ -62,7 +63,9 @@ TEST_CASE("cli: --version names the version, the plugin API version and the buil
   const Run r = run_spinvar({"--version"});
   CHECK(r.status == 0);
   CHECK(r.err.empty());
-  CHECK(r.out == "spinvar " + version + "\nplugin API version 1\nbuild type " + build_type + "\n");
+  CHECK(r.out == "spinvar " + version + "\nplugin API version " +
+                     std::to_string(spinvar::kPluginApiVersion) + "\nbuild type " + build_type +
+                     "\n");
   CHECK(run_spinvar({"-V"}).out == r.out);
 }
 

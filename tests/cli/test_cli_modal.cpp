@@ -69,10 +69,10 @@ TEST_CASE("cli: modal text output", "[cli_modal]") {
   const Run r = run_spinvar({"modal", "double_pendulum", "--speed", "5"});
   REQUIRE(r.status == 0);
   // Seven significant digits and a unit on every value the model knows the unit of: the joint
-  // angles in rad; the outputs (absolute angles) are the plugin's own.
+  // angles in rad; the outputs (absolute angles) in the units the plugin declares.
   CHECK_THAT(r.out, Catch::Contains("equilibrium (stable): arm1 = 1.246321 rad, arm2 = "
-                                    "0.08335554 rad\noutputs: theta1 = 1.246321, theta2 = "
-                                    "1.329676\n"));
+                                    "0.08335554 rad\noutputs: theta1 = 1.246321 rad, theta2 = "
+                                    "1.329676 rad\n"));
   CHECK_THAT(r.out, Catch::Contains("mode 1 [ok]: lambda = 0 + 4.782246i 1/s, damped frequency "
                                     "4.782246 rad/s, natural frequency 4.782246 rad/s, damping "
                                     "ratio 0\n"));

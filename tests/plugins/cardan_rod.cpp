@@ -72,8 +72,8 @@ class Plugin final : public ModelPlugin {
                                  .lower = 0.0,
                                  .upper = 1e3,
                                  .design = false});
-    b.output("alpha");
-    b.output("beta");
+    b.output("alpha", "rad");
+    b.output("beta", "rad");
 
     Mechanism<Value>& mech = b.mechanism();
     mech.gravity = Vec3<Value>(0.0, -g, 0.0);

@@ -1,6 +1,6 @@
 // What the sweep report's figures draw, read from the gnuplot scripts: Monte Carlo points with
-// error bars of two of their standard errors, and the damping ratio's frame past critical
-// damping with zeta = 1 drawn.
+// error bars of two of their standard errors, the damping ratio's frame past critical damping
+// with zeta = 1 drawn, and the equilibrium's angles and lengths on their own axes.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "plugins/governor/closed_form.hpp"
+#include "spinvar/io/number_text.hpp"
 #include "spinvar/io/text_table.hpp"
 #include "spinvar/run/sweep.hpp"
 #include "support/cli.hpp"
@@ -73,6 +75,53 @@ TEST_CASE("sweep plots: Monte Carlo with +-2 standard error bars", "[sweep_plots
   }
 }
 
+TEST_CASE("sweep plots: the equilibrium's angles on the left axis, its lengths on the right",
+          "[sweep_plots]") {
+  const Scratch dir;
+  const StudyResult r = governor_run();
+  const std::vector<DrawnPlot> plots = drawn_plots(r, dir);
+  const DrawnPlot* p = find_plot(plots, "equilibrium vs speed");
+  REQUIRE(p);
+  CHECK_THAT(p->script, Catch::Contains("set ylabel \"angle (rad)\""));
+  CHECK_THAT(p->script, Catch::Contains("set y2label \"length (m)\""));
+  CHECK_THAT(p->script, Catch::Contains("set y2tics"));
+  const DrawnSeries* arm1 = find_series(*p, "pendulum1");
+  // The arms turn together (phi1 = phi2 is kinematic): the second is dashed over the first.
+  const DrawnSeries* arm2 = find_series(*p, "pendulum2 (on pendulum1)");
+  const DrawnSeries* collar = find_series(*p, "collar (right axis)");
+  REQUIRE(arm1);
+  REQUIRE(arm2);
+  REQUIRE(collar);
+  CHECK(arm1->clause.find("axes x1y2") == std::string::npos);
+  CHECK(arm2->clause.find("axes x1y2") == std::string::npos);
+  CHECK(arm2->clause.find("dt (8,8)") != std::string::npos);
+  CHECK(collar->clause.find("axes x1y2") != std::string::npos);
+  // The angle drawn is the closed form's at every speed.
+  REQUIRE(arm1->rows.size() == 11);
+  for (const std::vector<double>& row : arm1->rows) {
+    const governor::Point g = governor::solve(governor::Params::nominal(), row[0]);
+    INFO("speed " << row[0]);
+    CHECK(std::abs(row[1] - g.phi) < 1e-8);
+    CHECK(row[1] == arm2->rows[&row - arm1->rows.data()][1]);
+  }
+  // The double pendulum's two angles differ, so neither is dashed, and nothing is on the right.
+  Study dp = inline_study("double_pendulum", pendulum_model());
+  dp.speeds = {0.0, 3.0, 5.0};
+  dp.modes = {0};
+  ToleranceCase c;
+  c.name = "T";
+  c.tolerances = {relative_tolerance(pendulum_model(), "L1", 0.06)};
+  dp.cases = {c};
+  dp.methods = {method_spec("first_order")};
+  const Scratch dir2;
+  const std::vector<DrawnPlot> dp_plots = drawn_plots(run_study(pendulum_model(), dp), dir2);
+  const DrawnPlot* e = find_plot(dp_plots, "equilibrium vs speed");
+  REQUIRE(e);
+  CHECK(find_series(*e, "theta1"));
+  CHECK(find_series(*e, "theta2"));
+  CHECK(e->script.find("y2label") == std::string::npos);
+}
+
 TEST_CASE("sweep plots: the damping ratio's frame passes critical damping", "[sweep_plots]") {
   const Scratch dir;
   const StudyResult r = governor_run();
@@ -117,6 +166,12 @@ TEST_CASE("sweep plots and summary in rpm and Hz; the files in rad/s", "[sweep_p
       ++k;
     }
     CHECK(k == fo->rows.size());
+    // The contributions' panels too: their speeds converted.
+    const DrawnPlot* shares = find_plot(plots, "share of the first-order variance");
+    REQUIRE(shares);
+    CHECK(shares->script.find(std::string("set xlabel \"speed (") + name + ")\"") !=
+          std::string::npos);
+    CHECK(shares->script.find("\n" + number_text(per * 2.0) + " ") != std::string::npos);
     // The summary's largest std and its speed, converted.
     std::ostringstream os;
     print_summary(r, os);

@@ -54,8 +54,8 @@ class Plugin final : public ModelPlugin {
     for (int i = 0; i < kParams; ++i)
       v[i] = b.parameter({kNames[i], units[i], kNames[i], nominal[i],
                           i == kC1 || i == kC2 ? 0.0 : 1e-9, 1e6, i != kG});
-    b.output("alpha");
-    b.output("beta");
+    b.output("alpha", "rad");
+    b.output("beta", "rad");
     Mechanism<Value>& m = b.mechanism();
     m.gravity = Vec3<Value>(0.0, 0.0, -v[kG]);
     Body<Value> shaft;

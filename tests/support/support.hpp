@@ -115,7 +115,7 @@ class Slider final : public ModelPlugin {
     const Value k = b.parameter({"k", "N/m", "spring stiffness", 800.0, 0.0, 1e9});
     const Value c = b.parameter({"c", "N s/m", "damping", 10.0, 0.0, 1e9});
     const Value r0 = b.parameter({"r0", "m", "free length", 0.3, 1e-6, 1e3});
-    b.output("x");
+    b.output("x", "m");
     Mechanism<Value>& mech = b.mechanism();
     mech.gravity = Vec3<Value>(0.0, -9.80665, 0.0);
     Body<Value> rod;

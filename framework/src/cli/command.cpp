@@ -84,15 +84,6 @@ void add_model_options(po::options_description& opts) {
       "set", po::value<std::vector<std::string>>()->composing(), "override a parameter NAME=VALUE");
 }
 
-std::vector<std::string> coordinate_units(const Model& model) {
-  std::vector<std::string> units;
-  for (const int body : model.topology().coordinate_body) {
-    const JointType j = model.mechanism_template().bodies[static_cast<std::size_t>(body)].joint;
-    units.emplace_back(j == JointType::prismatic ? "m" : "rad");
-  }
-  return units;
-}
-
 Chosen choose_model(const PluginRegistry& reg, const std::string& plugin,
                     const po::variables_map& vm) {
   OptionValues options;

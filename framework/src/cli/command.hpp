@@ -51,9 +51,6 @@ std::pair<std::string, double> name_value(const std::string& kv, const std::stri
 // --model, --option and --set.
 void add_model_options(po::options_description& opts);
 
-// Each coordinate's unit, from its joint: "rad" for an angle, "m" for a length.
-std::vector<std::string> coordinate_units(const Model& model);
-
 // The model a command works on: the plugin with the model file's and --option's options, and
 // the parameter values from the plugin's nominals, the model file and --set.
 struct Chosen {

@@ -41,14 +41,17 @@ int describe(const std::vector<std::string>& args) {
   // A coordinate is named after the body its joint moves; outputs the plugin computes from them
   // have names of their own, and are listed apart only then.
   const std::vector<std::string>& names = model.topology().coordinate_names;
-  const std::vector<std::string> units = coordinate_units(model);
+  const std::vector<std::string>& units = model.coordinate_units();
   const bool outputs_are_coordinates = model.output_names() == names;
   std::cout << (outputs_are_coordinates ? "\ncoordinates (the outputs):" : "\ncoordinates:");
   for (std::size_t k = 0; k < names.size(); ++k)
     std::cout << (k ? ", " : " ") << names[k] << " (" << units[k] << ")";
   if (!outputs_are_coordinates) {
     std::cout << "\noutputs (computed by the plugin from the coordinates):";
-    for (const auto& c : model.output_names()) std::cout << " " << c;
+    const std::vector<std::string>& out_units = model.output_units();
+    for (std::size_t k = 0; k < model.output_names().size(); ++k)
+      std::cout << (k ? ", " : " ") << model.output_names()[k]
+                << (out_units[k].empty() ? "" : " (" + out_units[k] + ")");
   }
   std::cout << "\nclosed-form reference: " << (model.plugin().has_reference() ? "yes" : "no")
             << "\n";

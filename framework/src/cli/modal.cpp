@@ -165,8 +165,7 @@ int modal(const std::vector<std::string>& args) {
     std::cout << json::serialize(o) << "\n";
   } else {
     const int digits = vm["digits"].as<int>();
-    const std::vector<std::string> coord_units = coordinate_units(model);
-    // The outputs' units are known where the outputs are the coordinates themselves.
+    const std::vector<std::string>& coord_units = model.coordinate_units();
     const bool outputs_are_coordinates = model.output_names() == model.topology().coordinate_names;
     const Shown shown{digits};
     std::cout << model.name() << " at " << shown(speed) << " rad/s: " << to_string(eq.status)
@@ -179,8 +178,7 @@ int modal(const std::vector<std::string>& args) {
     std::cout << "equilibrium (" << (eq.stable ? "stable" : "not stable")
               << "): " << shown.list(model.topology().coordinate_names, q, coord_units) << "\n";
     if (!outputs_are_coordinates)
-      std::cout << "outputs: "
-                << shown.list(model.output_names(), out, std::vector<std::string>(out.size()))
+      std::cout << "outputs: " << shown.list(model.output_names(), out, model.output_units())
                 << "\n";
     if (!analysed) std::cout << "modal analysis: " << to_string(modal.status) << "\n";
     for (std::size_t j = 0; analysed && j < modal.modes.size(); ++j) {

@@ -98,6 +98,11 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
     s << "set yrange [" << (p.y_from_zero ? "0" : "*") << ':' << number_text(*p.y_max) << "]\n";
   else if (p.y_from_zero)
     s << "set yrange [0:*]\n";
+  // A right axis only where something is drawn against it; the left one then has no mirror.
+  if (std::any_of(p.series.begin(), p.series.end(),
+                  [](const Series& ser) { return ser.right_axis && ser.has_data(); }))
+    s << "set ytics nomirror\nset y2tics\nset y2label " << quote_text(p.y2label)
+      << " noenhanced\nset rmargin 10\n";
   if (!p.note.empty())
     s << "set label 1 " << quote_text(p.note)
       << " at graph 0.01, graph 0.97 left front noenhanced\n";
@@ -138,7 +143,8 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
     }
     s << "EOD\n";
     // Labels take a text colour; lines and points a line colour.
-    clauses.push_back(name + (labelled || bars ? " using 1:2:3 " : " using 1:2 ") + ser.style +
+    clauses.push_back(name + (labelled || bars ? " using 1:2:3 " : " using 1:2 ") +
+                      (ser.right_axis ? "axes x1y2 " : "") + ser.style +
                       (labelled ? " noenhanced tc rgb \"" : " lc rgb \"") + ser.colour + "\" " +
                       key(ser.title));
   }

@@ -107,7 +107,7 @@ Model::Model(std::shared_ptr<const ModelPlugin> plugin, const OptionValues& opti
   name_ = plugin_->name();
   const std::string who = "plugin '" + name_ + "': ";
   options_ = resolve_options(name_, plugin_->options(), options);
-  std::vector<std::string> outputs, independent;
+  std::vector<std::string> outputs, output_units, independent;
   try {
     ModelBuilder b(plugin_->options(), options_);
     {
@@ -117,6 +117,7 @@ Model::Model(std::shared_ptr<const ModelPlugin> plugin, const OptionValues& opti
     params_ = ParameterSet(b.parameters());
     mechanism_ = b.mechanism();
     outputs = b.outputs();
+    output_units = b.output_units();
     independent = b.independent();
   } catch (const std::exception& e) {
     throw std::invalid_argument(who + "build failed: " + e.what());
@@ -129,7 +130,12 @@ Model::Model(std::shared_ptr<const ModelPlugin> plugin, const OptionValues& opti
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(who + e.what());
   }
+  for (const int body : topology_.coordinate_body) {
+    const JointType j = mechanism_.bodies[static_cast<std::size_t>(body)].joint;
+    coordinate_units_.emplace_back(j == JointType::prismatic ? "m" : "rad");
+  }
   output_names_ = outputs.empty() ? topology_.coordinate_names : outputs;
+  output_units_ = outputs.empty() ? coordinate_units_ : output_units;
   for (const std::string& name : independent) {
     const auto& names = topology_.coordinate_names;
     const auto it = std::find(names.begin(), names.end(), name);

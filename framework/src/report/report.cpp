@@ -86,7 +86,7 @@ std::vector<fs::path> write_report(const StudyResult& r, const fs::path& dir,
           gnuplot::stage_pngs(
               s, {png},
               [&](const std::vector<fs::path>& tmp) {
-                return shares_script(r.contributions, r.cases, mode, r.study, tmp[0]);
+                return shares_script(r.contributions, r.cases, mode, r.study, tmp[0], r.units);
               },
               options.gnuplot);
         }

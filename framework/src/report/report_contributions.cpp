@@ -20,7 +20,7 @@ std::string contributions_csv(const std::vector<ContributionRow>& rows) {
 
 std::string shares_script(const std::vector<ContributionRow>& rows,
                           const std::vector<std::string>& cases, int mode, const std::string& title,
-                          const std::filesystem::path& out) {
+                          const std::filesystem::path& out, FrequencyUnit units) {
   std::string s = gnuplot::png_terminal();
   s += "reset\nset output " + gnuplot::quote_path(out) + "\nset multiplot layout " +
        std::to_string(cases.size()) + ",1\n";
@@ -48,7 +48,7 @@ std::string shares_script(const std::vector<ContributionRow>& rows,
         const auto at = std::find(params.begin(), params.end(), picked[i]->parameter);
         shares[static_cast<std::size_t>(at - params.begin())] = picked[i]->share;  // the last wins
       }
-      s += number_text(w);
+      s += number_text(per_rad_per_s(units) * w);
       double acc = 0.0;
       for (double share : shares) {
         acc += share;
@@ -59,8 +59,8 @@ std::string shares_script(const std::vector<ContributionRow>& rows,
     s += "EOD\nset title " +
          gnuplot::quote_text(title + ", " + name + ": share of the first-order variance, mode " +
                              std::to_string(mode)) +
-         "\nset xlabel 'speed (rad/s)'\nset ylabel 'share'\nset yrange [0:1.05]\nset grid\n"
-         "set key outside right\n";
+         "\nset xlabel " + gnuplot::quote_text("speed (" + std::string(to_string(units)) + ")") +
+         "\nset ylabel 'share'\nset yrange [0:1.05]\nset grid\nset key outside right\n";
     if (params.empty()) {
       s += "set label 1 'no first-order variance here' at graph 0.4, graph 0.5\n"
            "plot [0:1] NaN notitle\nunset label 1\n";

@@ -68,6 +68,9 @@ std::string report_json(const StudyResult& r, const Layout& l, const std::vector
   o["modes"] = std::move(modes);
   o["quantities"] = std::move(quantities);
   o["output_names"] = std::move(outputs);
+  json::array units;
+  for (const auto& u : r.output_units) units.push_back(json::string(u));
+  o["output_units"] = std::move(units);
 
   json::array summary;
   for (const auto& s : stats)

@@ -81,15 +81,51 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
                    [](const NominalRow* a, const NominalRow* b) { return a->speed < b->speed; });
 
   // 1. Equilibrium (paper Fig. 2). An unstable equilibrium still exists, so it is drawn.
+  // The first output's unit takes the left axis, any other the right one; a curve that lies on
+  // an earlier one is dashed over it and says so, so that neither hides the other.
   {
+    const auto unit_of = [&](std::size_t k) {
+      return k < r.output_units.size() ? r.output_units[k] : std::string();
+    };
+    const auto axis_label = [](const std::vector<std::string>& units) {
+      if (units.size() == 1 && units[0] == "rad") return std::string("angle (rad)");
+      if (units.size() == 1 && units[0] == "m") return std::string("length (m)");
+      std::string s;
+      for (const std::string& u : units) s += (s.empty() ? "" : ", ") + (u.empty() ? "-" : u);
+      return "equilibrium output (" + s + ")";
+    };
+    std::vector<std::string> left, right;
+    for (std::size_t k = 0; k < r.output_names.size(); ++k) {
+      std::vector<std::string>& side = left.empty() || unit_of(k) == left[0] ? left : right;
+      if (std::find(side.begin(), side.end(), unit_of(k)) == side.end()) side.push_back(unit_of(k));
+    }
     Plot p{path("_equilibrium"), r.study + ": equilibrium vs speed",
-           "equilibrium coordinate (rad for angles)"};
+           left.empty() ? "equilibrium output" : axis_label(left)};
+    if (!right.empty()) p.y2label = axis_label(right);
     for (std::size_t k = 0; k < r.output_names.size(); ++k) {
       Series s{r.output_names[k], "with lines lw 2", colour(k), {}};
+      s.right_axis = !left.empty() && unit_of(k) != left[0];
+      if (s.right_axis) s.title += " (right axis)";
+      double size = 0.0;
       for (const NominalRow* n : nominal) {
         bool ok =
             (n->status == Status::ok || n->status == Status::unstable) && k < n->outputs.size();
         s.points.emplace_back(f * n->speed, ok ? n->outputs[k] : nan_v);
+        if (ok && std::isfinite(n->outputs[k])) size = std::max(size, std::abs(n->outputs[k]));
+      }
+      for (std::size_t j = 0; j < k; ++j) {
+        const Series& e = p.series[j];
+        if (e.right_axis != s.right_axis || !s.has_data()) continue;
+        bool same = true;
+        for (std::size_t i = 0; same && i < s.points.size(); ++i) {
+          const double a = s.points[i].second, b = e.points[i].second;
+          same = std::isfinite(a) == std::isfinite(b) &&
+                 (!std::isfinite(a) || std::abs(a - b) <= 1e-3 * std::max(size, 1e-12));
+        }
+        if (!same) continue;
+        s.style = "with lines lw 2 dt (8,8)";
+        s.title += " (on " + e.title + ")";
+        break;
       }
       p.series.push_back(std::move(s));
     }

@@ -160,6 +160,7 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
   r.study = study.name;
   r.plugin = model.name();
   r.output_names = model.output_names();
+  r.output_units = model.output_units();
   for (int m : study.modes) r.modes.push_back(m + 1);
   r.quantities = study.quantities;
   for (const auto& c : study.cases) r.cases.push_back(c.name);

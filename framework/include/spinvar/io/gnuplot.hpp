@@ -48,6 +48,8 @@ struct Series {
   std::vector<double> errors = {};
   // Kept in the key without data (gnuplot's keyentry), so that the key can say what has none.
   bool key_without_data = false;
+  // Drawn against the right axis (the plot's y2label), for values in another unit.
+  bool right_axis = false;
   bool has_data() const;  // some point is finite
 };
 
@@ -72,6 +74,7 @@ struct Plot {
   std::filesystem::path file;  // the final PNG name
   std::string title, ylabel;
   std::string xlabel = "speed (rad/s)";
+  std::string y2label;         // the right axis's, where some series is drawn against it
   std::vector<Series> series;  // drawn in order; those without data are left out
   std::vector<Level> levels;   // drawn after the series
   bool y_from_zero = false;    // y axis from 0 (to y_max or automatic)

@@ -101,6 +101,7 @@ struct StudyResult {
   std::string study;
   std::string plugin;
   std::vector<std::string> output_names;
+  std::vector<std::string> output_units;                  // per output; empty: unknown
   std::vector<int> modes;                                 // the reported mode numbers, 1-based
   std::vector<Quantity> quantities{Quantity::frequency};  // those propagated, in study order
   std::vector<std::string> cases;                         // case names in study order

@@ -25,7 +25,7 @@ namespace spinvar {
 
 // Bumped whenever ModelPlugin, ModelBuilder, Mechanism or Value change layout or meaning; a
 // plugin built against another version is refused at load time.
-inline constexpr int kPluginApiVersion = 1;
+inline constexpr int kPluginApiVersion = 2;
 
 // Parameter values of a model, read by name (and its option values).
 class ParameterValues {
@@ -57,8 +57,12 @@ class ModelBuilder {
   Value parameter(const Parameter& declaration);
   // The symbol of a parameter declared before; throws std::invalid_argument if there is none.
   Value parameter(std::string_view name) const;
-  // Output coordinates, in order; without any, the outputs are the coordinates themselves.
-  void output(std::string name) { outputs_.push_back(std::move(name)); }
+  // Output coordinates, in order, each with its unit ("rad", "m"; empty: none or unknown);
+  // without any, the outputs are the coordinates themselves.
+  void output(std::string name, std::string unit = "") {
+    outputs_.push_back(std::move(name));
+    output_units_.push_back(std::move(unit));
+  }
   // For closed loops: a coordinate (its body's name) to take as independent.
   void independent_coordinate(std::string name) { independent_.push_back(std::move(name)); }
   Mechanism<Value>& mechanism() { return mechanism_; }
@@ -66,6 +70,7 @@ class ModelBuilder {
   // Read by the framework.
   const std::vector<Parameter>& parameters() const { return parameters_; }
   const std::vector<std::string>& outputs() const { return outputs_; }
+  const std::vector<std::string>& output_units() const { return output_units_; }
   const std::vector<std::string>& independent() const { return independent_; }
   const OptionValues& options() const { return options_; }
 
@@ -73,7 +78,7 @@ class ModelBuilder {
   OptionValues options_;
   std::vector<Parameter> parameters_;
   std::vector<int> nodes_;  // the tape node of each parameter
-  std::vector<std::string> outputs_, independent_;
+  std::vector<std::string> outputs_, output_units_, independent_;
   Mechanism<Value> mechanism_;
 };
 
@@ -129,6 +134,10 @@ class Model {
   const Topology& topology() const { return topology_; }
   std::size_t coordinates() const { return topology_.coordinates(); }
   const std::vector<std::string>& output_names() const { return output_names_; }
+  // Per coordinate its unit from its joint ("rad" revolute, "m" prismatic); per output the
+  // plugin's (the coordinates' where the outputs are the coordinates).
+  const std::vector<std::string>& coordinate_units() const { return coordinate_units_; }
+  const std::vector<std::string>& output_units() const { return output_units_; }
   const std::vector<int>& preferred_independent() const { return independent_; }
   std::size_t dof() const { return topology_.dof(); }
 
@@ -156,7 +165,7 @@ class Model {
   Tape tape_;
   Mechanism<Value> mechanism_;
   Topology topology_;
-  std::vector<std::string> output_names_;
+  std::vector<std::string> output_names_, coordinate_units_, output_units_;
   std::vector<int> independent_;
 };
 

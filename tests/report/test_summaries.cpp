@@ -279,8 +279,8 @@ namespace {
 
 // A CSV row's method as the report groups them: collocation per grid.
 std::string group_of(const std::vector<std::string>& row) {
-  const std::size_t g = row[4].find("grid=");
-  return g == std::string::npos ? row[3] : row[3] + " " + row[4].substr(g);
+  const std::size_t g = row[5].find("grid=");
+  return g == std::string::npos ? row[4] : row[4] + " " + row[5].substr(g);
 }
 
 // The accuracy summary, JSON and CSV written from one run, read back: each point's reference,
@@ -311,11 +311,12 @@ void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& di
   CHECK(printed(m[5], j.at("seconds"), 3));
   CHECK(std::stol(m[6]) == j.at("threads").as_int64());
 
-  const std::regex head(R"(point (\d+), speed (\S+) rad/s(?: \((.*?)\))?, mode (\d+): reference )"
-                        R"(mean (\S+) \+- (\S+), std (\S+) \+- (\S+) rad/s \((\w+), (\d+) )"
-                        R"(evaluations\))");
-  const std::regex use(
-      R"(  use (.+): (\S+) s, error (\S+) % of the reference std \(target (\S+) %\))");
+  const std::regex head(
+      R"(point (\d+), speed (\S+) rad/s(?: \((.*?)\))?, mode (\d+) ([a-z ]+): reference )"
+      R"(mean (\S+) \+- (\S+), std (\S+) \+- (\S+)( rad/s)? \((\w+), (\d+) )"
+      R"(evaluations\))");
+  const std::regex use(R"(  use (.+): (\S+) s, error (\S+) % of (the reference std|1e-9 of the )"
+                       R"(mean) \(target (\S+) %\))");
   std::size_t row = 1;
   const json::array& points = j.at("points").as_array();
   for (std::size_t k = 0; k < points.size(); ++k)
@@ -323,6 +324,7 @@ void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& di
       const json::object& mo = mv.as_object();
       const json::object& ref = mo.at("reference").as_object();
       const int mode = static_cast<int>(mo.at("mode").as_int64());
+      const std::string quantity(mo.at("quantity").as_string());
       REQUIRE(row + 1 < lines.size());
       CHECK(lines[row++].empty());
       INFO(lines[row]);
@@ -331,47 +333,69 @@ void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& di
       CHECK(printed(m[2], points[k].at("speed"), 6));
       CHECK(m[3].str() == std::string(points[k].at("label").as_string()));
       CHECK(std::stoi(m[4]) == mode);
-      CHECK(printed(m[5], ref.at("mean"), 8));
-      CHECK(printed(m[6], ref.at("mean_error_estimate"), 2));
-      CHECK(printed(m[7], ref.at("std"), 6));
-      CHECK(printed(m[8], ref.at("std_error_estimate"), 2));
-      CHECK(m[9] == std::string(ref.at("status").as_string()));
-      CHECK(std::stol(m[10]) == ref.at("evaluations").as_int64());
+      // The quantity in words, and a unit only for the frequencies.
+      const std::map<std::string, std::string> words = {{"frequency", "damped frequency"},
+                                                        {"natural_frequency", "natural frequency"},
+                                                        {"damping_ratio", "damping ratio"}};
+      CHECK(m[5] == words.at(quantity));
+      CHECK(printed(m[6], ref.at("mean"), 8));
+      CHECK(printed(m[7], ref.at("mean_error_estimate"), 2));
+      CHECK(printed(m[8], ref.at("std"), 6));
+      CHECK(printed(m[9], ref.at("std_error_estimate"), 2));
+      CHECK(m[10].matched == (quantity != "damping_ratio"));
+      CHECK(m[11] == std::string(ref.at("status").as_string()));
+      CHECK(std::stol(m[12]) == ref.at("evaluations").as_int64());
 
       // From the CSV: per method, in the order of its rows, whether a setting is within the
       // target and the quickest that is; over all of them the quickest.
-      const double allowed = target * ref.at("std").to_number<double>();
+      // Errors count against the reference std, or 1e-9 of the mean where the std is below
+      // that (rounding noise).
+      const double mean = ref.at("mean").to_number<double>();
+      const double scale =
+          std::max(ref.at("std").to_number<double>(), 1e-9 * std::max(1.0, std::abs(mean)));
+      CHECK(ref.at("error_scale").to_number<double>() == scale);
+      const double allowed = target * scale;
+      if (scale > ref.at("std").to_number<double>()) {
+        REQUIRE(row < lines.size());
+        CHECK(lines[row++].rfind("  its std is rounding noise (below 1e-9 of the mean)", 0) == 0);
+      }
       std::vector<std::string> groups;
       std::map<std::string, const std::vector<std::string>*> cheapest;
       std::map<std::string, int> settings;
       const std::vector<std::string>* best = nullptr;
       for (std::size_t i = 1; i < csv.size(); ++i) {
         const auto& c = csv[i];
-        if (c[0] != std::to_string(k + 1) || c[2] != std::to_string(mode)) continue;
+        if (c[0] != std::to_string(k + 1) || c[2] != std::to_string(mode) || c[3] != quantity)
+          continue;
         const std::string g = group_of(c);
         if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
         ++settings[g];
-        if (!(std::max(std::stod(c[5]), std::stod(c[6])) <= allowed)) continue;
-        if (!cheapest.count(g) || std::stod(c[7]) < std::stod((*cheapest[g])[7])) cheapest[g] = &c;
-        if (!best || std::stod(c[7]) < std::stod((*best)[7])) best = &c;
+        if (!(std::max(std::stod(c[6]), std::stod(c[7])) <= allowed)) continue;
+        if (!cheapest.count(g) || std::stod(c[8]) < std::stod((*cheapest[g])[8])) cheapest[g] = &c;
+        if (!best || std::stod(c[8]) < std::stod((*best)[8])) best = &c;
       }
       const json::value& rec = mo.at("recommended");
       REQUIRE(rec.is_null() == !best);
       std::string chosen;
       if (best) {
         chosen = group_of(*best);
-        CHECK(rec.at("method").as_string() == (*best)[3]);
-        CHECK(rec.at("setting").as_string() == (*best)[4]);
-        CHECK(rec.at("seconds").to_number<double>() == std::stod((*best)[7]));
+        CHECK(rec.at("method").as_string() == (*best)[4]);
+        CHECK(rec.at("setting").as_string() == (*best)[5]);
+        CHECK(rec.at("seconds").to_number<double>() == std::stod((*best)[8]));
         INFO(lines[row]);
         REQUIRE(std::regex_match(lines[row++], m, use));
         const std::string label = std::string(rec.at("label").as_string());
-        CHECK(m[1] == label + ((*best)[4] == "-" ? "" : " " + (*best)[4]));
-        CHECK(printed(m[2], std::stod((*best)[7]), 3));
-        const double share = std::max(std::stod((*best)[5]), std::stod((*best)[6])) /
-                             ref.at("std").to_number<double>();
+        std::string setting;  // without the grid, which the label names
+        std::istringstream words((*best)[5]);
+        for (std::string w; words >> w;)
+          if (w != "-" && w.rfind("grid=", 0) != 0) setting += " " + w;
+        CHECK(m[1] == label + setting);
+        CHECK(printed(m[2], std::stod((*best)[8]), 3));
+        const double share = std::max(std::stod((*best)[6]), std::stod((*best)[7])) / scale;
         CHECK(printed(m[3], 100 * share, 2));
-        CHECK(printed(m[4], 100 * target, 2));
+        CHECK(m[4] == (scale > ref.at("std").to_number<double>() ? "1e-9 of the mean"
+                                                                 : "the reference std"));
+        CHECK(printed(m[5], 100 * target, 2));
       } else {
         CHECK(lines[row++].rfind("  no method reaches the target", 0) == 0);
       }
@@ -384,7 +408,7 @@ void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& di
         INFO(groups[i] << ": " << reason);
         CHECK(v.at("cheapest_within_target").is_null() == (it == cheapest.end()));
         if (it != cheapest.end())
-          CHECK(v.at("cheapest_within_target").at("setting").as_string() == (*it->second)[4]);
+          CHECK(v.at("cheapest_within_target").at("setting").as_string() == (*it->second)[5]);
         if (groups[i] == chosen) {
           CHECK(reason == "recommended");
           continue;
@@ -426,6 +450,7 @@ TEST_CASE("accuracy summary: references and the recommendation, those of the JSO
     "case": {"name": "T3", "tolerances": {"L1": {"relative": 0.03}, "L2": {"relative": 0.03}}},
     "points": [1.0, {"speed": 2.6, "label": "near the critical speed"}],
     "modes": [1, 2],
+    "quantities": ["frequency", "natural_frequency"],
     "methods": [{"monte_carlo": {"samples": [100, 400], "seed": 3}},
                 {"collocation": {"level": [1, 2, 3]}}, "first_order"],
     "reference": {"tolerance": 1e-6}})");

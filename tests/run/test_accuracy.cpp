@@ -8,12 +8,14 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <numbers>
 #include <sstream>
 #include <utility>
 
 #include "plugins/double_pendulum/closed_form.hpp"
 #include "spinvar/common/errors.hpp"
+#include "spinvar/report/accuracy_report.hpp"
 #include "spinvar/run/accuracy_run.hpp"
 #include "spinvar/study/accuracy_study.hpp"
 #include "support/scratch.hpp"
@@ -91,6 +93,92 @@ TEST_CASE("accuracy reference on the slider equals the closed form's moments", "
   CHECK(std::abs(refs[0].std - std) <= refs[0].std_error + 1e-10 * std);
   CHECK(refs[0].std_error < 1e-5 * std);
   CHECK(refs[0].how.find("adaptive Gauss-Kronrod") != std::string::npos);
+}
+
+TEST_CASE("accuracy reference and runs of the natural frequency and the damping ratio",
+          "[accuracy]") {
+  const Model& model = slider_model();
+  const std::vector<double> p = model.parameters().nominal();  // m 2, k 800, c 10, r0 0.3
+  const double speed = 5.0, m = 2.0, c = 10.0;
+  const ToleranceCase tc = one_normal(1, 240.0);  // k, sigma 80 N/m
+  // The closed forms of the collar's mode: K = k - m w^2, w_n = sqrt(K/m), zeta = c/(2 sqrt(K m)).
+  const auto natural = [&](double k) { return std::sqrt((k - m * speed * speed) / m); };
+  const auto zeta = [&](double k) { return c / (2 * std::sqrt((k - m * speed * speed) * m)); };
+  const std::vector<int> modes = {0};
+  const std::vector<Quantity> qs = {Quantity::natural_frequency, Quantity::damping_ratio};
+  const auto refs = accuracy_reference(model, p, tc, speed, modes, ReferenceOptions{}, {}, qs);
+  REQUIRE(refs.size() == 2);
+  const std::function<double(double)> g[2] = {natural, zeta};
+  for (std::size_t q = 0; q < 2; ++q) {
+    INFO(to_string(qs[q]));
+    CHECK(refs[q].quantity == qs[q]);
+    const auto [mean, std] =
+        normal_moments([&](double x) { return g[q](800.0 + 80.0 * x); }, 20000);
+    CHECK(std::abs(refs[q].mean - mean) < 1e-9 * mean);
+    CHECK(std::abs(refs[q].std - std) < 1e-8 * std);
+  }
+  // The whole study: a row per setting and quantity; first order's std error against the
+  // closed form's derivative (a central difference) and the reference.
+  AccuracyStudy st;
+  st.name = "slider_q";
+  st.plugin = "slider";
+  st.parameters = p;
+  st.tolerances = tc;
+  st.points = {{speed, ""}};
+  st.modes = modes;
+  st.quantities = qs;
+  st.settings = {{method_spec_from_json("first_order", {}), "-"},
+                 {method_spec_from_json("monte_carlo", {{"samples", 4000}, {"seed", 2}}),
+                  "samples=4000 seed=2"}};
+  AccuracyRunOptions ro;
+  ro.threads = 2;
+  const AccuracyResult r = run_accuracy_study(model, st, ro);
+  REQUIRE(r.rows.size() == 4);
+  for (const AccuracyRow& row : r.rows) {
+    const std::size_t q = row.quantity == Quantity::natural_frequency ? 0 : 1;
+    INFO(row.method << " " << to_string(row.quantity));
+    CHECK(row.quantity == qs[q]);
+    if (row.method == "first_order") {
+      const double d = (g[q](800.0 + 1e-3) - g[q](800.0 - 1e-3)) / 2e-3;
+      CHECK(std::abs(row.mean - g[q](800.0)) < 1e-10 * g[q](800.0));
+      CHECK(std::abs(row.std - 80.0 * std::abs(d)) < 1e-6 * row.std);
+      CHECK(std::abs(row.std_error - std::abs(row.std - refs[q].std)) < 1e-12 * row.std);
+    } else {
+      // Monte Carlo within 4 of its standard errors (sd / sqrt(2 n) for the std).
+      CHECK(row.std_error < 4 * refs[q].std / std::sqrt(2 * 4000.0));
+      CHECK(row.mean_error < 4 * refs[q].std / std::sqrt(4000.0));
+    }
+  }
+}
+
+TEST_CASE("accuracy: a quantity the variables do not move is measured against 1e-9 of its mean",
+          "[accuracy]") {
+  // The collar's natural frequency sqrt((k - m w^2) / m) has no c in it: with c alone
+  // toleranced its std is rounding noise, and no method's noise may count as an error of 100 %.
+  const Model& model = slider_model();
+  AccuracyStudy st;
+  st.name = "slider_c";
+  st.plugin = "slider";
+  st.parameters = model.parameters().nominal();
+  st.tolerances = one_normal(2, 3.0);  // c, sigma 1 N s/m
+  st.points = {{5.0, ""}};
+  st.modes = {0};
+  st.quantities = {Quantity::natural_frequency};
+  st.settings = {{method_spec_from_json("first_order", {}), "-"},
+                 {method_spec_from_json("collocation", {{"level", 3}}), "level=3"}};
+  AccuracyRunOptions ro;
+  ro.threads = 1;
+  const AccuracyResult r = run_accuracy_study(model, st, ro);
+  REQUIRE(r.references.size() == 1);
+  const double wn = std::sqrt((800.0 - 2.0 * 25.0) / 2.0);
+  CHECK(std::abs(r.references[0].mean - wn) < 1e-12 * wn);
+  CHECK(r.references[0].std < 1e-12 * wn);
+  std::ostringstream os;
+  print_accuracy_summary(r, os);
+  INFO(os.str());
+  CHECK_THAT(os.str(), Catch::Contains("its std is rounding noise (below 1e-9 of the mean)"));
+  CHECK_THAT(os.str(), Catch::Contains("  use "));
+  CHECK_THAT(os.str(), Catch::Contains(" of 1e-9 of the mean (target 1 %)"));
 }
 
 TEST_CASE("accuracy reference across the double pendulum's bifurcation (a square-root kink)",
@@ -176,6 +264,9 @@ TEST_CASE("accuracy study files: read in full, bad ones refused naming file and 
       {"target_error", R"("1 %")", "target_error", "expected a number"},
       {"target_eror", "0.01", "target_eror", "did you mean 'target_error'"},
       {"modes", "[0]", "modes[0]", "positive integer"},
+      {"quantities", R"(["natural_frequncy"])", "quantities[0]",
+       "did you mean 'natural_frequency'"},
+      {"quantities", "[]", "quantities", "non-empty"},
       {"speeds", "[1]", "speeds", "unknown key"},
       {"case", R"({"name": "x", "tolerances": {"L3": {"relative": 0.1}}})", "case.tolerances.L3",
        "unknown"},
@@ -197,6 +288,17 @@ TEST_CASE("accuracy study files: read in full, bad ones refused naming file and 
       CHECK(e.json_path() == b.path);
       CHECK(std::string(e.what()).find(b.word) != std::string::npos);
     }
+  }
+  // The closed form has only the damped frequency: asked for without it, it is refused.
+  {
+    json::object d = small_study();
+    d["quantities"] = json::parse(R"(["damping_ratio"])");
+    d["methods"] = json::parse(R"(["first_order", "analytic"])");
+    CHECK_THROWS_WITH(
+        load_accuracy_study(s.write_json("q.json", d), kPendulum),
+        Catch::Contains("methods: method 'analytic' gives only the damped frequency"));
+    d["quantities"] = json::parse(R"(["damping_ratio", "frequency"])");
+    CHECK(load_accuracy_study(s.write_json("q.json", d), kPendulum).quantities.size() == 2);
   }
   // What needs the model: a mode it does not have.
   json::object d = small_study();
@@ -222,7 +324,8 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
   std::istringstream lines(csv);
   std::string line;
   std::getline(lines, line);
-  CHECK(line == "point,speed,mode,method,setting,mean_error,std_error,seconds,evaluations");
+  CHECK(line ==
+        "point,speed,mode,quantity,method,setting,mean_error,std_error,seconds,evaluations");
   int rows = 0;
   double col3 = -1, mc100 = -1;
   while (std::getline(lines, line)) {
@@ -230,13 +333,14 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
     std::vector<std::string> f;
     std::stringstream ss(line);
     for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-    REQUIRE(f.size() == 9);
-    CHECK(std::stod(f[7]) > 0);  // seconds
-    CHECK(std::stol(f[8]) > 0);  // evaluations
-    if (f[0] == "1" && f[3] == "collocation" && f[4] == "level=3") col3 = std::stod(f[6]);
-    if (f[0] == "1" && f[3] == "monte_carlo" && f[4] == "samples=100 seed=3") {
-      mc100 = std::stod(f[6]);
-      CHECK(std::stol(f[8]) == 100);
+    REQUIRE(f.size() == 10);
+    CHECK(f[3] == "frequency");  // the damped frequency when the study does not say
+    CHECK(std::stod(f[8]) > 0);  // seconds
+    CHECK(std::stol(f[9]) > 0);  // evaluations
+    if (f[0] == "1" && f[4] == "collocation" && f[5] == "level=3") col3 = std::stod(f[7]);
+    if (f[0] == "1" && f[4] == "monte_carlo" && f[5] == "samples=100 seed=3") {
+      mc100 = std::stod(f[7]);
+      CHECK(std::stol(f[9]) == 100);
     }
   }
   CHECK(rows == 2 * 6);
@@ -272,13 +376,13 @@ TEST_CASE("accuracy study through the spinvar program: CSV columns, JSON, plots"
     std::getline(again, line);
     int found = 0;
     while (std::getline(again, line)) {
-      if (line.rfind("1,1,1,first_order,", 0) != 0) continue;
+      if (line.rfind("1,1,1,frequency,first_order,", 0) != 0) continue;
       std::vector<std::string> f;
       std::stringstream ss(line);
       for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
       ++found;
-      CHECK(std::abs(std::stod(f[5]) - std::abs(nominal.omega(0) - m1)) <= 1e-6 * gh_std);
-      CHECK(std::abs(std::stod(f[6]) - std::abs(fo_std - gh_std)) <= 1e-6 * gh_std);
+      CHECK(std::abs(std::stod(f[6]) - std::abs(nominal.omega(0) - m1)) <= 1e-6 * gh_std);
+      CHECK(std::abs(std::stod(f[7]) - std::abs(fo_std - gh_std)) <= 1e-6 * gh_std);
     }
     CHECK(found == 1);
   }

@@ -376,8 +376,16 @@ std::string at_speed(double w, int mode) {
 
 // "" when every value is finite where its status is ok and the result has the rows asked for;
 // else the first that is not.
+// The quantities a method gives rows for: the closed form only the damped frequency.
+std::size_t quantities_of(const MethodSpec& m, const std::vector<Quantity>& qs) {
+  if (!m.method->frequency_only) return qs.size();
+  return std::count(qs.begin(), qs.end(), Quantity::frequency);
+}
+
 std::string broken(const StudyResult& r, const Study& s) {
-  const std::size_t rows = s.cases.size() * s.methods.size() * s.speeds.size() * s.modes.size();
+  std::size_t per_speed = 0;
+  for (const MethodSpec& m : s.methods) per_speed += quantities_of(m, s.quantities);
+  const std::size_t rows = s.cases.size() * per_speed * s.speeds.size() * s.modes.size();
   if (r.rows.size() != rows || r.nominal.size() != s.speeds.size())
     return "sweep: " + std::to_string(r.rows.size()) + " rows of " + std::to_string(rows);
   for (const NominalRow& n : r.nominal)
@@ -395,8 +403,10 @@ std::string broken(const StudyResult& r, const Study& s) {
 
 std::string broken(const AccuracyResult& r, const AccuracyStudy& s) {
   const std::size_t nm = s.modes.size();
-  if (r.references.size() != s.points.size() * nm ||
-      r.rows.size() != s.points.size() * s.settings.size() * nm)
+  std::size_t per_point = 0;
+  for (const AccuracySetting& a : s.settings) per_point += nm * quantities_of(a.spec, s.quantities);
+  if (r.references.size() != s.points.size() * nm * s.quantities.size() ||
+      r.rows.size() != s.points.size() * per_point)
     return "accuracy: " + std::to_string(r.rows.size()) + " rows";
   for (const AccuracyReference& ref : r.references)
     if (ref.status == Status::ok &&

@@ -30,10 +30,34 @@ std::string text(double x, int digits = 3) {
 
 std::string percent(double share) { return text(100 * share, 2) + " %"; }
 
-const AccuracyReference& reference_of(const AccuracyResult& r, std::size_t point, int mode) {
+// What a plot, a recommendation or a summary is of: a point, a mode and a quantity.
+struct Subject {
+  std::size_t point = 0;
+  int mode = 1;
+  Quantity quantity = Quantity::frequency;
+  bool of(const AccuracyRow& row) const {
+    return row.point == point && row.mode == mode && row.quantity == quantity;
+  }
+};
+
+// Every subject, point-major, then mode, then quantity (the references' order).
+std::vector<Subject> subjects(const AccuracyResult& r) {
+  std::vector<Subject> out;
   for (const AccuracyReference& ref : r.references)
-    if (ref.point == point && ref.mode == mode) return ref;
+    out.push_back({ref.point, ref.mode, ref.quantity});
+  return out;
+}
+
+const AccuracyReference& reference_of(const AccuracyResult& r, const Subject& s) {
+  for (const AccuracyReference& ref : r.references)
+    if (ref.point == s.point && ref.mode == s.mode && ref.quantity == s.quantity) return ref;
   return r.references.front();
+}
+
+// " rad/s" after a value of the quantity, "" for the damping ratio.
+std::string unit_after(Quantity q) {
+  const std::string_view u = quantity_unit(q);
+  return u.empty() ? "" : " " + std::string(u);
 }
 
 // A method's curve in the plots: its name, and the grid for collocation.
@@ -55,10 +79,23 @@ std::string short_setting(const std::string& setting) {
   return out;
 }
 
-// The larger of a row's errors (mean and std) as a share of the reference std; NaN where the
+// What errors are measured against: the reference std, but not below 1e-9 of the mean (or of
+// 1), where a quantity the toleranced variables hardly move (a natural frequency without the
+// damper in it) has a std of rounding noise that every method's noise would be a share of.
+constexpr double kStdFloor = 1e-9;
+double error_scale(const AccuracyReference& ref) {
+  return std::max(ref.std, kStdFloor * std::max(1.0, std::abs(ref.mean)));
+}
+bool at_floor(const AccuracyReference& ref) { return !(ref.std >= error_scale(ref)); }
+// What the shares are of, in words.
+std::string scale_words(const AccuracyReference& ref) {
+  return at_floor(ref) ? "1e-9 of the mean" : "the reference std";
+}
+
+// The larger of a row's errors (mean and std) as a share of the error scale; NaN where the
 // method gave none.
 double error_share(const AccuracyRow& row, const AccuracyReference& ref) {
-  const double scale = ref.std > 0 ? ref.std : 1.0;
+  const double scale = error_scale(ref);
   if (!std::isfinite(row.mean_error) || !std::isfinite(row.std_error))
     return std::numeric_limits<double>::quiet_NaN();
   return std::max(row.mean_error, row.std_error) / scale;
@@ -79,11 +116,11 @@ struct Recommendation {
   const MethodVerdict& best() const { return methods[chosen]; }
 };
 
-Recommendation recommend(const AccuracyResult& r, std::size_t point, int mode) {
-  const AccuracyReference& ref = reference_of(r, point, mode);
+Recommendation recommend(const AccuracyResult& r, const Subject& subject) {
+  const AccuracyReference& ref = reference_of(r, subject);
   Recommendation rec;
   for (const AccuracyRow& row : r.rows) {
-    if (row.point != point || row.mode != mode) continue;
+    if (!subject.of(row)) continue;
     const std::string key = series_of(row);
     auto it = std::find_if(rec.methods.begin(), rec.methods.end(),
                            [&](const MethodVerdict& v) { return v.method == key; });
@@ -106,9 +143,14 @@ Recommendation recommend(const AccuracyResult& r, std::size_t point, int mode) {
   return rec;
 }
 
-// "collocation (tensor) level=2", "first order": a method and its setting.
+// "collocation (tensor) level=2", "first order": a method and its setting (the grid is in the
+// name already).
 std::string named(const MethodVerdict& v, const AccuracyRow& row) {
-  return v.method + (row.setting == "-" ? "" : " " + row.setting);
+  std::istringstream in(row.setting);
+  std::string setting;
+  for (std::string word; in >> word;)
+    if (word != "-" && word.rfind("grid=", 0) != 0) setting += " " + word;
+  return v.method + setting;
 }
 
 // Why a method is not the recommendation.
@@ -140,28 +182,31 @@ std::pair<double, double> decades(const std::vector<double>& values) {
           std::pow(10.0, std::ceil(std::log10(hi) + 0.1))};
 }
 
-gnuplot::Plot point_plot(const AccuracyResult& r, std::size_t k, int mode, const fs::path& file) {
-  const AccuracyPoint& pt = r.points[k];
-  const AccuracyReference& ref = reference_of(r, k, mode);
-  std::string title =
-      r.study + ": mode " + std::to_string(mode) + " at " + text(pt.speed, 6) + " rad/s";
+gnuplot::Plot point_plot(const AccuracyResult& r, const Subject& subject, const fs::path& file) {
+  const AccuracyPoint& pt = r.points[subject.point];
+  const AccuracyReference& ref = reference_of(r, subject);
+  std::string title = r.study + ": mode " + std::to_string(subject.mode) + " " +
+                      std::string(quantity_words(subject.quantity)) + " at " + text(pt.speed, 6) +
+                      " rad/s";
   if (!pt.label.empty()) title += " (" + pt.label + ")";
-  gnuplot::Plot p(file, title, "error / reference std (-)");
+  gnuplot::Plot p(file, title,
+                  at_floor(ref) ? "error / (1e-9 |mean|) (-)" : "error / reference std (-)");
   p.xlabel = "wall time (s)";
   p.log_x = p.log_y = true;
   p.note =
       "solid: error of the std, labelled with the setting; dashed: error of the mean; "
       "reference std " +
-      text(ref.std, 4) + " rad/s +- " + text(ref.std_error, 2);
+      text(ref.std, 4) + unit_after(subject.quantity) + " +- " + text(ref.std_error, 2) +
+      (at_floor(ref) ? " (rounding: errors against 1e-9 of the mean)" : "");
   std::vector<std::string> order;
   std::map<std::string, std::vector<const AccuracyRow*>> rows;
   for (const AccuracyRow& row : r.rows) {
-    if (row.point != k || row.mode != mode) continue;
+    if (!subject.of(row)) continue;
     const std::string key = series_of(row);
     if (!rows.count(key)) order.push_back(key);
     rows[key].push_back(&row);
   }
-  const double scale = ref.std > 0 ? ref.std : 1.0;
+  const double scale = error_scale(ref);
   std::vector<double> xs, ys{r.target_error};
   for (std::size_t i = 0; i < order.size(); ++i) {
     std::vector<const AccuracyRow*> v = rows[order[i]];
@@ -192,19 +237,26 @@ gnuplot::Plot point_plot(const AccuracyResult& r, std::size_t k, int mode, const
   // A label reaches about a decade to the right of its point.
   p.x_range->second *= 10;
   p.y_range = decades(ys);
+  // An error of exactly 0 (a method exact for this quantity) has no place on a log axis: it is
+  // drawn on the bottom edge, and the note says so.
+  bool zero = false;
+  for (gnuplot::Series& ser : p.series)
+    for (auto& [x, y] : ser.points)
+      if (y == 0.0) y = p.y_range->first, zero = true;
+  if (zero) p.note += "; an error of 0 is drawn on the bottom edge";
   return p;
 }
 
 }  // namespace
 
 std::string accuracy_csv(const AccuracyResult& r) {
-  std::string out = csv_row({"point", "speed", "mode", "method", "setting", "mean_error",
-                             "std_error", "seconds", "evaluations"});
+  std::string out = csv_row({"point", "speed", "mode", "quantity", "method", "setting",
+                             "mean_error", "std_error", "seconds", "evaluations"});
   for (const AccuracyRow& row : r.rows)
-    out +=
-        csv_row({std::to_string(row.point + 1), number_text(row.speed), std::to_string(row.mode),
-                 row.method, row.setting, number_text(row.mean_error), number_text(row.std_error),
-                 number_text(row.seconds), std::to_string(row.evaluations)});
+    out += csv_row({std::to_string(row.point + 1), number_text(row.speed), std::to_string(row.mode),
+                    std::string(to_string(row.quantity)), row.method, row.setting,
+                    number_text(row.mean_error), number_text(row.std_error),
+                    number_text(row.seconds), std::to_string(row.evaluations)});
   return out;
 }
 
@@ -220,6 +272,9 @@ json::object accuracy_summary_json(const AccuracyResult& r) {
   o["threads"] = r.threads;
   o["seconds"] = json_number(r.seconds);
   o["target_error"] = r.target_error;
+  json::array quantities;
+  for (Quantity q : r.quantities) quantities.push_back(json::string(to_string(q)));
+  o["quantities"] = quantities;
   json::array points;
   for (std::size_t k = 0; k < r.points.size(); ++k) {
     json::object po;
@@ -227,10 +282,12 @@ json::object accuracy_summary_json(const AccuracyResult& r) {
     po["speed"] = json_number(r.points[k].speed);
     po["label"] = r.points[k].label;
     json::array modes;
-    for (int mode : r.modes) {
-      const AccuracyReference& ref = reference_of(r, k, mode);
+    for (const Subject& subject : subjects(r)) {
+      if (subject.point != k) continue;
+      const AccuracyReference& ref = reference_of(r, subject);
       json::object mo, ro;
-      mo["mode"] = mode;
+      mo["mode"] = subject.mode;
+      mo["quantity"] = to_string(subject.quantity);
       ro["mean"] = json_number(ref.mean);
       ro["std"] = json_number(ref.std);
       ro["mean_error_estimate"] = json_number(ref.mean_error);
@@ -241,8 +298,9 @@ json::object accuracy_summary_json(const AccuracyResult& r) {
       ro["how"] = ref.how;
       ro["evaluations"] = ref.evaluations;
       ro["seconds"] = json_number(ref.seconds);
+      ro["error_scale"] = json_number(error_scale(ref));
       mo["reference"] = ro;
-      const Recommendation rec = recommend(r, k, mode);
+      const Recommendation rec = recommend(r, subject);
       auto setting = [&](const AccuracyRow* row) {
         json::object b;
         b["method"] = row->method;
@@ -295,12 +353,15 @@ std::vector<fs::path> write_accuracy_report(const AccuracyResult& r, const fs::p
   if (!options.plots) return written;
   std::vector<gnuplot::Plot> plots;
   std::vector<fs::path> finals;
-  for (std::size_t k = 0; k < r.points.size(); ++k)
-    for (int mode : r.modes) {
-      finals.push_back(dir / (r.study + "_point" + std::to_string(k + 1) + "_mode" +
-                              std::to_string(mode) + ".png"));
-      plots.push_back(point_plot(r, k, mode, finals.back()));
-    }
+  // The damped frequency's plots keep their names; another quantity's end in its name.
+  for (const Subject& s : subjects(r)) {
+    const std::string tail = s.quantity == Quantity::frequency
+                                 ? std::string()
+                                 : "_" + std::string(to_string(s.quantity));
+    finals.push_back(dir / (r.study + "_point" + std::to_string(s.point + 1) + "_mode" +
+                            std::to_string(s.mode) + tail + ".png"));
+    plots.push_back(point_plot(r, s, finals.back()));
+  }
   commit_plots([&](Staging& s) { gnuplot::stage_plots(s, plots, options.gnuplot); }, finals,
                options, written);
   return written;
@@ -310,29 +371,33 @@ void print_accuracy_summary(const AccuracyResult& r, std::ostream& os) {
   os << r.study << " (accuracy, " << r.plugin << ", case " << r.case_name << ", " << r.variables
      << (r.variables == 1 ? " variable): " : " variables): ") << counted(r.rows.size(), "run")
      << " in " << text(r.seconds, 3) << " s on " << counted(r.threads, "thread") << "\n";
-  for (std::size_t k = 0; k < r.points.size(); ++k)
-    for (int mode : r.modes) {
-      const AccuracyReference& ref = reference_of(r, k, mode);
-      os << "\npoint " << k + 1 << ", speed " << text(r.points[k].speed, 6) << " rad/s"
-         << (r.points[k].label.empty() ? "" : " (" + r.points[k].label + ")") << ", mode " << mode
-         << ": reference mean " << text(ref.mean, 8) << " +- " << text(ref.mean_error, 2)
-         << ", std " << text(ref.std, 6) << " +- " << text(ref.std_error, 2) << " rad/s ("
-         << to_string(ref.status) << ", " << counted(ref.evaluations, "evaluation") << ")\n";
-      const Recommendation rec = recommend(r, k, mode);
-      if (rec.found()) {
-        const AccuracyRow& row = *rec.best().cheapest;
-        os << "  use " << named(rec.best(), row) << ": " << text(row.seconds, 3) << " s, error "
-           << percent(error_share(row, ref)) << " of the reference std (target "
-           << percent(r.target_error) << ")\n";
-      } else {
-        os << "  no method reaches the target (" << percent(r.target_error)
-           << " of the reference std)\n";
-      }
-      for (const MethodVerdict& v : rec.methods)
-        if (!rec.found() || &v != &rec.best())
-          os << "    " << std::left << std::setw(28) << v.method
-             << reason(rec, v, ref, r.target_error) << "\n";
+  for (const Subject& s : subjects(r)) {
+    const std::size_t k = s.point;
+    const AccuracyReference& ref = reference_of(r, s);
+    os << "\npoint " << k + 1 << ", speed " << text(r.points[k].speed, 6) << " rad/s"
+       << (r.points[k].label.empty() ? "" : " (" + r.points[k].label + ")") << ", mode " << s.mode
+       << " " << quantity_words(s.quantity) << ": reference mean " << text(ref.mean, 8) << " +- "
+       << text(ref.mean_error, 2) << ", std " << text(ref.std, 6) << " +- "
+       << text(ref.std_error, 2) << unit_after(s.quantity) << " (" << to_string(ref.status) << ", "
+       << counted(ref.evaluations, "evaluation") << ")\n";
+    if (at_floor(ref))
+      os << "  its std is rounding noise (below 1e-9 of the mean): the variables do not move it; "
+            "errors are measured against 1e-9 of the mean\n";
+    const Recommendation rec = recommend(r, s);
+    if (rec.found()) {
+      const AccuracyRow& row = *rec.best().cheapest;
+      os << "  use " << named(rec.best(), row) << ": " << text(row.seconds, 3) << " s, error "
+         << percent(error_share(row, ref)) << " of " << scale_words(ref) << " (target "
+         << percent(r.target_error) << ")\n";
+    } else {
+      os << "  no method reaches the target (" << percent(r.target_error) << " of "
+         << scale_words(ref) << ")\n";
     }
+    for (const MethodVerdict& v : rec.methods)
+      if (!rec.found() || &v != &rec.best())
+        os << "    " << std::left << std::setw(28) << v.method
+           << reason(rec, v, ref, r.target_error) << "\n";
+  }
   os << std::left;
 }
 

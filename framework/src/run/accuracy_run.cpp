@@ -40,40 +40,47 @@ std::string sci(double x) {
   return s.str();
 }
 
-// The integrand of a reference: per mode the indicator of a frequency, and the frequency's
-// deviation from `shift`, scaled by `scale`, and its square (each about 1, so one tolerance
-// fits all), at a latent point.
+// The integrand of a reference: per mode and quantity (mode-major) the indicator of a value,
+// and the value's deviation from `shift`, scaled by `scale`, and its square (each about 1, so
+// one tolerance fits all), at a latent point.
 class Integrand {
  public:
   Integrand(const Model& model, std::span<const double> nominal, const LatentSpace& space,
-            double speed, std::span<const int> modes, const EquilibriumOptions& eq)
+            double speed, std::span<const int> modes, std::span<const Quantity> quantities,
+            const EquilibriumOptions& eq)
       : model_(model), nominal_(nominal), space_(space), speed_(speed), eq_(eq) {
     modes_.assign(modes.begin(), modes.end());
+    quantities_.assign(quantities.begin(), quantities.end());
   }
-  std::size_t components() const { return 3 * modes_.size(); }
+  std::size_t values() const { return modes_.size() * quantities_.size(); }
+  std::size_t components() const { return 3 * values(); }
   std::span<const int> modes() const { return modes_; }
+  std::span<const Quantity> quantities() const { return quantities_; }
   void set_scaling(std::vector<double> shift, std::vector<double> scale) {
     shift_ = std::move(shift), scale_ = std::move(scale);
   }
-  // Frequencies of the modes at latent point x (NaN where there is none).
-  void frequencies(std::span<const double> x, std::span<double> f) const {
+  // The values at latent point x (NaN where there is none).
+  void values(std::span<const double> x, std::span<double> v) const {
     Workspace& ws = workspaces_.local();
-    std::vector<double> p, z(modes_.size(), kNaN);
+    const std::size_t nm = modes_.size(), nq = quantities_.size();
+    std::vector<double> p, f(nm, kNaN), z(nm, kNaN), wn(nm, kNaN);
     space_.map(nominal_, x, p);
-    std::fill(f.begin(), f.end(), kNaN);
     const double speeds[1] = {speed_};
-    evaluate_sample(model_, ws, p, speeds, modes_, eq_, f, z);
+    evaluate_sample(model_, ws, p, speeds, modes_, eq_, f, z, {}, wn);
+    for (std::size_t m = 0; m < nm; ++m)
+      for (std::size_t q = 0; q < nq; ++q)
+        v[m * nq + q] = quantity_value(quantities_[q], f[m], z[m], wn[m]);
   }
   // The components, each times `weight` (the density).
   void operator()(std::span<const double> x, double weight, std::span<double> out) const {
-    std::vector<double> f(modes_.size());
-    frequencies(x, f);
-    for (std::size_t m = 0; m < modes_.size(); ++m) {
-      const bool ok = std::isfinite(f[m]);
-      const double d = ok ? (f[m] - shift_[m]) / scale_[m] : 0.0;
-      out[3 * m] = ok ? weight : 0.0;
-      out[3 * m + 1] = weight * d;
-      out[3 * m + 2] = weight * d * d;
+    std::vector<double> v(values());
+    values(x, v);
+    for (std::size_t j = 0; j < v.size(); ++j) {
+      const bool ok = std::isfinite(v[j]);
+      const double d = ok ? (v[j] - shift_[j]) / scale_[j] : 0.0;
+      out[3 * j] = ok ? weight : 0.0;
+      out[3 * j + 1] = weight * d;
+      out[3 * j + 2] = weight * d * d;
     }
   }
 
@@ -84,6 +91,7 @@ class Integrand {
   double speed_;
   const EquilibriumOptions& eq_;
   std::vector<int> modes_;
+  std::vector<Quantity> quantities_;
   std::vector<double> shift_, scale_;
   mutable tbb::enumerable_thread_specific<Workspace> workspaces_;
 };
@@ -167,20 +175,22 @@ std::pair<double, double> moments_of(const Integral& in, std::size_t m, double s
 
 std::vector<AccuracyReference> accuracy_reference(
     const Model& model, std::span<const double> parameters, const ToleranceCase& c, double speed,
-    std::span<const int> modes, const ReferenceOptions& opt, const EquilibriumOptions& eq) {
+    std::span<const int> modes, const ReferenceOptions& opt, const EquilibriumOptions& eq,
+    std::span<const Quantity> quantities) {
   const Clock::time_point t0 = Clock::now();
   const LatentSpace space(c);
-  const std::size_t nm = modes.size(), d = space.dim();
-  Integrand f(model, parameters, space, speed, modes, eq);
+  const std::size_t nq = quantities.size(), nm = modes.size() * nq, d = space.dim();
+  Integrand f(model, parameters, space, speed, modes, quantities, eq);
   std::vector<AccuracyReference> refs(nm);
-  for (std::size_t m = 0; m < nm; ++m) refs[m].speed = speed, refs[m].mode = modes[m] + 1;
+  for (std::size_t m = 0; m < nm; ++m)
+    refs[m].speed = speed, refs[m].mode = modes[m / nq] + 1, refs[m].quantity = quantities[m % nq];
   // Scaling from a small Gauss grid: the shift is its mean, the scale its standard deviation.
   std::vector<double> shift(nm, 0.0), scale(nm, 1.0);
   long evaluations = 0;
   if (d > 0) {
     const Grid pilot = d <= 2 ? tensor_grid(space.kinds(), 5) : smolyak_grid(space.kinds(), 3);
     const auto pm = grid_moments(model, parameters, std::span<const double>(&speed, 1), f.modes(),
-                                 eq, space, pilot);
+                                 eq, space, pilot, nullptr, {}, f.quantities());
     evaluations += static_cast<long>(pilot.size());
     for (std::size_t m = 0; m < nm; ++m) {
       const MonteCarloPoint& p = (*pm)[m];
@@ -271,6 +281,7 @@ AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study
   res.case_name = study.tolerances.name;
   res.points = study.points;
   for (int m : study.modes) res.modes.push_back(m + 1);
+  res.quantities = study.quantities;
   res.variables = study.tolerances.tolerances.size();
   res.latent = LatentSpace(study.tolerances).dim();
   res.target_error = study.target_error;
@@ -289,7 +300,7 @@ AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study
       const tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                                       static_cast<std::size_t>(threads));
       refs = accuracy_reference(model, study.parameters, study.tolerances, speed, study.modes,
-                                study.reference, opt.equilibrium);
+                                study.reference, opt.equilibrium, study.quantities);
     }
     for (AccuracyReference& r : refs) r.point = k;
     say("point " + std::to_string(k + 1) + "/" + std::to_string(study.points.size()) + " (speed " +
@@ -305,26 +316,29 @@ AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study
       st.modes = study.modes;
       st.cases = {study.tolerances};
       st.methods = {s.spec};
+      st.quantities = study.quantities;
       const StudyResult r = run_study(model, st, ro);
       const double seconds = r.timings.empty() ? kNaN : r.timings[0].seconds;
       const long evaluations = r.timings.empty() ? 0 : r.timings[0].evaluations;
-      for (std::size_t m = 0; m < study.modes.size(); ++m) {
-        const MomentRow& row = r.rows[m];
-        AccuracyRow a;
-        a.point = k;
-        a.speed = speed;
-        a.mode = study.modes[m] + 1;
-        a.method = std::string(s.spec.name());
-        a.setting = s.setting;
-        a.mean = row.mean;
-        a.std = row.std;
-        a.mean_error = std::abs(row.mean - refs[m].mean);
-        a.std_error = std::abs(row.std - refs[m].std);
-        a.seconds = seconds;
-        a.evaluations = evaluations;
-        a.status = row.status;
-        res.rows.push_back(std::move(a));
-      }
+      for (const AccuracyReference& ref : refs)
+        for (const MomentRow& row : r.rows) {
+          if (row.mode != ref.mode || row.quantity != ref.quantity) continue;
+          AccuracyRow a;
+          a.point = k;
+          a.speed = speed;
+          a.mode = ref.mode;
+          a.quantity = ref.quantity;
+          a.method = std::string(s.spec.name());
+          a.setting = s.setting;
+          a.mean = row.mean;
+          a.std = row.std;
+          a.mean_error = std::abs(row.mean - ref.mean);
+          a.std_error = std::abs(row.std - ref.std);
+          a.seconds = seconds;
+          a.evaluations = evaluations;
+          a.status = row.status;
+          res.rows.push_back(std::move(a));
+        }
     }
     res.references.insert(res.references.end(), refs.begin(), refs.end());
   }

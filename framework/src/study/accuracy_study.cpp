@@ -197,7 +197,7 @@ AccuracyStudy load_accuracy_study(const StudyDocument& document,
   const json::object& doc = s.source;
   r.check_keys(doc, "",
                {"study", "description", "kind", "plugin", "model", "set", "case", "points", "modes",
-                "methods", "reference", "target_error"});
+                "quantities", "methods", "reference", "target_error"});
   for (std::string_view key : {"study", "kind", "plugin", "case", "points"})
     r.required(doc, "", key);
   const std::string kind = r.string(doc.at("kind"), "kind");
@@ -206,6 +206,7 @@ AccuracyStudy load_accuracy_study(const StudyDocument& document,
   s.tolerances = read_case(r, doc.at("case"), "case", params, s.parameters, {});
   s.points = read_points(r, doc.at("points"));
   s.modes = doc.contains("modes") ? read_modes(r, doc.at("modes")) : std::vector<int>{0};
+  if (const json::value* q = doc.if_contains("quantities")) s.quantities = read_quantities(r, *q);
   if (const json::value* m = doc.if_contains("methods")) {
     const json::array& a = r.nonempty_array(*m, "methods");
     for (std::size_t i = 0; i < a.size(); ++i)
@@ -216,6 +217,13 @@ AccuracyStudy load_accuracy_study(const StudyDocument& document,
   } else {
     s.settings = default_accuracy_settings();
   }
+  // The closed form gives only the damped frequency: its runs would measure nothing else.
+  if (quantity_index(s.quantities, Quantity::frequency) == s.quantities.size())
+    for (const AccuracySetting& a : s.settings)
+      if (a.spec.method->frequency_only && doc.contains("methods"))
+        r.fail("methods", "method '" + std::string(a.spec.name()) +
+                              "' gives only the damped frequency: add \"frequency\" to "
+                              "quantities or drop it");
   if (const json::value* v = doc.if_contains("reference")) s.reference = read_reference(r, *v);
   if (const json::value* v = doc.if_contains("target_error")) {
     s.target_error = r.number(*v, "target_error");

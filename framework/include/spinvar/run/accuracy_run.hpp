@@ -13,12 +13,13 @@
 
 namespace spinvar {
 
-// How one point's reference was made and how accurate it is, per mode.
+// How one point's reference was made and how accurate it is, per mode and quantity.
 struct AccuracyReference {
   std::size_t point = 0;  // index into the study's points
   double speed = 0.0;
   int mode = 1;  // 1-based
-  double mean = 0.0, std = 0.0;
+  Quantity quantity = Quantity::frequency;
+  double mean = 0.0, std = 0.0;  // in the quantity's unit
   // Estimated errors: the larger of the quadrature's own estimate and the change from a
   // coarser quadrature (tolerance 100 x looser, or a sparse grid one level lower).
   double mean_error = 0.0, std_error = 0.0;
@@ -30,14 +31,15 @@ struct AccuracyReference {
   Status status = Status::ok;  // failed: no design gave a frequency
 };
 
-// One method setting's result at one point and mode: the CSV's row.
+// One method setting's result at one point, mode and quantity: the CSV's row.
 struct AccuracyRow {
   std::size_t point = 0;
   double speed = 0.0;
   int mode = 1;
+  Quantity quantity = Quantity::frequency;
   std::string method, setting;
   double mean = 0.0, std = 0.0;
-  double mean_error = 0.0, std_error = 0.0;  // |method - reference|, rad/s
+  double mean_error = 0.0, std_error = 0.0;  // |method - reference|, in the quantity's unit
   double seconds = 0.0;                      // wall time of the run at this point (all modes)
   long evaluations = 0;
   Status status = Status::ok;
@@ -47,9 +49,10 @@ struct AccuracyResult {
   std::string study, description, plugin, case_name;
   std::vector<AccuracyPoint> points;
   std::vector<int> modes;  // 1-based
+  std::vector<Quantity> quantities{Quantity::frequency};
   std::size_t variables = 0, latent = 0;
-  std::vector<AccuracyReference> references;  // point-major, then mode
-  std::vector<AccuracyRow> rows;              // point-major, then setting, then mode
+  std::vector<AccuracyReference> references;  // point-major, then mode, then quantity
+  std::vector<AccuracyRow> rows;              // point-major, then setting, mode, quantity
   double target_error = 0.01;                 // the study's: a share of the reference std
   int threads = 1;
   double seconds = 0.0;
@@ -67,10 +70,12 @@ struct AccuracyRunOptions {
 AccuracyResult run_accuracy_study(const Model& model, const AccuracyStudy& study,
                                   const AccuracyRunOptions& options = {});
 
-// The reference moments of `modes` (0-based) at `speed` over case `c` (what the study's
-// references hold), with `threads` already set by the caller.
+// The reference moments of each quantity of `modes` (0-based) at `speed` over case `c` (what
+// the study's references hold; mode-major, then quantity), with `threads` already set by the
+// caller.
 std::vector<AccuracyReference> accuracy_reference(
     const Model& model, std::span<const double> parameters, const ToleranceCase& c, double speed,
-    std::span<const int> modes, const ReferenceOptions& options, const EquilibriumOptions& eq = {});
+    std::span<const int> modes, const ReferenceOptions& options, const EquilibriumOptions& eq = {},
+    std::span<const Quantity> quantities = default_quantities);
 
 }  // namespace spinvar

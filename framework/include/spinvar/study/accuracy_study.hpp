@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "spinvar/analysis/quantity.hpp"
 #include "spinvar/methods/method.hpp"
 #include "spinvar/model/model.hpp"
 #include "spinvar/study/study.hpp"
@@ -33,9 +34,10 @@ struct ReferenceOptions {
 };
 
 struct AccuracyStudy : StudyHeader {
-  ToleranceCase tolerances;           // "case"
-  std::vector<int> modes;             // 0-based
-  std::vector<AccuracyPoint> points;  // in the file's order
+  ToleranceCase tolerances;                               // "case"
+  std::vector<int> modes;                                 // 0-based
+  std::vector<Quantity> quantities{Quantity::frequency};  // "quantities", in the file's order
+  std::vector<AccuracyPoint> points;                      // in the file's order
   std::vector<AccuracySetting> settings;
   ReferenceOptions reference;
   // A setting is within the target when its mean's and its std's errors are both at most this

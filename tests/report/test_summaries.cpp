@@ -284,9 +284,10 @@ std::string group_of(const std::vector<std::string>& row) {
 }
 
 // The accuracy summary, JSON and CSV written from one run, read back: each point's reference,
-// the recommendation recomputed from the CSV (the least wall time among the settings whose mean
-// and std errors are both within the target share of the reference std) and, per other method,
-// whether any of its settings is within the target.
+// the recommendation recomputed from the CSV (per method the setting with the fewest
+// evaluations among those whose mean and std errors are both within the target share of the
+// reference std, and of these the least wall time) and, per other method, whether any of its
+// settings is within the target.
 void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& dir) {
   spinvar::ReportOptions ro;
   ro.plots = false;
@@ -353,7 +354,8 @@ void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& di
       const double mean = ref.at("mean").to_number<double>();
       const double scale =
           std::max(ref.at("std").to_number<double>(), 1e-9 * std::max(1.0, std::abs(mean)));
-      CHECK(ref.at("error_scale").to_number<double>() == scale);
+      // Boost.JSON 1.81 reads a double to within an ulp, not always to the bit.
+      CHECK_THAT(ref.at("error_scale").to_number<double>(), Catch::WithinRel(scale, 1e-15));
       const double allowed = target * scale;
       if (scale > ref.at("std").to_number<double>()) {
         REQUIRE(row < lines.size());
@@ -371,9 +373,17 @@ void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& di
         if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
         ++settings[g];
         if (!(std::max(std::stod(c[6]), std::stod(c[7])) <= allowed)) continue;
-        if (!cheapest.count(g) || std::stod(c[8]) < std::stod((*cheapest[g])[8])) cheapest[g] = &c;
-        if (!best || std::stod(c[8]) < std::stod((*best)[8])) best = &c;
+        // Within a method the fewest evaluations (then the least time); between them the time.
+        const auto fewer = [](const std::vector<std::string>& x,
+                              const std::vector<std::string>& y) {
+          const long ex = std::stol(x[9]), ey = std::stol(y[9]);
+          return ex < ey || (ex == ey && std::stod(x[8]) < std::stod(y[8]));
+        };
+        if (!cheapest.count(g) || fewer(c, *cheapest[g])) cheapest[g] = &c;
       }
+      for (const std::string& g : groups)
+        if (cheapest.count(g) && (!best || std::stod((*cheapest[g])[8]) < std::stod((*best)[8])))
+          best = cheapest[g];
       const json::value& rec = mo.at("recommended");
       REQUIRE(rec.is_null() == !best);
       std::string chosen;
@@ -381,7 +391,8 @@ void check_accuracy_outputs(const spinvar::AccuracyResult& r, const fs::path& di
         chosen = group_of(*best);
         CHECK(rec.at("method").as_string() == (*best)[4]);
         CHECK(rec.at("setting").as_string() == (*best)[5]);
-        CHECK(rec.at("seconds").to_number<double>() == std::stod((*best)[8]));
+        CHECK_THAT(rec.at("seconds").to_number<double>(),
+                   Catch::WithinRel(std::stod((*best)[8]), 1e-15));
         INFO(lines[row]);
         REQUIRE(std::regex_match(lines[row++], m, use));
         const std::string label = std::string(rec.at("label").as_string());

@@ -101,8 +101,8 @@ double error_share(const AccuracyRow& row, const AccuracyReference& ref) {
   return std::max(row.mean_error, row.std_error) / scale;
 }
 
-// One method (collocation per grid) at a point and mode: its cheapest setting (by wall time)
-// within the target, and its most accurate one.
+// One method (collocation per grid) at a point and mode: its cheapest setting within the target
+// (the fewest evaluations), and its most accurate one. Between methods, wall time decides.
 struct MethodVerdict {
   std::string method;
   const AccuracyRow* cheapest = nullptr;  // within the target; null when none is
@@ -132,7 +132,11 @@ Recommendation recommend(const AccuracyResult& r, const Subject& subject) {
     const double e = error_share(row, ref);
     if (std::isfinite(e) && (!it->closest || e < error_share(*it->closest, ref)))
       it->closest = &row;
-    if (e <= r.target_error && (!it->cheapest || row.seconds < it->cheapest->seconds))
+    // Within a method the fewest model evaluations (more samples or a higher level cost more,
+    // whatever the clock says at a fraction of a millisecond), equal ones by time.
+    if (e <= r.target_error &&
+        (!it->cheapest || row.evaluations < it->cheapest->evaluations ||
+         (row.evaluations == it->cheapest->evaluations && row.seconds < it->cheapest->seconds)))
       it->cheapest = &row;
   }
   rec.chosen = rec.methods.size();

@@ -257,12 +257,14 @@ TEST_CASE("cli: run writes the same results with one and with two threads", "[cl
   for (const char* f : {"small.csv", "small_nominal.csv", "small.json", "small_contributions.csv"})
     CHECK(files1.count(f) == 1);
   CHECK(read_file(out1 / "small_contributions.csv") == read_file(out2 / "small_contributions.csv"));
+  CHECK(read_file(out1 / "small_critical_speeds.csv") ==
+        read_file(out2 / "small_critical_speeds.csv"));
   std::size_t pngs = 0;
   for (const auto& f : files1) {
     INFO(f);
     const bool png = fs::path(f).extension() == ".png";
     CHECK((png || f == "small.csv" || f == "small_nominal.csv" || f == "small.json" ||
-           f == "small_contributions.csv"));
+           f == "small_contributions.csv" || f == "small_critical_speeds.csv"));
     if (!png) continue;
     ++pngs;
     const std::string bytes = read_file(out1 / f);
@@ -422,7 +424,8 @@ TEST_CASE("cli: without gnuplot the results are written and the exit status says
   CHECK_THAT(r.err, Catch::Contains("warning: results written, but the plots were not drawn"));
   CHECK_THAT(r.err, Catch::Contains("gnuplot"));
   CHECK(listing(out) == std::set<std::string>{"nogp.csv", "nogp_nominal.csv", "nogp.json",
-                                              "nogp_contributions.csv"});
+                                              "nogp_contributions.csv",
+                                              "nogp_critical_speeds.csv"});
   CHECK_THAT(r.out, Catch::Contains("max std"));  // the summary still printed
 }
 

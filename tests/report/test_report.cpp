@@ -450,6 +450,7 @@ TEST_CASE("report: PNG plots are written and nothing else remains", "[report]") 
                                           "dp_test.json",
                                           "dp_test_equilibrium.png",
                                           "dp_test_frequencies.png",
+                                          "dp_test_campbell.png",
                                           "dp_test_mean.png",
                                           "dp_test_std_mode1_analytic.png",
                                           "dp_test_std_mode1_monte_carlo.png",
@@ -476,8 +477,9 @@ TEST_CASE("report: first order alone gives one std plot per mode; no damping mea
   auto files = write_report(r, dir.path / "nested" / "out");  // created as needed
   CHECK(names_of(files) == std::set<std::string>{"dp_test.csv", "dp_test_nominal.csv",
                                                  "dp_test.json", "dp_test_equilibrium.png",
-                                                 "dp_test_frequencies.png", "dp_test_mean.png",
-                                                 "dp_test_std_mode1.png", "dp_test_std_mode2.png"});
+                                                 "dp_test_frequencies.png", "dp_test_campbell.png",
+                                                 "dp_test_mean.png", "dp_test_std_mode1.png",
+                                                 "dp_test_std_mode2.png"});
   CHECK(listing(dir.path / "nested" / "out") == names_of(files));
 }
 

@@ -122,6 +122,61 @@ TEST_CASE("sweep plots: the equilibrium's angles on the left axis, its lengths o
   CHECK(e->script.find("y2label") == std::string::npos);
 }
 
+TEST_CASE("sweep plots: the Campbell diagram's bands, order lines and critical speeds",
+          "[sweep_plots]") {
+  const Scratch dir;
+  const StudyResult r = governor_run();
+  const std::vector<DrawnPlot> plots = drawn_plots(r, dir);
+  const DrawnPlot* p = find_plot(plots, "Campbell diagram");
+  REQUIRE(p);
+  // The band: first order's mean +- 3 std where its status is usable, shaded.
+  const DrawnSeries* band = find_series(*p, "T: +-3 std, first order");
+  REQUIRE(band);
+  CHECK(band->clause.find("filledcurves") != std::string::npos);
+  std::size_t k = 0;
+  for (const MomentRow& row : r.rows) {
+    if (row.method != "first_order" || !(row.status == Status::ok || row.status == Status::partial))
+      continue;
+    REQUIRE(k < band->rows.size());
+    REQUIRE(band->rows[k].size() == 3);
+    CHECK(band->rows[k][0] == row.speed);
+    CHECK(std::abs(band->rows[k][1] - (row.mean - 3 * row.std)) <= 1e-12 * row.mean);
+    CHECK(std::abs(band->rows[k][2] - (row.mean + 3 * row.std)) <= 1e-12 * row.mean);
+    ++k;
+  }
+  CHECK(k == band->rows.size());
+  CHECK(find_series(*p, "T: mean +-3 std, Monte Carlo"));
+  // Each order line through the origin with its slope.
+  for (double order : {1.0, 2.0}) {
+    std::ostringstream t;
+    t << "order " << order << " (frequency = " << order << " x speed)";
+    const DrawnSeries* line = find_series(*p, t.str());
+    REQUIRE(line);
+    REQUIRE(line->rows.size() == 2);
+    CHECK(line->rows[0][0] == 0.0);
+    CHECK(std::abs(line->rows[1][1] - order * line->rows[1][0]) <= 1e-12 * line->rows[1][1]);
+  }
+  // The critical speeds drawn are the result's, on their order lines.
+  const DrawnSeries* marks = find_series(*p, "critical speeds");
+  REQUIRE(marks);
+  REQUIRE(!r.critical_speeds.empty());
+  REQUIRE(marks->rows.size() == r.critical_speeds.size());  // one case
+  for (std::size_t i = 0; i < marks->rows.size(); ++i) {
+    const CriticalSpeedRow& c = r.critical_speeds[i];
+    CHECK(marks->rows[i][0] == c.speed);
+    CHECK(std::abs(marks->rows[i][1] - c.order * c.speed) <= 1e-12 * c.speed);
+  }
+  // And the CSV and the JSON list them.
+  const auto csv = read_csv(dir.dir() / "out" / "inline_critical_speeds.csv");
+  REQUIRE(csv.size() == 1 + r.critical_speeds.size());
+  CHECK(csv[0] == std::vector<std::string>{"case", "mode", "order", "speed", "std", "status"});
+  for (std::size_t i = 0; i < r.critical_speeds.size(); ++i) {
+    CHECK(std::stod(csv[i + 1][3]) == r.critical_speeds[i].speed);
+    CHECK(std::stod(csv[i + 1][4]) == r.critical_speeds[i].std);
+    CHECK(csv[i + 1][5] == "ok");
+  }
+}
+
 TEST_CASE("sweep plots: the damping ratio's frame passes critical damping", "[sweep_plots]") {
   const Scratch dir;
   const StudyResult r = governor_run();

@@ -979,3 +979,36 @@ TEST_CASE("units: rad/s by default, Hz and rpm as asked, anything else refused",
   st["units"] = "rev/min";
   require_study_error(st, "units", "expected one of \"rad/s\", \"Hz\", \"rpm\"");
 }
+
+TEST_CASE("engine orders: read, defaulted, and bad ones refused", "[study]") {
+  {
+    Scratch s;
+    s.write("model.json", valid_model_text);
+    CHECK(load(s.write_json("ok.json", valid_study())).engine_orders ==
+          std::vector<double>{1.0, 2.0});
+    json::object study = valid_study();
+    study["engine_orders"] = json::parse("[0.5, 3]");
+    CHECK(load(s.write_json("o.json", study)).engine_orders == std::vector<double>{0.5, 3.0});
+    study["engine_orders"] = json::parse("[]");
+    CHECK(load(s.write_json("e.json", study)).engine_orders.empty());
+  }
+  struct Bad {
+    const char* orders;
+    const char* path;
+    const char* word;
+  };
+  const Bad bad[] = {
+      {"[0]", "engine_orders[0]", "an order above 0 and at most 1000"},
+      {"[-1]", "engine_orders[0]", "an order above 0"},
+      {"[1, 1]", "engine_orders[1]", "listed twice"},
+      {R"(["1x"])", "engine_orders[0]", "expected a number"},
+      {"2", "engine_orders", "expected an array"},
+  };
+  for (const Bad& b : bad) {
+    DYNAMIC_SECTION(b.orders) {
+      json::object study = valid_study();
+      study["engine_orders"] = json::parse(b.orders);
+      require_study_error(study, b.path, b.word);
+    }
+  }
+}

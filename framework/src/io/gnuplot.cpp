@@ -120,6 +120,7 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
     }
     const bool labelled = !ser.labels.empty();
     const bool bars = !labelled && !ser.errors.empty();
+    const bool band = !labelled && !bars && !ser.upper.empty();
     const std::string name = "$d" + std::to_string(block++);
     s << name << " << EOD\n";
     // A blank line breaks a gnuplot line, so unusable points become gaps rather than zeros
@@ -127,13 +128,15 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
     bool gap = true;
     for (std::size_t i = 0; i < ser.points.size(); ++i) {
       const auto& [x, y] = ser.points[i];
-      if (std::isfinite(x) && std::isfinite(y)) {
+      const bool has_upper = !band || (i < ser.upper.size() && std::isfinite(ser.upper[i]));
+      if (std::isfinite(x) && std::isfinite(y) && has_upper) {
         s << number_text(x) << ' ' << number_text(y);
         if (labelled) s << ' ' << quote_text(i < ser.labels.size() ? ser.labels[i] : "");
         if (bars) {
           const double e = i < ser.errors.size() ? ser.errors[i] : 0.0;
           s << ' ' << number_text(std::isfinite(e) ? e : 0.0);
         }
+        if (band) s << ' ' << number_text(ser.upper[i]);
         s << '\n';
         gap = false;
       } else if (!gap) {
@@ -143,7 +146,7 @@ std::string plot_script(const Plot& p, const fs::path& output, std::size_t& bloc
     }
     s << "EOD\n";
     // Labels take a text colour; lines and points a line colour.
-    clauses.push_back(name + (labelled || bars ? " using 1:2:3 " : " using 1:2 ") +
+    clauses.push_back(name + (labelled || bars || band ? " using 1:2:3 " : " using 1:2 ") +
                       (ser.right_axis ? "axes x1y2 " : "") + ser.style +
                       (labelled ? " noenhanced tc rgb \"" : " lc rgb \"") + ser.colour + "\" " +
                       key(ser.title));

@@ -65,6 +65,8 @@ std::vector<fs::path> write_report(const StudyResult& r, const fs::path& dir,
   staging.stage_text(dir / (r.study + ".json"), detail::report_json(r, l, stats));
   if (!r.contributions.empty())
     staging.stage_text(dir / (r.study + "_contributions.csv"), contributions_csv(r.contributions));
+  if (!r.engine_orders.empty())
+    staging.stage_text(dir / (r.study + "_critical_speeds.csv"), detail::critical_speeds_csv(r));
   std::vector<fs::path> written = staging.commit();
   if (!options.plots) return written;
   const std::vector<gnuplot::Plot> plots = detail::build_plots(r, l, dir);

@@ -67,4 +67,13 @@ std::string nominal_csv(const StudyResult& r) {
   return out;
 }
 
+std::string critical_speeds_csv(const StudyResult& r) {
+  std::string out = "case,mode,order,speed,std,status\n";
+  for (const CriticalSpeedRow& c : r.critical_speeds)
+    out += csv_field(c.case_name) + ',' + std::to_string(c.mode) + ',' + number_text(c.order) +
+           ',' + number_text(c.speed) + ',' + number_text(c.std) + ',' +
+           std::string(to_string(c.status)) + '\n';
+  return out;
+}
+
 }  // namespace spinvar::detail

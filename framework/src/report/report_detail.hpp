@@ -55,9 +55,11 @@ const MethodTiming* find_timing(const StudyResult& r, std::string_view method);
 // baseline's is positive.
 std::optional<double> ratio_to_baseline(const StudyResult& r, const MethodTiming& t);
 
-// DIR/<study>.csv and DIR/<study>_nominal.csv (report_csv.cpp).
+// DIR/<study>.csv, DIR/<study>_nominal.csv and DIR/<study>_critical_speeds.csv
+// (report_csv.cpp).
 std::string moments_csv(const StudyResult& r);
 std::string nominal_csv(const StudyResult& r);
+std::string critical_speeds_csv(const StudyResult& r);
 
 // DIR/<study>.json (report_json.cpp).
 std::string report_json(const StudyResult& r, const Layout& l, const std::vector<Stats>& stats);

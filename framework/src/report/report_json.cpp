@@ -86,6 +86,17 @@ std::string report_json(const StudyResult& r, const Layout& l, const std::vector
                                    {"evaluations", s.evaluations},
                                    {"seconds", json_number(s.seconds)}});
   o["summary"] = std::move(summary);
+  json::array orders, critical;
+  for (double k : r.engine_orders) orders.push_back(k);
+  for (const CriticalSpeedRow& c : r.critical_speeds)
+    critical.push_back(json::object{{"case", c.case_name},
+                                    {"mode", c.mode},
+                                    {"order", c.order},
+                                    {"speed", json_number(c.speed)},
+                                    {"std", json_number(c.std)},
+                                    {"status", to_string(c.status)}});
+  o["engine_orders"] = std::move(orders);
+  o["critical_speeds"] = std::move(critical);
 
   return json_text(o);
 }

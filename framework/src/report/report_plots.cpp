@@ -149,6 +149,97 @@ std::vector<Plot> build_plots(const StudyResult& r, const Layout& l, const fs::p
     plots.push_back(std::move(p));
   }
 
+  // 2b. The Campbell diagram, the headline figure: each mode's nominal damped frequency (left
+  // blank where it is not ok: unstable, overdamped, ...), its +-3 std band per case (first
+  // order, shaded; Monte Carlo's mean +- 3 std dashed where it ran), the engine order lines
+  // and their crossings with the modes, the critical speeds.
+  if (!r.modes.empty()) {
+    Plot p{path("_campbell"), r.study + ": Campbell diagram", "damped frequency (" + unit + ")"};
+    p.y_from_zero = true;
+    double top = 0.0, right = 0.0;
+    const auto reach = [&](double y) {
+      if (std::isfinite(y)) top = std::max(top, y);
+    };
+    for (const NominalRow* n : nominal) right = std::max(right, f * n->speed);
+    for (std::size_t c = 0; c < l.cases.size(); ++c) {
+      bool titled = false, mc_titled = false;
+      for (int mode : l.modes) {
+        Series band{"", "with filledcurves fs transparent solid 0.2 noborder", colour(c), {}};
+        for (const MomentRow* row :
+             select(r, l.cases[c], "first_order", mode, Quantity::frequency)) {
+          const bool ok = usable(row->status) && std::isfinite(row->std);
+          band.points.emplace_back(f * row->speed, ok ? f * (row->mean - 3 * row->std) : nan_v);
+          band.upper.push_back(ok ? f * (row->mean + 3 * row->std) : nan_v);
+          reach(band.upper.back());
+        }
+        if (band.has_data() && !titled) band.title = l.cases[c] + ": +-3 std, first order";
+        titled |= band.has_data();
+        p.series.push_back(std::move(band));
+        Series lo{"", "with lines lw 1 dt 2", colour(c), {}}, hi = lo;
+        for (const MomentRow* row :
+             select(r, l.cases[c], "monte_carlo", mode, Quantity::frequency)) {
+          const bool ok = usable(row->status) && std::isfinite(row->std);
+          lo.points.emplace_back(f * row->speed, ok ? f * (row->mean - 3 * row->std) : nan_v);
+          hi.points.emplace_back(f * row->speed, ok ? f * (row->mean + 3 * row->std) : nan_v);
+          if (ok) reach(hi.points.back().second);
+        }
+        if (lo.has_data() && !mc_titled) lo.title = l.cases[c] + ": mean +-3 std, Monte Carlo";
+        mc_titled |= lo.has_data();
+        p.series.push_back(std::move(lo));
+        p.series.push_back(std::move(hi));
+      }
+    }
+    for (std::size_t k = 0; k < r.modes.size(); ++k) {
+      Series s{k == 0 ? "nominal modes" : "", "with lines lw 2", "#000000", {}};
+      std::pair<double, double> end{nan_v, nan_v};
+      for (const NominalRow* n : nominal) {
+        const bool ok = k < n->frequencies.size() && k < n->mode_status.size() &&
+                        n->mode_status[k] == Status::ok;
+        s.points.emplace_back(f * n->speed, ok ? f * n->frequencies[k] : nan_v);
+        if (ok) end = s.points.back(), reach(end.second);
+      }
+      p.series.push_back(std::move(s));
+      if (std::isfinite(end.second)) {
+        Series name{
+            "", "with labels right offset char -0.5, char 0.8 font \",9\"", "#000000", {end}};
+        name.labels = {"mode " + std::to_string(r.modes[k])};
+        p.series.push_back(std::move(name));
+      }
+    }
+    const double y_top = 1.1 * top;
+    for (std::size_t i = 0; i < r.engine_orders.size(); ++i) {
+      const double k = r.engine_orders[i];
+      // The line to where it leaves the frame (speed and frequency share the unit).
+      const double x_end = y_top > 0 ? std::min(right, y_top / k) : right;
+      std::ostringstream t;
+      t << "order " << k;
+      p.series.push_back({t.str() + " (frequency = " + t.str().substr(6) + " x speed)",
+                          "with lines lw 1.5 dt 4",
+                          colour(7 + i),
+                          {{0.0, 0.0}, {x_end, k * x_end}}});
+    }
+    Series marks{"critical speeds", "with points pt 7 ps 1.4", "#000000", {}};
+    Series notes{"", "with labels left offset char 0.6, char -0.8 font \",9\"", "#000000", {}};
+    std::vector<std::string> seen;
+    for (const CriticalSpeedRow& c : r.critical_speeds) {
+      if (c.case_name != r.critical_speeds.front().case_name) break;  // the same for every case
+      if (!std::isfinite(c.speed)) continue;
+      marks.points.emplace_back(f * c.speed, f * c.order * c.speed);
+      std::ostringstream t;
+      t << std::setprecision(4) << f * c.speed;
+      notes.points.emplace_back(f * c.speed, f * c.order * c.speed);
+      notes.labels.push_back(t.str());
+    }
+    if (marks.has_data()) {
+      p.series.push_back(std::move(marks));
+      p.series.push_back(std::move(notes));
+    }
+    if (y_top > 0) p.y_max = y_top;
+    p.x_range = std::pair{0.0, right > 0 ? right : 1.0};
+    p.note = "bands left out where first order is doubtful or the mode not ok";
+    plots.push_back(std::move(p));
+  }
+
   // 3. Means (Fig. 4): colour per case, style per method; one key entry per case and method.
   // Per quantity: the damped frequency's files are named as they were before there were others;
   // the damping ratio has no unit.

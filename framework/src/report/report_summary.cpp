@@ -108,6 +108,30 @@ void print_timing(const StudyResult& r, std::ostream& os) {
   os << "\n";
 }
 
+// The Campbell diagram's critical speeds: one line per mode and order, the speed with its
+// first-order std in each case.
+void print_critical_speeds(const StudyResult& r, std::ostream& os) {
+  if (r.engine_orders.empty()) return;
+  const double f = per_rad_per_s(r.units);
+  const std::string unit(to_string(r.units));
+  const std::string first = r.cases.empty() ? "" : r.cases.front();
+  std::size_t n = 0;
+  for (const CriticalSpeedRow& c : r.critical_speeds) n += c.case_name == first;
+  os << "\ncritical speeds (a mode's nominal damped frequency = order x speed; " << unit
+     << ", +- 1 first-order std per case): " << (n == 0 ? "none in the speed range" : "") << "\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    const CriticalSpeedRow& c = r.critical_speeds[i];
+    std::ostringstream line;
+    line << "  mode " << c.mode << ", order " << c.order << ": " << table_number(f * c.speed);
+    for (std::size_t j = i; j < r.critical_speeds.size(); j += n) {
+      const CriticalSpeedRow& x = r.critical_speeds[j];
+      line << (j == i ? " (" : ", ") << x.case_name << " +- "
+           << (x.status == Status::ok ? table_number(f * x.std) : std::string(to_string(x.status)));
+    }
+    os << line.str() << ")\n";
+  }
+}
+
 // Where sampled designs were overdamped (they count with damped frequency 0, which a mean or a
 // std alone does not show): one line per case and mode, over its methods.
 void print_overdamped(const StudyResult& r, const Layout& l, std::ostream& os) {
@@ -171,6 +195,7 @@ void print_summary(const StudyResult& r, std::ostream& os) {
        << (starred ? "; * the largest is at a point where first order is doubtful" : "") << ")\n";
     print_table(os, t, {false, false, true, true, true, true, true, true, true});
   }
+  print_critical_speeds(r, os);
   print_overdamped(r, l, os);
   print_validity_warning(r, os);
   print_timing(r, os);

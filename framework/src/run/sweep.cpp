@@ -11,10 +11,12 @@
 #include <limits>
 
 #include "common/parallel.hpp"
+#include "spinvar/analysis/critical_speed.hpp"
 #include "spinvar/common/contract.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/io/text_table.hpp"
 #include "spinvar/methods/method_context.hpp"
+#include "spinvar/model/uncertainty.hpp"
 
 namespace spinvar {
 namespace {
@@ -142,6 +144,36 @@ StepCost add_references(const Model& model, const Study& study, NominalPath& pat
   return {since(t), static_cast<long>(ns), cpu_now() - c0};
 }
 
+// The Campbell diagram's crossings on the nominal path, each with its first-order std per case.
+void add_critical_speeds(const Model& model, const Study& study, const NominalPath& path,
+                         const RunOptions& opt, StudyResult& r) {
+  std::vector<std::size_t> variables;
+  for (const auto& c : study.cases)
+    for (const auto& tol : c.tolerances) variables.push_back(tol.parameter);
+  std::sort(variables.begin(), variables.end());
+  variables.erase(std::unique(variables.begin(), variables.end()), variables.end());
+  Workspace ws;
+  const std::vector<CriticalSpeed> found =
+      critical_speeds(model, ws, study.parameters, path, study.modes, study.engine_orders,
+                      variables, opt.equilibrium);
+  for (const ToleranceCase& c : study.cases) {
+    const Eigen::MatrixXd cov = covariance(c);
+    for (const CriticalSpeed& x : found) {
+      CriticalSpeedRow row{c.name, x.mode + 1, x.order, x.speed, kNaN, x.status};
+      if (x.status == Status::ok) {
+        Eigen::VectorXd g(static_cast<Eigen::Index>(c.tolerances.size()));
+        for (std::size_t j = 0; j < c.tolerances.size(); ++j) {
+          const auto at =
+              std::lower_bound(variables.begin(), variables.end(), c.tolerances[j].parameter);
+          g(static_cast<Eigen::Index>(j)) = x.gradient(at - variables.begin());
+        }
+        row.std = std::sqrt(std::max(0.0, g.dot(cov * g)));
+      }
+      r.critical_speeds.push_back(row);
+    }
+  }
+}
+
 // The shared steps' cost charged to a method: each step it needs, once for the study.
 StepCost shared_cost(const MethodNeeds& needs, const StepCost& nominal, const StepCost& sens,
                      const StepCost& refs) {
@@ -169,6 +201,7 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
   r.settings = study.source;
   r.paper = study.paper;
   r.units = study.units;
+  r.engine_orders = study.engine_orders;
   return r;
 }
 
@@ -315,6 +348,10 @@ StudyResult run_study(const Model& model, const Study& study, const RunOptions& 
       model,           study.parameters, study.speeds, study.modes,     path,
       opt.equilibrium, opt.progress,     nullptr,      study.quantities};
   run_methods(study, context, shared, opt, r);
+  if (!study.engine_orders.empty()) {
+    say("critical speeds: crossings with " + counted(study.engine_orders.size(), "engine order"));
+    add_critical_speeds(model, study, path, opt, r);
+  }
   r.seconds = since(start);
   return r;
 }

@@ -135,7 +135,7 @@ Study load_study(const StudyDocument& document, const ParametersOf& parameters_o
 
   r.check_keys(doc, "",
                {"study", "description", "plugin", "model", "set", "speeds", "modes", "quantities",
-                "cases", "methods", "paper", "units"});
+                "engine_orders", "cases", "methods", "paper", "units"});
   // All required fields up front, so one run reports the first missing one in schema order.
   for (std::string_view key : {"study", "plugin", "speeds", "modes", "cases", "methods"})
     r.required(doc, "", key, key == "methods" ? methods_field() : "");
@@ -153,6 +153,21 @@ Study load_study(const StudyDocument& document, const ParametersOf& parameters_o
       r.fail(index_path("methods", i),
              "method '" + std::string(s.methods[i].name()) +
                  "' gives only the damped frequency: add \"frequency\" to quantities or drop it");
+  if (const json::value* e = doc.if_contains("engine_orders")) {
+    const json::array& a = r.array(*e, "engine_orders");
+    if (a.size() > 20)
+      r.fail("engine_orders", "expected at most 20 orders, got " + std::to_string(a.size()));
+    s.engine_orders.clear();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string p = index_path("engine_orders", i);
+      const double k = r.number(a[i], p);
+      if (!(k > 0 && k <= 1000))
+        r.expected(p, "an order above 0 and at most 1000 (1: once per revolution)", a[i]);
+      if (std::find(s.engine_orders.begin(), s.engine_orders.end(), k) != s.engine_orders.end())
+        r.fail(p, "order " + format_number(k) + " is listed twice");
+      s.engine_orders.push_back(k);
+    }
+  }
   if (const json::value* p = doc.if_contains("paper")) s.paper = read_paper(r, *p);
   if (const json::value* u = doc.if_contains("units")) {
     const std::string text = r.string(*u, "units");

@@ -46,6 +46,9 @@ struct Series {
   // Per point, the half height of an error bar (the style then "with yerrorbars ..."; not with
   // labels); empty: none. A non-finite one draws the point without a bar.
   std::vector<double> errors = {};
+  // Per point, the upper edge of a band whose lower edge is the point's y (the style then
+  // "with filledcurves ..."; not with labels or errors); empty: none.
+  std::vector<double> upper = {};
   // Kept in the key without data (gnuplot's keyentry), so that the key can say what has none.
   bool key_without_data = false;
   // Drawn against the right axis (the plot's y2label), for values in another unit.

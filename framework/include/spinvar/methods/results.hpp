@@ -61,6 +61,17 @@ struct ContributionRow {
   double sensitivity = 0.0, std_part = 0.0, share = 0.0;
 };
 
+// A critical speed of the Campbell diagram: where a mode's nominal damped frequency meets an
+// engine order line omega = order * speed, with its first-order std over one tolerance case.
+struct CriticalSpeedRow {
+  std::string case_name;
+  int mode = 1;  // 1-based
+  double order = 1.0;
+  double speed = 0.0;  // rad/s
+  double std = 0.0;    // rad/s; NaN where the status is not ok
+  Status status = Status::ok;
+};
+
 // The nominal design at one speed: equilibrium and modal result.
 struct NominalRow {
   double speed = 0.0;
@@ -107,8 +118,10 @@ struct StudyResult {
   std::vector<std::string> cases;                         // case names in study order
   std::vector<std::string> methods;                       // method names in study order
   std::vector<NominalRow> nominal;                        // one per speed
-  std::vector<MomentRow> rows;                 // case-major, then method, speed, mode, quantity
-  std::vector<ContributionRow> contributions;  // first-order rows that have a variance
+  std::vector<MomentRow> rows;                    // case-major, then method, speed, mode, quantity
+  std::vector<ContributionRow> contributions;     // first-order rows that have a variance
+  std::vector<double> engine_orders;              // the Campbell diagram's order lines
+  std::vector<CriticalSpeedRow> critical_speeds;  // case-major, then mode, order, speed
   std::vector<MethodTiming> timings;
   std::vector<CaseTiming> case_timings;  // case-major, then method
   int threads = 1;

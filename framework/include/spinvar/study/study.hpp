@@ -31,6 +31,9 @@ struct Study : StudyHeader {
   std::optional<PaperTiming> paper;  // optional "paper": the reference timings to compare with
   // Optional "units": what the plots and the terminal show speeds and frequencies in.
   FrequencyUnit units = FrequencyUnit::rad_per_s;
+  // Optional "engine_orders": the Campbell diagram's lines omega = k Omega, whose crossings
+  // with the modes are the critical speeds; empty: none.
+  std::vector<double> engine_orders{1.0, 2.0};
 };
 
 // Reads and validates a study. Throws InputError naming the file, the JSON path and the

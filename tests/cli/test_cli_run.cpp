@@ -315,10 +315,10 @@ TEST_CASE("cli: run writes the same results with one and with two threads", "[cl
   CHECK(j1.at("settings") == j2.at("settings"));
   REQUIRE(j1.contains("timings"));
   const json::array& timings = j1.at("timings").as_array();
-  REQUIRE(timings.size() == 3);
-  const char* methods[] = {"first_order", "analytic", "monte_carlo"};
-  const std::int64_t evaluations[] = {9, 9, 9 * 200};
-  for (std::size_t m = 0; m < 3; ++m) {
+  REQUIRE(timings.size() == 4);  // first order's validity indicator on a line of its own
+  const char* methods[] = {"first_order", "analytic", "monte_carlo", "first_order_validity"};
+  const std::int64_t evaluations[] = {9, 9, 9 * 200, 0};
+  for (std::size_t m = 0; m < 4; ++m) {
     INFO(methods[m]);
     const json::object& t = timings[m].as_object();
     CHECK(t.at("method").as_string() == methods[m]);

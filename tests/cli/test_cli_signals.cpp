@@ -160,7 +160,8 @@ TEST_CASE("cli: an interrupted run resumes to exactly the numbers of an uninterr
   CHECK(read_file(out / "small_contributions.csv") == read_file(whole / "small_contributions.csv"));
 
   // The time a run took before the stop is carried: each finished run's wall and CPU time in
-  // the checkpoint is part of its case's timing in the results.
+  // the checkpoint is part of its case's timing in the results (first order's with its validity
+  // indicator's line, after the methods' lines).
   const auto hex_number = [](const json::value& v) {
     return std::bit_cast<double>(std::stoull(std::string(v.as_string()), nullptr, 16));
   };
@@ -177,8 +178,15 @@ TEST_CASE("cli: an interrupted run resumes to exactly the numbers of an uninterr
     CHECK(cpu >= 0.0);
     if (k == 1) CHECK(cpu > 0.0);  // 1200 Monte Carlo samples take measurable CPU time
     const json::object& t = cases.at(c * 3 + k).as_object();  // case-major, three methods
-    CHECK(t.at("wall_seconds").to_number<double>() >= wall);
-    CHECK(t.at("cpu_seconds").to_number<double>() >= cpu);
+    double part_wall = 0.0, part_cpu = 0.0;
+    for (const json::value& p : cases)
+      if (k == 0 && p.at("method").as_string() == "first_order_validity" &&
+          p.at("case") == t.at("case")) {
+        part_wall = p.at("wall_seconds").to_number<double>();
+        part_cpu = p.at("cpu_seconds").to_number<double>();
+      }
+    CHECK(t.at("wall_seconds").to_number<double>() + part_wall >= wall * (1 - 1e-12));
+    CHECK(t.at("cpu_seconds").to_number<double>() + part_cpu >= cpu * (1 - 1e-12));
   }
 }
 

@@ -56,7 +56,8 @@ TEST_CASE("first order through the multibody formulation equals the analytic met
       ++compared;
     }
   CHECK(compared > 100);
-  CHECK(r.timings.size() == 2);
+  REQUIRE(r.timings.size() == 3);  // and first order's validity indicator on its own
+  CHECK(r.timings[2].method == "first_order_validity");
 }
 
 TEST_CASE("a study gives the same rows on 1 and 2 threads", "[sweep][parallel]") {
@@ -170,11 +171,15 @@ TEST_CASE("run_study dispatches through the method descriptor", "[sweep]") {
 TEST_CASE("first order and analytic are charged the steps they need", "[sweep]") {
   const StudyResult r = run_study(
       pendulum_model(), small_study({method_spec("first_order"), method_spec("analytic")}));
-  REQUIRE(r.timings.size() == 2);
+  REQUIRE(r.timings.size() == 3);
   // One sensitivity or closed-form evaluation per speed for the whole study, not per case.
   CHECK(r.timings[0].evaluations == 31);
   CHECK(r.timings[1].evaluations == 31);
   CHECK(r.timings[0].seconds > 0.0);
+  // First order's validity indicator has a line of its own, its time not in first order's.
+  CHECK(r.timings[2].method == "first_order_validity");
+  CHECK(r.timings[2].evaluations == 0);
+  CHECK(r.timings[2].seconds > 0.0);
   CHECK(!r.paper);
 }
 
@@ -254,9 +259,15 @@ TEST_CASE("timings per case: each method with the shared steps it needs, wall an
   RunOptions two;
   two.threads = 2;
   const StudyResult r = run_study(pendulum_model(), s, two);
-  REQUIRE(r.case_timings.size() == 4);  // 2 cases x 2 methods, case-major
+  // 2 cases x 2 methods, case-major, then first order's validity indicator per case.
+  REQUIRE(r.case_timings.size() == 6);
+  for (std::size_t i = 4; i < 6; ++i) {
+    CHECK(r.case_timings[i].case_name == s.cases[i - 4].name);
+    CHECK(r.case_timings[i].method == "first_order_validity");
+    CHECK(r.case_timings[i].wall_seconds > 0);
+  }
   double sum_mc_wall = 0.0;
-  for (std::size_t i = 0; i < r.case_timings.size(); ++i) {
+  for (std::size_t i = 0; i < 4; ++i) {
     const CaseTiming& t = r.case_timings[i];
     CHECK(t.case_name == s.cases[i / 2].name);
     CHECK(t.method == (i % 2 == 0 ? "first_order" : "monte_carlo"));

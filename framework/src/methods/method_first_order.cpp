@@ -14,8 +14,9 @@
 // within a standard deviation shows as a large value. With one side without a stable
 // equilibrium, the other's residual r = f(+-u) - f0 -+ s alone: sqrt(2) |r| / s. A departure
 // below 1e-9 of the frequency (the pipeline's rounding) counts as 0. It costs two equilibria
-// and modal analyses per point.
+// and modal analyses per point, the method's part "validity" (timed on its own).
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -166,6 +167,8 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
   const auto nt = static_cast<Eigen::Index>(c.tolerances.size());
   Workspace ws;
   PerturbedPoint pp;
+  using Clock = std::chrono::steady_clock;
+  Clock::duration indicator_time{};
   MethodOutput out;
   for (std::size_t i = 0; i < x.speeds.size(); ++i) {
     const double residual = path.equilibria[i].status == Status::no_equilibrium
@@ -220,7 +223,9 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
         row.residual = residual;
         row.stiffness_condition = cond;
         if (std::isfinite(nominal)) {
+          const Clock::time_point t0 = Clock::now();
           row.nonlinearity = nonlinearity(x, ws, pp, c, L, i, mi, nominal, g, gz);
+          indicator_time += Clock::now() - t0;
           row.bifurcation_margin = margin(nominal, propagate(g, cov));
           row.damping_margin = margin(1.0 - zeta, propagate(gz, cov));
           // The one rule (moments.hpp) names the row's status where first order is doubtful.
@@ -241,6 +246,7 @@ MethodOutput run_first_order(const MethodContext& x, const ToleranceCase& c, con
       }
     }
   }
+  out.parts.push_back({"validity", std::chrono::duration<double>(indicator_time).count()});
   return out;
 }
 

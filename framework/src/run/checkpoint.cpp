@@ -23,7 +23,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace json = boost::json;
 
-constexpr std::string_view kFormat = "spinvar checkpoint 5";  // 5: rows carry their quantity
+// 5: rows carry their quantity; 6: a run carries the parts it timed on its own
+constexpr std::string_view kFormat = "spinvar checkpoint 6";
 
 // FNV-1a, 64 bits.
 struct Hash {
@@ -190,7 +191,12 @@ json::object output_json(const MethodOutput& out) {
     contributions.push_back(json::array{c.case_name, to_hex(c.speed), c.mode, c.parameter,
                                         to_hex(c.sensitivity), to_hex(c.std_part),
                                         to_hex(c.share)});
-  return {{"evaluations", out.evaluations}, {"rows", rows}, {"contributions", contributions}};
+  json::array parts;
+  for (const MethodPart& p : out.parts) parts.push_back(json::array{p.name, to_hex(p.seconds)});
+  return {{"evaluations", out.evaluations},
+          {"rows", rows},
+          {"contributions", contributions},
+          {"parts", parts}};
 }
 
 MethodOutput output_from(const Reader& r, const json::object& o, const std::string& path) {
@@ -234,6 +240,12 @@ MethodOutput output_from(const Reader& r, const json::object& o, const std::stri
     out.contributions.push_back({r.string(a[0], q(0)), r.number(a[1], q(1)),
                                  static_cast<int>(r.integer(a[2], q(2))), r.string(a[3], q(3)),
                                  r.number(a[4], q(4)), r.number(a[5], q(5)), r.number(a[6], q(6))});
+  }
+  const json::array& ps = r.array(r.at(o, "parts", path), path + ".parts");
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const std::string p = path + ".parts[" + std::to_string(i) + "]";
+    const json::array& a = r.array(ps[i], p, 2);
+    out.parts.push_back({r.string(a[0], p + "[0]"), r.number(a[1], p + "[1]")});
   }
   return out;
 }

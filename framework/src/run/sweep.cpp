@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <iterator>
 #include <limits>
 
 #include "common/parallel.hpp"
@@ -209,16 +210,17 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
 // finished run, and when stopped).
 constexpr double kCheckpointInterval = 2.0;
 
-// Method k's run for case ci through the checkpoint, if any: a run finished before is read back
-// (`prior` its time then), a sampling run resumes from its folded blocks (`prior` the time they
-// took), and a stop request ends the study with the checkpoint written.
+// Method k's run for case ci through the checkpoint, if any: a run finished before is read back,
+// a sampling run resumes from its folded blocks, and a stop request ends the study with the
+// checkpoint written. `time` is the run's own, the earlier blocks' included and the checkpoint's
+// writing not (that is the study's, not the method's).
 MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const MethodContext& context,
-                           std::size_t ci, std::size_t k, const RunOptions& opt, RunTime& prior) {
+                           std::size_t ci, std::size_t k, const RunOptions& opt, RunTime& time) {
   Checkpoint* ck = opt.checkpoint;
-  prior = {};
+  RunTime prior;  // the time of a run (or its blocks) read back from the checkpoint
   if (ck)
     if (const Checkpoint::Finished* f = ck->finished(ci, k)) {
-      prior = f->time;
+      time = f->time;
       return f->output;
     }
   const std::string what = std::string(spec.name()) + ", case " + study.cases[ci].name;
@@ -258,48 +260,68 @@ MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const Met
   MethodContext cx = context;
   cx.sampling = &sc;
   MethodOutput out = spec.method->run(cx, study.cases[ci], spec.options);
+  time = so_far();
   if (out.interrupted) interrupt("in " + what + " after " + std::to_string(folded) + " samples");
   if (ck) {
-    ck->finish(ci, k, out, so_far());
+    ck->finish(ci, k, out, time);
     ck->write();
   }
   return out;
 }
 
+// The timing line `name`, made (after the others) where there is none yet.
+MethodTiming& timing_line(StudyResult& r, const std::string& name) {
+  for (MethodTiming& t : r.timings)
+    if (t.method == name) return t;
+  return r.timings.emplace_back(MethodTiming{name});
+}
+
 // Each method once per case, case-major, into r.rows and r.timings. A method's time is the
-// shared steps it needs (`shared[k]`, once for the study) plus its own runs; each row gets the
-// time of its case's run and shared steps spread over the case's rows.
+// shared steps it needs (`shared[k]`, once for the study) plus its own runs, less the parts it
+// timed on its own (MethodPart), which get lines of their own after the methods' (their CPU
+// time the run's in proportion to their wall time), in r.timings and after all the cases' in
+// r.case_timings; each row gets the time of its case's run, parts included, and shared steps
+// spread over the case's rows.
 void run_methods(const Study& study, const MethodContext& context,
                  const std::vector<StepCost>& shared, const RunOptions& opt, StudyResult& r) {
   const std::size_t points = context.speeds.size() * context.modes.size();
   for (std::size_t k = 0; k < study.methods.size(); ++k)
     r.timings.push_back({std::string(study.methods[k].name()), shared[k].seconds,
                          shared[k].evaluations, shared[k].cpu});
+  std::vector<CaseTiming> part_lines;
   for (const ToleranceCase& c : study.cases)
     for (std::size_t k = 0; k < study.methods.size(); ++k) {
       const MethodSpec& spec = study.methods[k];
-      const Clock::time_point t = Clock::now();
-      const double c0 = cpu_now();
-      RunTime prior;  // the time of a run (or its blocks) read back from the checkpoint
-      MethodOutput out =
-          run_resumable(study, spec, context, &c - study.cases.data(), k, opt, prior);
-      const double own = since(t) + prior.wall, own_cpu = cpu_now() - c0 + prior.cpu;
+      RunTime own;
+      MethodOutput out = run_resumable(study, spec, context, &c - study.cases.data(), k, opt, own);
       const std::size_t rows_per_case =
           points * (spec.method->frequency_only ? 1 : context.quantities.size());
       assert(out.rows.size() == rows_per_case);
-      r.timings[k].seconds += own;
-      r.timings[k].cpu_seconds += own_cpu;
+      const double per_row = (shared[k].seconds + own.wall) / static_cast<double>(rows_per_case);
+      const double cpu_per_wall = own.wall > 0 ? own.cpu / own.wall : 1.0;
+      for (const MethodPart& p : out.parts) {
+        const std::string name = std::string(spec.name()) + "_" + p.name;
+        const double cpu = p.seconds * cpu_per_wall;
+        own.wall -= p.seconds;
+        own.cpu -= cpu;
+        MethodTiming& line = timing_line(r, name);
+        line.seconds += p.seconds;
+        line.cpu_seconds += cpu;
+        part_lines.push_back({c.name, name, p.seconds, cpu, 0});
+      }
+      r.timings[k].seconds += own.wall;
+      r.timings[k].cpu_seconds += own.cpu;
       r.timings[k].evaluations += out.evaluations;
-      r.case_timings.push_back({c.name, std::string(spec.name()), shared[k].seconds + own,
-                                shared[k].cpu + own_cpu, shared[k].evaluations + out.evaluations});
-      const double per_row = (shared[k].seconds + own) / static_cast<double>(rows_per_case);
+      r.case_timings.push_back({c.name, std::string(spec.name()), shared[k].seconds + own.wall,
+                                shared[k].cpu + own.cpu, shared[k].evaluations + out.evaluations});
       for (MomentRow& row : out.rows) {
         row.seconds = per_row;
         r.rows.push_back(std::move(row));
       }
-      r.contributions.insert(r.contributions.end(), out.contributions.begin(),
-                             out.contributions.end());
+      std::move(out.contributions.begin(), out.contributions.end(),
+                std::back_inserter(r.contributions));
     }
+  r.case_timings.insert(r.case_timings.end(), part_lines.begin(), part_lines.end());
 }
 
 }  // namespace

@@ -39,6 +39,13 @@ struct MethodNeeds {
 // One case's result of a method: rows speed-major, then mode, then quantity (speeds.size() *
 // modes.size() * quantities.size(), one quantity for a frequency_only method), with every field
 // but `seconds` set (the sweep times the run and spreads the time over the rows).
+// A part of a run timed on its own (first order's validity indicator): the sweep reports it as
+// its own timing line, `<method>_<name>`, and leaves it out of the method's line.
+struct MethodPart {
+  std::string name;      // "validity"
+  double seconds = 0.0;  // wall time inside the run
+};
+
 struct MethodOutput {
   std::vector<MomentRow> rows;
   long evaluations = 0;  // model evaluations of its own, beyond the shared nominal-path steps
@@ -46,6 +53,7 @@ struct MethodOutput {
   // The run was stopped (MethodContext::sampling->stop) before it finished: rows are empty and
   // the state to resume from went to MethodContext::sampling->folded.
   bool interrupted = false;
+  std::vector<MethodPart> parts;
 };
 
 // Options of the sampling methods: {"samples": n, "seed": s}.

@@ -154,6 +154,7 @@ if(SPINVAR_BUILD_BENCHMARKS)
       target_include_directories(spinvar_bench SYSTEM PRIVATE ${SPINVAR_CERES_JET_INCLUDE})
       target_compile_definitions(spinvar_bench PRIVATE SPINVAR_HAVE_CERES_JET)
     endif()
-    add_dependencies(spinvar_bench spinvar_plugins)  # the plugins it loads
+    # The plugins it loads, and the program whose runs it times (bench_study.cpp).
+    add_dependencies(spinvar_bench spinvar_plugins spinvar)
   endif()
 endif()

@@ -206,16 +206,18 @@ StudyResult result_header(const Model& model, const Study& study, int threads) {
   return r;
 }
 
-// Seconds between checkpoint writes while a sampling run folds its blocks (and after every
-// finished run, and when stopped).
+// Seconds at least between checkpoint writes, after a sampling run's folded block or a finished
+// run (a stop writes it at once): a crash loses no more than that, and a study of quick runs
+// does not spend as long writing its checkpoint as computing them.
 constexpr double kCheckpointInterval = 2.0;
 
 // Method k's run for case ci through the checkpoint, if any: a run finished before is read back,
 // a sampling run resumes from its folded blocks, and a stop request ends the study with the
 // checkpoint written. `time` is the run's own, the earlier blocks' included and the checkpoint's
-// writing not (that is the study's, not the method's).
+// writing not (that is the study's, not the method's); `written` the checkpoint's last write.
 MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const MethodContext& context,
-                           std::size_t ci, std::size_t k, const RunOptions& opt, RunTime& time) {
+                           std::size_t ci, std::size_t k, const RunOptions& opt, RunTime& time,
+                           Clock::time_point& written) {
   Checkpoint* ck = opt.checkpoint;
   RunTime prior;  // the time of a run (or its blocks) read back from the checkpoint
   if (ck)
@@ -246,16 +248,17 @@ MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const Met
   const Clock::time_point t = Clock::now();
   const double c0 = cpu_now();
   auto so_far = [&] { return RunTime{prior.wall + since(t), prior.cpu + cpu_now() - c0}; };
-  Clock::time_point written = t;
+  auto write_if_due = [&] {
+    if (since(written) < kCheckpointInterval) return;
+    ck->write();
+    written = Clock::now();
+  };
   std::size_t folded = sc.resume ? sc.resume->samples : 0;
   sc.folded = [&](const SampleReduction& s) {
     folded = s.samples;
     if (!ck) return;
     ck->set_partial(ci, k, s, so_far());
-    if (since(written) >= kCheckpointInterval) {
-      ck->write();
-      written = Clock::now();
-    }
+    write_if_due();
   };
   MethodContext cx = context;
   cx.sampling = &sc;
@@ -264,7 +267,7 @@ MethodOutput run_resumable(const Study& study, const MethodSpec& spec, const Met
   if (out.interrupted) interrupt("in " + what + " after " + std::to_string(folded) + " samples");
   if (ck) {
     ck->finish(ci, k, out, time);
-    ck->write();
+    write_if_due();
   }
   return out;
 }
@@ -289,11 +292,13 @@ void run_methods(const Study& study, const MethodContext& context,
     r.timings.push_back({std::string(study.methods[k].name()), shared[k].seconds,
                          shared[k].evaluations, shared[k].cpu});
   std::vector<CaseTiming> part_lines;
+  Clock::time_point written = Clock::now();
   for (const ToleranceCase& c : study.cases)
     for (std::size_t k = 0; k < study.methods.size(); ++k) {
       const MethodSpec& spec = study.methods[k];
       RunTime own;
-      MethodOutput out = run_resumable(study, spec, context, &c - study.cases.data(), k, opt, own);
+      MethodOutput out =
+          run_resumable(study, spec, context, &c - study.cases.data(), k, opt, own, written);
       const std::size_t rows_per_case =
           points * (spec.method->frequency_only ? 1 : context.quantities.size());
       assert(out.rows.size() == rows_per_case);

@@ -2,8 +2,9 @@
 // Interrupting and resuming a sweep study. The checkpoint DIR/.<study>.checkpoint holds every
 // finished (case, method) run and the folded blocks of the sampling run in progress, with every
 // number stored bit for bit, so that a resumed run gives exactly the numbers of an uninterrupted
-// one. It is written atomically (staging.hpp) and names the study file's content and the build
-// it came from; a checkpoint of another study or build is refused.
+// one. It is written atomically (staging.hpp), at most every two seconds while the study runs
+// and at once when it is stopped, and names the study file's content and the build it came
+// from; a checkpoint of another study or build is refused.
 //
 //   Checkpoint ck = Checkpoint::open(checkpoint_path(dir, study.name), study, plugin, resume);
 //   ... run_study with RunOptions::checkpoint = &ck ...

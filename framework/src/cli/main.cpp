@@ -1,4 +1,5 @@
 // The spinvar command: plugins, describe, modal, check, run (one source each in this folder).
+#include <cstdlib>  // defines __GLIBC__ on glibc
 #include <iostream>
 #include <string>
 #include <vector>
@@ -6,6 +7,9 @@
 #include "cli/command.hpp"
 #include "spinvar/common/errors.hpp"
 #include "spinvar/model/model.hpp"
+#ifdef __GLIBC__
+#include <malloc.h>  // mallopt
+#endif
 
 using namespace spinvar;
 
@@ -29,6 +33,12 @@ constexpr const char* kUsage =
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+  // Memory a run frees (the checkpoint's hashing of the libraries, a step's buffers) stays with
+  // the process, up to 64 MiB, for its next allocations instead of going back to the system and
+  // faulting in again page by page: a sweep's per-point buffers are many and small.
+  mallopt(M_TOP_PAD, 64 << 20);
+#endif
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
     std::cerr << kUsage;

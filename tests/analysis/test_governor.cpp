@@ -181,32 +181,26 @@ TEST_CASE(
         q[vars[k]] = x;
         const Point a = again(q, w, ws, r.eq);
         REQUIRE(a.eq.status == Status::ok);
-        Eigen::VectorXd v(2 + a.eq.q.size() + a.eq.multipliers.size());
-        v << a.modal.modes[0].frequency, a.modal.modes[0].damping_ratio, a.eq.q, a.eq.multipliers;
+        Eigen::VectorXd v(2 + a.eq.q.size());
+        v << a.modal.modes[0].frequency, a.modal.modes[0].damping_ratio, a.eq.q;
         return v;
       };
-      const auto nq = r.eq.q.size(), nmu = r.eq.multipliers.size();
       const Eigen::VectorXd fd = five_point(pipeline, pk, 1e-4 * std::abs(pk));
       const auto kk = static_cast<Eigen::Index>(k);
       // Floors at the differences' rounding (eps over the relative step) over the tolerance.
       const double ef = scaled_error(s.dfrequency(0, kk), fd(0), pk, 1e-4 * f0);
       const double ez = scaled_error(s.ddamping(0, kk), fd(1), pk, 1e-4);
       const double eq = scaled_error(Eigen::VectorXd(s.dq.col(kk)),
-                                     Eigen::VectorXd(fd.segment(2, nq)), pk, 1e-4 * qs);
-      // The multipliers' move (the cut-joint tensions), on their own scale.
-      const double em =
-          scaled_error(Eigen::VectorXd(s.dmultipliers.col(kk)), Eigen::VectorXd(fd.tail(nmu)), pk,
-                       1e-4 * std::max(1.0, r.eq.multipliers.lpNorm<Eigen::Infinity>()));
+                                     Eigen::VectorXd(fd.tail(r.eq.q.size())), pk, 1e-4 * qs);
       // The closed form moves both balls (arms) by symmetry; its derivative to one is half.
       const double ec = scaled_error(s.dfrequency(0, kk), ref.dfrequency[vars[k]], pk, 1e-6 * f0);
-      worst_fd = std::max({worst_fd, ef, ez, eq, em});
+      worst_fd = std::max({worst_fd, ef, ez, eq});
       worst_cf = std::max(worst_cf, ec);
       // Measured: 7.9e-8 against the differences (near critical damping, at 12 rad/s), 1.2e-10
       // against the closed form.
       CHECK(ef <= 1e-6);
       CHECK(ez <= 1e-6);
       CHECK(eq <= 1e-6);
-      CHECK(em <= 1e-6);
       CHECK(ec <= 1e-9);
     }
   }

@@ -45,7 +45,7 @@ struct Root {
 // The buffers of one thread's sensitivities, kept between points.
 struct SensitivityScratch {
   Tangent full;
-  Eigen::MatrixXd Fb, Phib, rhs, c, dz, A_u;
+  Eigen::MatrixXd Fb, Phib, rhs, c, dz, dmult, A_u;
   BorderedSystem J;
   std::vector<cd> denom;
   Eigen::MatrixXcd Mc, Cc, Phi, Psi, numerators;
@@ -74,7 +74,6 @@ void eigenvalue_sensitivities(const Model& model, Workspace& ws, SensitivityScra
   if (without_equilibrium(eq.status) || modal_status != Status::ok) {
     s.status = without_equilibrium(eq.status) ? eq.status : modal_status;
     s.dq.setZero(eq.q.size(), nv);
-    s.dmultipliers.setZero(eq.multipliers.size(), nv);
     return;
   }
   // A reduced tangent (a Monte Carlo sample's) lacks the full C and M that eq. 27 takes.
@@ -90,13 +89,11 @@ void eigenvalue_sensitivities(const Model& model, Workspace& ws, SensitivityScra
   if (!J.invertible()) {
     s.status = Status::near_bifurcation;
     s.dq.setZero(eq.q.size(), nv);
-    s.dmultipliers.setZero(eq.multipliers.size(), nv);
     return;
   }
   J.solve_into(w.Fb, w.Phib, w.rhs, w.c, w.dz);
   s.dq = w.dz.topRows(n);
-  s.dmultipliers = w.dz.bottomRows(m);
-  const Eigen::MatrixXd& dmult = s.dmultipliers;
+  const Eigen::MatrixXd& dmult = w.dmult = w.dz.bottomRows(m);
 
   // Denominators psi^T (2 lambda M + C) phi do not depend on the variable.
   std::vector<cd>& denom = w.denom;

@@ -15,7 +15,6 @@ struct Sensitivity {
   Status status = Status::ok;
   std::vector<std::size_t> variables;  // parameter indices, the columns below
   Eigen::MatrixXd dq;                  // d q* / d b: coordinates x variables
-  Eigen::MatrixXd dmultipliers;        // d lambda* / d b: cut-joint equations x variables
   Eigen::MatrixXcd dlambda;            // modes x variables
   Eigen::MatrixXcd dpartner;           // of each mode's partner root (conj(dlambda) if complex)
   // Of the reported quantities (modal.hpp), by reported_derivatives:

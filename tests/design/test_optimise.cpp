@@ -202,7 +202,7 @@ TEST_CASE("bounds only: BOBYQA, DIRECT and SLSQP find a closed form's interior m
   }
 }
 
-TEST_CASE("the std gradient by differences of the analysis matches the exact one", "[optimise]") {
+TEST_CASE("the std gradient, exact and by differences, matches the closed form's", "[optimise]") {
   // Design L2 and m2; relative 6 % tolerances on L1 and L2 (so T(L2) moves with L2).
   const double W = 1.5, rr = 0.06;
   std::vector<double> p = pendulum_model().parameters().nominal();
@@ -227,14 +227,20 @@ TEST_CASE("the std gradient by differences of the analysis matches the exact one
 
   Workspace ws;
   const std::vector<double> unit = {(p[kL2] - 0.5) / 1.5, (p[kM2] - 1.0) / 9.0};
-  const ScaledPoint sp = evaluate_scaled(pendulum_model(), ws, pr, unit, true, 1.0);
-  REQUIRE(sp.ok);
-  CHECK(std::abs(sp.objective - std) <= 1e-9 * std);
-  CHECK(std::abs(sp.objective_gradient(0) / 1.5 - dL2) <= 1e-6 * std::abs(dL2));
-  CHECK(std::abs(sp.objective_gradient(1) / 9.0 - dm2) <= 1e-6 * std::abs(dm2));
+  for (GradientSource g : {GradientSource::exact, GradientSource::differences}) {
+    INFO(to_string(g));
+    pr.optimiser.gradients = g;
+    const ScaledPoint sp = evaluate_scaled(pendulum_model(), ws, pr, unit, true, 1.0);
+    REQUIRE(sp.ok);
+    CHECK(sp.exact == (g == GradientSource::exact));
+    CHECK(std::abs(sp.objective - std) <= 1e-9 * std);
+    const double tol = g == GradientSource::exact ? 1e-9 : 1e-6;
+    CHECK(std::abs(sp.objective_gradient(0) / 1.5 - dL2) <= tol * std::abs(dL2));
+    CHECK(std::abs(sp.objective_gradient(1) / 9.0 - dm2) <= tol * std::abs(dm2));
+  }
 }
 
-TEST_CASE("gradients of every objective and constraint against differences of the analysis",
+TEST_CASE("exact gradients of every objective and constraint against differences of the analysis",
           "[optimise]") {
   const Model& model = governor_model();
   const ParameterSet& ps = model.parameters();
@@ -277,6 +283,8 @@ TEST_CASE("gradients of every objective and constraint against differences of th
       INFO("objective " << to_string(k) << " at u = " << u[0] << ", " << u[1] << ", " << u[2]);
       const ScaledPoint sp = evaluate_scaled(model, ws, pr, u, true, 1.0);
       REQUIRE(sp.ok);
+      CHECK(sp.exact);  // the default: one analysis, no differences
+      CHECK(sp.analyses == 1);
       for (std::size_t j = 0; j < 3; ++j) {
         // A wider, centred or inward stencil than the evaluator's own.
         const double h = 2e-4;
@@ -468,6 +476,16 @@ TEST_CASE("design study files: bad options name the field", "[optimise]") {
       "search": {"from": 9, "to": 11, "count": 5}, "outside": [8, 12], "margin": 1}])");
   o["optimiser"].as_object()["algorithm"] = "LN_COBYLA";
   fails(o, "constraints[0].search", "could never hold");
+  o = base;
+  o["optimiser"].as_object()["gradients"] = "analytic";
+  fails(o, "optimiser.gradients", "\"exact\" or \"differences\"");
+  o = base;
+  o["optimiser"].as_object()["difference_step"] = 0.5;
+  fails(o, "optimiser.difference_step", "(0, 0.1)");
+  o = base;
+  o["optimiser"].as_object()["gradients"] = "differences";
+  REQUIRE_NOTHROW(load(o));
+  CHECK(load(o).problem.optimiser.gradients == GradientSource::differences);
   o = base;
   o["objective"].as_object()["mode"] = 2;
   fails(o, "objective.mode", "has 1 mode, got mode 2");

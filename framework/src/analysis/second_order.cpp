@@ -179,11 +179,14 @@ Parts reduce(const Parts& R, const Parts& X) { return transpose(R) * X * R; }
 
 }  // namespace
 
-SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrderWorkspace& ws,
-                                                  std::span<const double> params, double speed,
-                                                  const Equilibrium& eq, const Linearisation& lin,
-                                                  const ModalResult& modal,
-                                                  std::span<const std::size_t> vars) {
+namespace {
+
+// The derivatives over `vars`, the second ones for the pairs (i, j), i <= j, of `pairs` only.
+SecondOrderSensitivity second_order_pairs(
+    const Model& model, SecondOrderWorkspace& ws, std::span<const double> params, double speed,
+    const Equilibrium& eq, const Linearisation& lin, const ModalResult& modal,
+    std::span<const std::size_t> vars,
+    const std::vector<std::pair<Eigen::Index, Eigen::Index>>& pairs) {
   SecondOrderSensitivity s;
   s.variables.assign(vars.begin(), vars.end());
   const auto nm = static_cast<Eigen::Index>(modal.modes.size());
@@ -268,8 +271,9 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
   }
 
   // Second order, one pair (i, j) at a time.
-  for (Eigen::Index i = 0; i < nv; ++i)
-    for (Eigen::Index j = i; j < nv; ++j) {
+  for (const auto& pair : pairs) {
+    const Eigen::Index i = pair.first, j = pair.second;
+    {
       const Direction& di = dir[static_cast<std::size_t>(i)];
       const Direction& dj = dir[static_cast<std::size_t>(j)];
       // The equilibrium to second order: J z_ij = (d2F, -d2Phi) at fixed z.
@@ -326,6 +330,7 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
         s.d2frequency[static_cast<std::size_t>(k)](j, i) = lij.imag();
       }
     }
+  }
   for (Eigen::Index k = 0; k < nm; ++k) {
     const Mode& mode = modal.modes[static_cast<std::size_t>(k)];
     Status& st = s.mode_status[static_cast<std::size_t>(k)];
@@ -334,6 +339,41 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
     if (st != Status::ok && s.status == Status::ok) s.status = st;
   }
   return s;
+}
+
+}  // namespace
+
+SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrderWorkspace& ws,
+                                                  std::span<const double> params, double speed,
+                                                  const Equilibrium& eq, const Linearisation& lin,
+                                                  const ModalResult& modal,
+                                                  std::span<const std::size_t> vars) {
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  const auto nv = static_cast<Eigen::Index>(vars.size());
+  for (Eigen::Index i = 0; i < nv; ++i)
+    for (Eigen::Index j = i; j < nv; ++j) pairs.emplace_back(i, j);
+  return second_order_pairs(model, ws, params, speed, eq, lin, modal, vars, pairs);
+}
+
+SecondOrderSensitivity second_order_block(const Model& model, SecondOrderWorkspace& ws,
+                                          std::span<const double> params, double speed,
+                                          const Equilibrium& eq, const Linearisation& lin,
+                                          const ModalResult& modal,
+                                          std::span<const std::size_t> rows,
+                                          std::span<const std::size_t> cols) {
+  std::vector<std::size_t> vars(rows.begin(), rows.end());
+  vars.insert(vars.end(), cols.begin(), cols.end());
+  std::sort(vars.begin(), vars.end());
+  vars.erase(std::unique(vars.begin(), vars.end()), vars.end());
+  auto at = [&](std::size_t p) {
+    return static_cast<Eigen::Index>(std::lower_bound(vars.begin(), vars.end(), p) - vars.begin());
+  };
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  for (std::size_t r : rows)
+    for (std::size_t c : cols) pairs.emplace_back(std::min(at(r), at(c)), std::max(at(r), at(c)));
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  return second_order_pairs(model, ws, params, speed, eq, lin, modal, vars, pairs);
 }
 
 SecondOrderMoment second_order_moment(double nominal, const Eigen::VectorXd& g,

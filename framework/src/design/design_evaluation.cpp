@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
 #include "spinvar/design/design_analysis.hpp"
+#include "spinvar/design/design_gradient.hpp"
 
 namespace spinvar {
 namespace {
@@ -23,7 +25,7 @@ std::string describe_failure(Status s, const std::string& what, int mode, double
 }  // namespace
 
 DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const DesignProblem& pr,
-                                 std::span<const double> x) {
+                                 std::span<const double> x, bool gradient) {
   if (x.size() != pr.variables.size())
     throw std::invalid_argument("evaluate_design: " + std::to_string(x.size()) + " values for " +
                                 std::to_string(pr.variables.size()) + " design variables");
@@ -54,6 +56,22 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
     if (ev.analysed) flag(s, why);
     ev.analysed = false;
   };
+  // The gradients, each point's formed once when first asked (after the analysis below).
+  std::unique_ptr<DesignGradients> grads;
+  const auto n = static_cast<Eigen::Index>(x.size());
+  auto gradient_at = [&](double w, int mode, bool with_std, const std::string& what) {
+    ModeValueGradient g;
+    if (!grads) return g;
+    g = grads->at(w, mode, with_std);
+    if (g.status != Status::ok && ev.gradient_status == Status::ok) {
+      ev.gradient_status = g.status;
+      ev.gradient_reason = describe_failure(g.status, what + " gradient", mode, w);
+    }
+    return g;
+  };
+  auto or_zero = [&](const Eigen::VectorXd& v) {
+    return v.size() == n && v.allFinite() ? v : Eigen::VectorXd(Eigen::VectorXd::Zero(n));
+  };
   // A std at one speed: flagged or failed by its status, its validity row kept.
   auto use_std = [&](const ModeValue* v, int mode, double w, const char* what) {
     const Status st = v ? v->status : Status::failed;
@@ -63,6 +81,7 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
     }
     if (doubtful(st)) flag(st, describe_failure(st, what, mode, w));
     ev.validity.push_back(v->excess - 1.0);
+    if (grads) ev.validity_gradient.push_back(or_zero(gradient_at(w, mode, true, what).excess));
     return true;
   };
   try {
@@ -77,6 +96,9 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
   DesignAnalysis a;
   if (valid) a = analyse_design(model, ws, ev.parameters, ev.tolerances, pr);
   auto value_at = [&](double w, int mode) { return a.value(w, mode); };
+  if (gradient && valid)
+    grads = std::make_unique<DesignGradients>(model, ws, pr, ev.parameters, ev.tolerances, a);
+  if (gradient) ev.objective_gradient = closed_form_objective_gradient(pr, x);
 
   // The objective.
   const ObjectiveSpec& o = pr.objective;
@@ -98,7 +120,10 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
       break;
     }
     default: {
+      // max_std's gradient is that of the first speed with the largest std (a subgradient of
+      // the max where speeds tie).
       double mx = 0.0, sum = 0.0;
+      Eigen::VectorXd dmx = Eigen::VectorXd::Zero(n), dsum = Eigen::VectorXd::Zero(n);
       bool all = valid;
       for (double w : o.speeds) {
         const ModeValue* v = value_at(w, o.mode);
@@ -106,12 +131,16 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
           all = false;
           continue;
         }
+        const Eigen::VectorXd d =
+            grads ? or_zero(gradient_at(w, o.mode, true, "std").std) : Eigen::VectorXd();
+        if (v->std > mx && grads) dmx = d;
+        if (grads) dsum += d;
         mx = std::max(mx, v->std);
         sum += v->std;
       }
-      if (all)
-        ev.objective =
-            o.kind == ObjectiveKind::mean_std ? sum / static_cast<double>(o.speeds.size()) : mx;
+      const double count = static_cast<double>(o.speeds.size());
+      if (all) ev.objective = o.kind == ObjectiveKind::mean_std ? sum / count : mx;
+      if (grads) ev.objective_gradient = o.kind == ObjectiveKind::mean_std ? dsum / count : dmx;
     }
   }
 
@@ -138,7 +167,14 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
           flag(pk.status, why);
         else if (pk.status != Status::ok)
           fail(pk.status, why);
-        if (std::isfinite(pk.speed)) ev.validity.push_back(pk.max_excess - 1.0);
+        if (std::isfinite(pk.speed)) {
+          ev.validity.push_back(pk.max_excess - 1.0);
+          if (grads) ev.validity_gradient.push_back(Eigen::VectorXd::Zero(n));
+        }
+        if (grads && ev.gradient_status == Status::ok) {
+          ev.gradient_status = Status::failed;
+          ev.gradient_reason = "peak_std_speed has no exact gradient";
+        }
         if (std::isfinite(pk.speed)) {
           cv.speed = pk.speed;
           cv.value = pk.speed;
@@ -193,6 +229,14 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
           fail(st, describe_failure(st, std::string(to_string(c.quantity)), c.mode, w));
       }
       cv.value = value;
+      if (grads && std::isfinite(value)) {
+        const std::string what(to_string(c.quantity));
+        const ModeValueGradient g = gradient_at(w, c.mode, c.quantity == QuantityKind::std, what);
+        cv.gradient = or_zero(c.quantity == QuantityKind::frequency           ? g.frequency
+                              : c.quantity == QuantityKind::natural_frequency ? g.natural_frequency
+                              : c.quantity == QuantityKind::damping_ratio     ? g.damping_ratio
+                                                                              : g.std);
+      }
       for (const auto& [bound, upper] : {std::pair{cv.min, false}, std::pair{cv.max, true}}) {
         if (!bound) continue;
         cv.scaled.push_back(std::isfinite(value)
@@ -212,9 +256,26 @@ DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const Design
   }
   for (double g : ev.validity) ev.max_violation = std::max(ev.max_violation, g);
   if (!ev.analysed) ev.max_violation = std::max(ev.max_violation, kViolated);
+  if (grads) ev.gradient_passes = grads->kernel_passes();
   ev.feasible = ev.status == Status::ok && std::all_of(ev.constraints.begin(), ev.constraints.end(),
                                                        [](const auto& c) { return c.satisfied; });
   return ev;
+}
+
+Eigen::VectorXd closed_form_objective_gradient(const DesignProblem& pr, std::span<const double> x) {
+  const auto n = static_cast<Eigen::Index>(x.size());
+  Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    const DesignVariable& v = pr.variables[jj];
+    if (pr.objective.kind == ObjectiveKind::change) {
+      const double b0 = pr.parameters[v.parameter];
+      d(j) = 2.0 * (x[jj] - b0) / (scale_of(b0) * scale_of(b0));
+    } else if (pr.objective.kind == ObjectiveKind::cost) {
+      d(j) = -v.weight / (x[jj] * x[jj]);
+    }
+  }
+  return d;
 }
 
 DesignEvaluation resolve_bands(const Model& model, Workspace& ws, DesignProblem& pr) {

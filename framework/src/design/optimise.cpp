@@ -51,6 +51,8 @@ struct StartRun {
   std::vector<HistoryRow> history;
   long analyses = 0;
   int evaluations = 0;
+  long differenced = 0;  // points where an exact gradient was asked but differences were taken
+  std::string differenced_reason;
   double best = kNaN;
   std::exception_ptr error;
   nlopt_opt opt = nullptr;
@@ -68,6 +70,8 @@ struct StartRun {
     cached =
         evaluate_scaled(*model, ws, *problem, std::span<const double>(u, n), grad, objective_scale);
     analyses += cached.analyses;
+    if (!cached.differences_reason.empty() && differenced++ == 0)
+      differenced_reason = cached.differences_reason;
     cached_u.assign(u, u + n);
     cached_grad = grad;
     return cached;
@@ -255,6 +259,20 @@ DesignResult optimise_design(const Model& model, DesignProblem pr,
     result.evaluations += r->evaluations;
   }
   for (const auto& s : result.starts) result.analyses += s.analyses;
+  if (alg.gradient) {
+    result.gradients = to_string(pr.optimiser.gradients);
+    if (pr.optimiser.gradients == GradientSource::differences)
+      result.gradient_note = "asked for (optimiser.gradients)";
+    long differenced = 0;
+    for (const auto& r : runs) {
+      if (r->differenced > 0 && differenced == 0) result.gradient_note = r->differenced_reason;
+      differenced += r->differenced;
+    }
+    if (differenced > 0)
+      result.gradient_note =
+          "differences at " + counted(static_cast<std::size_t>(differenced), "point") +
+          " where an exact gradient could not be formed (first: " + result.gradient_note + ")";
+  }
   report(true);
   result.seconds = since(t0);
   return result;

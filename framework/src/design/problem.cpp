@@ -11,6 +11,10 @@ std::string_view to_string(DesignKind k) {
   return k == DesignKind::optimise ? "optimise" : "allocate";
 }
 
+std::string_view to_string(GradientSource g) {
+  return g == GradientSource::exact ? "exact" : "differences";
+}
+
 std::string_view to_string(ObjectiveKind k) {
   switch (k) {
     case ObjectiveKind::max_std:

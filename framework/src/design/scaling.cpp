@@ -100,11 +100,14 @@ Flat flatten(const DesignEvaluation& ev, const DesignProblem& pr, double objecti
 ScaledPoint evaluate_scaled(const Model& model, Workspace& ws, const DesignProblem& pr,
                             std::span<const double> unit, bool gradient, double objective_scale) {
   const std::size_t n = unit.size();
+  const bool exact = gradient && pr.optimiser.gradients == GradientSource::exact;
   auto run = [&](std::span<const double> u) {
     return flatten(evaluate_design(model, ws, pr, to_physical(pr, u)), pr, objective_scale);
   };
   ScaledPoint sp;
-  const Flat centre = run(unit);
+  const std::vector<double> x = to_physical(pr, unit);
+  const DesignEvaluation ev = evaluate_design(model, ws, pr, x, exact);
+  const Flat centre = flatten(ev, pr, objective_scale);
   sp.analyses = 1;
   sp.ok = centre.ok;
   sp.objective = centre.objective;
@@ -114,6 +117,27 @@ ScaledPoint evaluate_scaled(const Model& model, Workspace& ws, const DesignProbl
   sp.objective_gradient = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
   sp.constraint_gradient = Eigen::MatrixXd::Zero(m, static_cast<Eigen::Index>(n));
   if (!centre.ok) return sp;
+  // d x / d u per variable.
+  Eigen::RowVectorXd width(static_cast<Eigen::Index>(n));
+  for (std::size_t j = 0; j < n; ++j)
+    width(static_cast<Eigen::Index>(j)) = dphysical(pr, pr.variables[j], x[j]);
+  if (exact && ev.gradient_status == Status::ok) {
+    sp.exact = true;
+    sp.objective_gradient = ev.objective_gradient.cwiseProduct(width.transpose()) / objective_scale;
+    Eigen::Index r = 0;
+    auto row = [&](const Eigen::VectorXd& g, double factor) {
+      if (r >= m) return;
+      if (g.size() == static_cast<Eigen::Index>(n))
+        sp.constraint_gradient.row(r) = factor * g.transpose().cwiseProduct(width);
+      ++r;
+    };
+    for (const ConstraintValue& cv : ev.constraints)
+      for (const auto& [bound, upper] : {std::pair{cv.min, false}, std::pair{cv.max, true}})
+        if (bound) row(cv.gradient, (upper ? 1.0 : -1.0) / scale_of(*bound));
+    for (const Eigen::VectorXd& g : ev.validity_gradient) row(g, 1.0);
+    return sp;
+  }
+  if (exact) sp.differences_reason = ev.gradient_reason;
   const double h = pr.optimiser.difference_step;
   const bool analysed_objective = objective_needs_analysis(pr.objective.kind);
   std::vector<double> u(unit.begin(), unit.end());
@@ -160,21 +184,9 @@ ScaledPoint evaluate_scaled(const Model& model, Workspace& ws, const DesignProbl
     if (gc.size() == m) sp.constraint_gradient.col(jj) = gc;
   }
   // change and cost: exact.
-  if (!analysed_objective) {
-    const std::vector<double> x = to_physical(pr, unit);
-    for (std::size_t j = 0; j < n; ++j) {
-      const DesignVariable& v = pr.variables[j];
-      const double width = dphysical(pr, v, x[j]);
-      double d = 0.0;
-      if (pr.objective.kind == ObjectiveKind::change) {
-        const double b0 = pr.parameters[v.parameter];
-        d = 2.0 * (x[j] - b0) / (scale_of(b0) * scale_of(b0));
-      } else {
-        d = -v.weight / (x[j] * x[j]);
-      }
-      sp.objective_gradient(static_cast<Eigen::Index>(j)) = d * width / objective_scale;
-    }
-  }
+  if (!analysed_objective)
+    sp.objective_gradient =
+        closed_form_objective_gradient(pr, x).cwiseProduct(width.transpose()) / objective_scale;
   return sp;
 }
 

@@ -96,6 +96,8 @@ boost::json::object design_summary_json(const DesignStudyResult& r) {
   o["plugin"] = r.plugin;
   o["kind"] = std::string(to_string(r.kind));
   o["algorithm"] = r.algorithm;
+  o["gradients"] = r.result.gradients;
+  if (!r.result.gradient_note.empty()) o["gradient_note"] = r.result.gradient_note;
   o["objective_kind"] = std::string(to_string(r.result.problem.objective.kind));
   json::array vars;
   for (const auto& v : r.variable_names) vars.push_back(json::value(v));
@@ -260,7 +262,10 @@ void print_design_summary(const DesignStudyResult& r, std::ostream& os) {
      << counted(r.result.starts.size(), "start") << ", "
      << counted(r.result.evaluations, "evaluation") << " ("
      << counted(r.result.analyses, "analysis", "analyses") << ") in " << text(r.result.seconds, 3)
-     << " s on " << counted(static_cast<std::size_t>(r.result.threads), "thread") << "\n\n";
+     << " s on " << counted(static_cast<std::size_t>(r.result.threads), "thread");
+  if (r.result.gradients != "none") os << "; " << r.result.gradients << " gradients";
+  if (!r.result.gradient_note.empty()) os << " (" << r.result.gradient_note << ")";
+  os << "\n\n";
   std::vector<std::vector<std::string>> rows{{"", "unit", "start", "optimum"}};
   const DesignProblem& pr = r.result.problem;
   const std::vector<BoundSide> at_start = bounds_reached(pr, start_design(pr));

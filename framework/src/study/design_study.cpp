@@ -144,7 +144,7 @@ OptimiserOptions read_optimiser(const Reader& r, const json::value& v) {
   const json::object& o = r.object(v, path);
   r.check_keys(o, path,
                {"algorithm", "starts", "seed", "max_evaluations", "xtol_rel", "ftol_rel",
-                "max_seconds", "constraint_tolerance"});
+                "max_seconds", "constraint_tolerance", "gradients", "difference_step"});
   OptimiserOptions opt;
   if (const json::value* a = o.if_contains("algorithm")) {
     opt.algorithm = r.string(*a, path + ".algorithm");
@@ -168,6 +168,20 @@ OptimiserOptions read_optimiser(const Reader& r, const json::value& v) {
     opt.ftol_rel = r.nonnegative(*x, path + ".ftol_rel");
   if (const json::value* x = o.if_contains("max_seconds"))
     opt.max_seconds = r.nonnegative(*x, path + ".max_seconds");
+  if (const json::value* x = o.if_contains("gradients")) {
+    const std::string g = r.string(*x, path + ".gradients");
+    if (g == "exact")
+      opt.gradients = GradientSource::exact;
+    else if (g == "differences")
+      opt.gradients = GradientSource::differences;
+    else
+      r.expected(path + ".gradients", "\"exact\" or \"differences\"", *x);
+  }
+  if (const json::value* x = o.if_contains("difference_step")) {
+    opt.difference_step = r.number(*x, path + ".difference_step");
+    if (!(opt.difference_step > 0 && opt.difference_step < 0.1))
+      r.expected(path + ".difference_step", "a number in (0, 0.1)", *x);
+  }
   if (const json::value* x = o.if_contains("constraint_tolerance")) {
     opt.constraint_tolerance = r.number(*x, path + ".constraint_tolerance");
     if (!(opt.constraint_tolerance > 0 && opt.constraint_tolerance < 1))

@@ -64,6 +64,17 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
                                                   const ModalResult& modal,
                                                   std::span<const std::size_t> vars);
 
+// The same for the mixed pairs (rows[a], cols[b]) alone: `variables` is the sorted union of
+// rows and cols, dlambda is filled for every variable in a pair, d2lambda and d2frequency for the
+// pairs (and their mirror images), zero elsewhere. The cost is one kernel pass per variable and
+// two per pair: the design gradient's derivatives of the sensitivities along the nominal values.
+SecondOrderSensitivity second_order_block(const Model& model, SecondOrderWorkspace& ws,
+                                          std::span<const double> params, double speed,
+                                          const Equilibrium& eq, const Linearisation& lin,
+                                          const ModalResult& modal,
+                                          std::span<const std::size_t> rows,
+                                          std::span<const std::size_t> cols);
+
 // Second-order moments of f(b) ~ f0 + g^T x + 1/2 x^T H x, x = b - b0 over the case's variables
 // (in the order of c.tolerances), with x of zero mean and covariance S (covariance(c)):
 //   mean     = f0 + 1/2 tr(H S)

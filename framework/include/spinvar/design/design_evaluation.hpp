@@ -1,5 +1,6 @@
 #pragma once
 // One design's objective and constraints: what NLopt's callbacks and the report read.
+#include <Eigen/Dense>
 #include <cmath>
 #include <limits>
 #include <span>
@@ -29,6 +30,7 @@ struct ConstraintValue {
   std::optional<double> min, max;  // peak_std_speed: the band edges +- margin
   std::vector<double> scaled;      // NLopt's form: <= 0 when satisfied, one per bound
   bool satisfied = false;
+  Eigen::VectorXd gradient;  // d value / d design, when asked (evaluate_design's `gradient`)
 };
 
 struct DesignEvaluation {
@@ -50,6 +52,16 @@ struct DesignEvaluation {
   bool feasible = false;  // status ok and every constraint satisfied
   double max_violation = 0.0;
   long analyses = 1;  // first-order analyses behind it (1 here; more with differences)
+  // When asked (evaluate_design's `gradient`), the exact derivatives with respect to the design
+  // vector (physical units) of the objective, of every ConstraintValue::value and of every
+  // validity entry (design_gradient.hpp). gradient_status not ok: a derivative could not be
+  // formed (gradient_reason says where; a defective eigenvalue, say), and they are not to be
+  // used. A design that was not analysed has none.
+  Eigen::VectorXd objective_gradient;
+  std::vector<Eigen::VectorXd> validity_gradient;
+  Status gradient_status = Status::ok;
+  std::string gradient_reason;
+  long gradient_passes = 0;  // hyper-dual and first-order kernel passes behind them
 };
 
 // Fills within_min / within_max of every `within` constraint from the start design. Returns the
@@ -58,7 +70,13 @@ DesignEvaluation resolve_bands(const Model& model, Workspace& ws, DesignProblem&
 
 // Analyses one design (physical units, one value per variable): never throws on numerical
 // trouble (the status says it), throws std::invalid_argument on a vector of the wrong size.
+// With `gradient`, the exact gradients too (problem.hpp's has_gradients must hold).
 DesignEvaluation evaluate_design(const Model& model, Workspace& ws, const DesignProblem& problem,
-                                 std::span<const double> design);
+                                 std::span<const double> design, bool gradient = false);
+
+// The change and cost objectives' gradients (their closed forms), physical units; zero for the
+// other objectives.
+Eigen::VectorXd closed_form_objective_gradient(const DesignProblem& problem,
+                                               std::span<const double> design);
 
 }  // namespace spinvar

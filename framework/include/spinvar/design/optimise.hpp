@@ -45,6 +45,11 @@ struct DesignResult {
   int best_start = 0;
   long evaluations = 0;  // NLopt objective calls over all starts
   long analyses = 0;     // first-order analyses, differences included
+  // Where the gradients came from: "exact", "differences" or "none" (a derivative-free
+  // algorithm), and why differences were taken (asked for, or at how many points an exact
+  // gradient could not be formed and the first reason), empty otherwise.
+  std::string gradients = "none";
+  std::string gradient_note;
   double seconds = 0.0;
   int threads = 1;
 };

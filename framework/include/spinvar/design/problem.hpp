@@ -17,7 +17,10 @@ enum class DesignKind { optimise, allocate };
 enum class ObjectiveKind { max_std, mean_std, std, change, cost };
 enum class QuantityKind { frequency, natural_frequency, damping_ratio, std, peak_std_speed };
 
+enum class GradientSource { exact, differences };
+
 std::string_view to_string(DesignKind k);
+std::string_view to_string(GradientSource g);
 std::string_view to_string(ObjectiveKind k);
 std::string_view to_string(QuantityKind k);
 
@@ -69,6 +72,9 @@ struct OptimiserOptions {
   double max_seconds = 0.0;    // per start; 0: no limit
   // Constraints are scaled by their bounds; this is the violation taken as satisfied.
   double constraint_tolerance = 1e-6;
+  // How gradient-based algorithms get their gradients: exact (design_gradient.hpp), or central
+  // differences of the whole analysis with `difference_step`.
+  GradientSource gradients = GradientSource::exact;
   double difference_step = 1e-5;  // central differences, in the [0, 1] variables
   void validate() const;          // throws std::invalid_argument naming the option
 };

@@ -3,6 +3,7 @@
 // constraints flattened, and their gradients.
 #include <Eigen/Dense>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "spinvar/design/design_evaluation.hpp"
@@ -24,9 +25,11 @@ std::vector<double> to_unit(const DesignProblem& problem, std::span<const double
 std::size_t constraint_rows(const DesignProblem& problem);
 
 // The objective and every scaled constraint (in the order of DesignEvaluation::constraints,
-// each bound flattened) with their gradients in the [0, 1] variables, by central differences
-// of the analysis (one-sided at the box edges); change and cost have exact gradients. The
-// [0, 1] variables are linear in nominal values and logarithmic in tolerances.
+// each bound flattened) with their gradients in the [0, 1] variables: exact
+// (evaluate_design's, problem.optimiser.gradients exact), or by central differences of the
+// analysis (one-sided at the box edges), asked for or where an exact one could not be formed;
+// change and cost have exact gradients either way. The [0, 1] variables are linear in nominal
+// values and logarithmic in tolerances.
 // Failed designs give a finite penalty and violated constraints, with zero gradients.
 struct ScaledPoint {
   bool ok = false;
@@ -35,6 +38,8 @@ struct ScaledPoint {
   Eigen::VectorXd constraints;
   Eigen::MatrixXd constraint_gradient;  // constraints x variables
   long analyses = 0;
+  bool exact = false;              // the gradient is the exact one
+  std::string differences_reason;  // why differences were taken where exact ones were asked
 };
 ScaledPoint evaluate_scaled(const Model& model, Workspace& ws, const DesignProblem& problem,
                             std::span<const double> unit, bool gradient, double objective_scale);

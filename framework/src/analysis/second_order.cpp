@@ -9,6 +9,7 @@
 
 #include "kernel/hyper_dual.hpp"
 #include "model/instantiate.hpp"
+#include "spinvar/common/contract.hpp"
 #include "spinvar/kernel/dynamics.hpp"
 
 namespace spinvar {
@@ -70,8 +71,7 @@ Parts columns(const Parts& a, const std::vector<int>& idx) {
 // A direction of the hyper-dual pass: coordinates, multipliers and parameters.
 struct Direction {
   Eigen::VectorXd dq, dmu;
-  std::size_t var = 0;
-  bool has_var = false;
+  Eigen::VectorXd dp;  // along the parameters; empty: none
 };
 
 struct PassResult {
@@ -103,8 +103,9 @@ void pass(const Model& model, ScalarWorkspace<AD3>& w, std::span<const double> p
   w.constraint.resize(m);
   w.params.resize(params.size());
   for (std::size_t j = 0; j < params.size(); ++j) {
-    const double a = d1.has_var && d1.var == j ? 1.0 : 0.0;
-    const double b = d2.has_var && d2.var == j ? 1.0 : 0.0;
+    const auto jj = static_cast<Eigen::Index>(j);
+    const double a = d1.dp.size() > jj ? d1.dp(jj) : 0.0;
+    const double b = d2.dp.size() > jj ? d2.dp(jj) : 0.0;
     w.params[j] = AD3(HyperDual(params[j], a, b, 0.0), zero);
   }
   detail::instantiate<AD3>(
@@ -181,16 +182,16 @@ Parts reduce(const Parts& R, const Parts& X) { return transpose(R) * X * R; }
 
 namespace {
 
-// The derivatives over `vars`, the second ones for the pairs (i, j), i <= j, of `pairs` only.
+// The derivatives along the parameter directions (columns of `directions`), the second ones
+// for the pairs (i, j), i <= j, of `pairs` only; `variables` is left to the caller.
 SecondOrderSensitivity second_order_pairs(
     const Model& model, SecondOrderWorkspace& ws, std::span<const double> params, double speed,
     const Equilibrium& eq, const Linearisation& lin, const ModalResult& modal,
-    std::span<const std::size_t> vars,
+    const Eigen::MatrixXd& directions,
     const std::vector<std::pair<Eigen::Index, Eigen::Index>>& pairs) {
   SecondOrderSensitivity s;
-  s.variables.assign(vars.begin(), vars.end());
   const auto nm = static_cast<Eigen::Index>(modal.modes.size());
-  const auto nv = static_cast<Eigen::Index>(vars.size());
+  const auto nv = directions.cols();
   const Tangent& t = eq.tangent;
   const auto n = static_cast<Eigen::Index>(model.coordinates());
   const Eigen::Index m = model.topology().constraints;
@@ -227,12 +228,11 @@ SecondOrderSensitivity second_order_pairs(
 
   // First order: u_i = (z_i, e_i).
   std::vector<Direction> dir(static_cast<std::size_t>(nv));
-  const Direction none{zn, zm, 0, false};
+  const Direction none{zn, zm, {}};
   PassResult r;
   for (Eigen::Index i = 0; i < nv; ++i) {
     Direction& d = dir[static_cast<std::size_t>(i)];
-    d.var = vars[static_cast<std::size_t>(i)];
-    d.has_var = true;
+    d.dp = directions.col(i);
     d.dq = zn;
     d.dmu = zm;
     pass(model, w, params, speed, eq.q, eq.multipliers, d, none, zn, zm, r);
@@ -348,32 +348,34 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
                                                   const Equilibrium& eq, const Linearisation& lin,
                                                   const ModalResult& modal,
                                                   std::span<const std::size_t> vars) {
-  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
   const auto nv = static_cast<Eigen::Index>(vars.size());
-  for (Eigen::Index i = 0; i < nv; ++i)
+  Eigen::MatrixXd directions = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(params.size()), nv);
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  for (Eigen::Index i = 0; i < nv; ++i) {
+    directions(static_cast<Eigen::Index>(vars[static_cast<std::size_t>(i)]), i) = 1.0;
     for (Eigen::Index j = i; j < nv; ++j) pairs.emplace_back(i, j);
-  return second_order_pairs(model, ws, params, speed, eq, lin, modal, vars, pairs);
+  }
+  SecondOrderSensitivity s =
+      second_order_pairs(model, ws, params, speed, eq, lin, modal, directions, pairs);
+  s.variables.assign(vars.begin(), vars.end());
+  return s;
 }
 
-SecondOrderSensitivity second_order_block(const Model& model, SecondOrderWorkspace& ws,
-                                          std::span<const double> params, double speed,
-                                          const Equilibrium& eq, const Linearisation& lin,
-                                          const ModalResult& modal,
-                                          std::span<const std::size_t> rows,
-                                          std::span<const std::size_t> cols) {
-  std::vector<std::size_t> vars(rows.begin(), rows.end());
-  vars.insert(vars.end(), cols.begin(), cols.end());
-  std::sort(vars.begin(), vars.end());
-  vars.erase(std::unique(vars.begin(), vars.end()), vars.end());
-  auto at = [&](std::size_t p) {
-    return static_cast<Eigen::Index>(std::lower_bound(vars.begin(), vars.end(), p) - vars.begin());
-  };
+SecondOrderSensitivity second_order_directions(const Model& model, SecondOrderWorkspace& ws,
+                                               std::span<const double> params, double speed,
+                                               const Equilibrium& eq, const Linearisation& lin,
+                                               const ModalResult& modal,
+                                               const Eigen::MatrixXd& rows,
+                                               const Eigen::MatrixXd& cols) {
+  const auto np = static_cast<Eigen::Index>(params.size());
+  SPINVAR_THROW_UNLESS(rows.rows() == np && cols.rows() == np,
+                       "directions over the model's parameters");
+  Eigen::MatrixXd directions(np, rows.cols() + cols.cols());
+  directions << rows, cols;
   std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
-  for (std::size_t r : rows)
-    for (std::size_t c : cols) pairs.emplace_back(std::min(at(r), at(c)), std::max(at(r), at(c)));
-  std::sort(pairs.begin(), pairs.end());
-  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-  return second_order_pairs(model, ws, params, speed, eq, lin, modal, vars, pairs);
+  for (Eigen::Index r = 0; r < rows.cols(); ++r)
+    for (Eigen::Index c = 0; c < cols.cols(); ++c) pairs.emplace_back(r, rows.cols() + c);
+  return second_order_pairs(model, ws, params, speed, eq, lin, modal, directions, pairs);
 }
 
 SecondOrderMoment second_order_moment(double nominal, const Eigen::VectorXd& g,

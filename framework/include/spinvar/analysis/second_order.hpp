@@ -64,16 +64,19 @@ SecondOrderSensitivity second_order_sensitivities(const Model& model, SecondOrde
                                                   const ModalResult& modal,
                                                   std::span<const std::size_t> vars);
 
-// The same for the mixed pairs (rows[a], cols[b]) alone: `variables` is the sorted union of
-// rows and cols, dlambda is filled for every variable in a pair, d2lambda and d2frequency for the
-// pairs (and their mirror images), zero elsewhere. The cost is one kernel pass per variable and
-// two per pair: the design gradient's derivatives of the sensitivities along the nominal values.
-SecondOrderSensitivity second_order_block(const Model& model, SecondOrderWorkspace& ws,
-                                          std::span<const double> params, double speed,
-                                          const Equilibrium& eq, const Linearisation& lin,
-                                          const ModalResult& modal,
-                                          std::span<const std::size_t> rows,
-                                          std::span<const std::size_t> cols);
+// The same along directions in the parameters (columns of `rows` and of `cols`, one entry per
+// model parameter) for the mixed pairs (row r, col c) alone: dlambda is modes x (rows, then
+// cols), d2lambda[mode] and d2frequency[mode] are over the same directions with the mixed pairs
+// (and their mirror images) filled, zero elsewhere; `variables` is empty. The cost is one kernel
+// pass per direction and two per pair. A direction that combines the toleranced variables (the
+// covariance times a gradient) gives a std's derivative along every row in one pair each: the
+// design gradient's derivatives of the sensitivities along the nominal values.
+SecondOrderSensitivity second_order_directions(const Model& model, SecondOrderWorkspace& ws,
+                                               std::span<const double> params, double speed,
+                                               const Equilibrium& eq, const Linearisation& lin,
+                                               const ModalResult& modal,
+                                               const Eigen::MatrixXd& rows,
+                                               const Eigen::MatrixXd& cols);
 
 // Second-order moments of f(b) ~ f0 + g^T x + 1/2 x^T H x, x = b - b0 over the case's variables
 // (in the order of c.tolerances), with x of zero mean and covariance S (covariance(c)):

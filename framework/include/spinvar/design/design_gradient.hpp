@@ -6,9 +6,12 @@
 //   first-order sensitivities along p (the equilibrium's move included). The std of the damped
 //   frequency over the toleranced variables b is s = sqrt(g' S g), g = d frequency / db, so
 //     ds/dp = (g' S dg/dp + g' dD R D g) / s,   dg/dp = Im d2 lambda / db dp,
-//   with the mixed second derivatives from second_order_block (the equilibrium's move to second
-//   order included) and S = D R D (D the standard deviations, R the correlations): a relative
-//   tolerance T = r |p| moves its D with its own nominal, an absolute one does not.
+//   with S = D R D (D the standard deviations, R the correlations): a relative tolerance
+//   T = r |p| moves its D with its own nominal, an absolute one does not. The first term is one
+//   mixed second derivative per design variable, along p and along the direction w = S g / s of
+//   the toleranced variables (second_order_directions, the equilibrium's move to second order
+//   included): one kernel pass per design variable and per direction, two per pair, whatever
+//   the number of toleranced variables.
 //   allocate (relative tolerances r): g does not move, D does (dD/dr = D / r).
 // The same for the natural frequency's and the damping ratio's stds, which the first-order
 // validity rule (moments.hpp) reads: its excess is the largest of 3 s_x / |distance_x|, and its
@@ -52,7 +55,10 @@ class DesignGradients {
 
  private:
   struct Point;
-  Point& point(std::size_t path_index, bool second);
+  Point& point(std::size_t path_index);
+  ModeValueGradient blank(std::size_t path_index, int mode) const;  // zeros, the mode's status
+  ModeValueGradient first_order(std::size_t path_index, int mode);
+  ModeValueGradient with_std_at(std::size_t path_index, int mode);
   const Model& model_;
   Workspace& ws_;
   const DesignProblem& problem_;

@@ -144,6 +144,9 @@ class ScanHandler {
 
   // Set when the handler stopped the parse; the parser's error code is then meaningless.
   std::string problem_path, problem;
+  // Every floating-point number in document order, read from its text by std::from_chars
+  // (correctly rounded), where Boost.JSON 1.81's own reading is an ulp off for some of them.
+  std::vector<double> doubles;
 
   bool on_document_begin(json::error_code&) { return true; }
   bool on_document_end(json::error_code&) { return true; }
@@ -196,6 +199,10 @@ class ScanHandler {
       ec = json::error::exception;
       return false;
     }
+    number_.append(s.data(), s.size());
+    double exact = d;
+    const auto [end, err] = std::from_chars(number_.data(), number_.data() + number_.size(), exact);
+    doubles.push_back(err == std::errc() && end == number_.data() + number_.size() ? exact : d);
     return number_done();
   }
   bool on_bool(bool, json::error_code&) { return value_done(); }
@@ -411,6 +418,19 @@ std::string syntax_problem(const std::string& text, std::size_t stop) {
   return here("found " + found);
 }
 
+// Puts the correctly rounded doubles back into the document, in document order (the DOM keeps
+// the order of members and elements, and the scan refused duplicate keys).
+void exact_doubles(json::value& v, const std::vector<double>& doubles, std::size_t& next) {
+  if (v.is_double()) {
+    if (next < doubles.size()) v = doubles[next];
+    ++next;
+  } else if (v.is_array()) {
+    for (json::value& e : v.get_array()) exact_doubles(e, doubles, next);
+  } else if (v.is_object()) {
+    for (auto& kv : v.get_object()) exact_doubles(kv.value(), doubles, next);
+  }
+}
+
 std::string read_text(const fs::path& file) {
   const std::string name = file.string();
   std::error_code ec;
@@ -447,6 +467,8 @@ json::object parse_object_file(const fs::path& file) {
 
   json::value doc = json::parse(text, ec);
   if (ec) throw InputError(name, "", "not valid JSON: " + ec.message());
+  std::size_t next = 0;
+  exact_doubles(doc, scan.handler().doubles, next);
   if (!doc.is_object())
     throw InputError(name, "", "expected a JSON object at the top level, got " + typed_text(doc));
   return std::move(doc.get_object());

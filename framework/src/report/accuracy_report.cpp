@@ -70,11 +70,11 @@ std::string series_of(const AccuracyRow& row) {
 
 // A point's label in the plots: its setting without what the curve's name or nothing says
 // (the grid, the seed); "" without options.
-std::string short_setting(const std::string& setting) {
+std::string short_setting(const std::string& setting, bool keep_seed = false) {
   std::istringstream in(setting);
   std::string out;
   for (std::string word; in >> word;)
-    if (word != "-" && word.rfind("grid=", 0) != 0 && word.rfind("seed=", 0) != 0)
+    if (word != "-" && word.rfind("grid=", 0) != 0 && (keep_seed || word.rfind("seed=", 0) != 0))
       out += (out.empty() ? "" : " ") + word;
   return out;
 }
@@ -150,11 +150,8 @@ Recommendation recommend(const AccuracyResult& r, const Subject& subject) {
 // "collocation (tensor) level=2", "first order": a method and its setting (the grid is in the
 // name already).
 std::string named(const MethodVerdict& v, const AccuracyRow& row) {
-  std::istringstream in(row.setting);
-  std::string setting;
-  for (std::string word; in >> word;)
-    if (word != "-" && word.rfind("grid=", 0) != 0) setting += " " + word;
-  return v.method + setting;
+  const std::string setting = short_setting(row.setting, true);
+  return v.method + (setting.empty() ? "" : " " + setting);
 }
 
 // Why a method is not the recommendation.

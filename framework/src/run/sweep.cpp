@@ -116,15 +116,21 @@ std::vector<NominalRow> nominal_rows(const Model& model, const Study& study,
   return rows;
 }
 
-// Sensitivities to every variable toleranced in some case, once for all cases.
-StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& path) {
-  const Clock::time_point t = Clock::now();
-  const double c0 = cpu_now();
+// Every variable toleranced in some case, once each, sorted (the sensitivities' columns).
+std::vector<std::size_t> toleranced_variables(const Study& study) {
   std::vector<std::size_t> variables;
   for (const auto& c : study.cases)
     for (const auto& tol : c.tolerances) variables.push_back(tol.parameter);
   std::sort(variables.begin(), variables.end());
   variables.erase(std::unique(variables.begin(), variables.end()), variables.end());
+  return variables;
+}
+
+// Sensitivities to every variable toleranced in some case, once for all cases.
+StepCost add_sensitivities(const Model& model, const Study& study, NominalPath& path) {
+  const Clock::time_point t = Clock::now();
+  const double c0 = cpu_now();
+  std::vector<std::size_t> variables = toleranced_variables(study);
   const std::size_t ns = study.speeds.size();
   std::vector<std::size_t> at(ns);
   for (std::size_t i = 0; i < ns; ++i) at[i] = i;
@@ -148,11 +154,7 @@ StepCost add_references(const Model& model, const Study& study, NominalPath& pat
 // The Campbell diagram's crossings on the nominal path, each with its first-order std per case.
 void add_critical_speeds(const Model& model, const Study& study, const NominalPath& path,
                          const RunOptions& opt, StudyResult& r) {
-  std::vector<std::size_t> variables;
-  for (const auto& c : study.cases)
-    for (const auto& tol : c.tolerances) variables.push_back(tol.parameter);
-  std::sort(variables.begin(), variables.end());
-  variables.erase(std::unique(variables.begin(), variables.end()), variables.end());
+  const std::vector<std::size_t> variables = toleranced_variables(study);
   Workspace ws;
   const std::vector<CriticalSpeed> found =
       critical_speeds(model, ws, study.parameters, path, study.modes, study.engine_orders,
